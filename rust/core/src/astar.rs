@@ -1,0 +1,475 @@
+//! A\* over the planning grid (Sec. IV-A: "classical A\* is used for
+//! planning the hypotheses"; Sec. IV-C: Stage 3 replans with it).
+//!
+//! * Graph: 8-connected cell centres; a diagonal move needs both cells it
+//!   cuts past to be passable, so a path never squeezes between two blocked
+//!   cells.
+//! * Cost: travelled distance (1 or √2 cells).
+//! * Heuristic: octile distance to the goal centre minus the goal region's
+//!   radius scaled by the octile/euclidean ratio bound (1.0824), clamped at
+//!   zero. It never overestimates the cost to the nearest goal cell and is
+//!   consistent, so the first goal cell popped ends an optimal search.
+//! * Ties on f are broken towards larger g (deeper nodes), which keeps the
+//!   search narrow in open space without changing the path cost.
+//! * Goal region: every passable cell whose centre lies within the radius
+//!   of the goal position, plus the cell containing it.
+//! * The start cell is expanded even when it is not passable itself: the
+//!   robot is there, and noise in its footprint must not freeze it.
+//!
+//! The validity of each pose (no O, at most C_N N in the footprint, U free)
+//! is decided beforehand and handed over as a [`Passable`] bitmap, so the
+//! search itself does no footprint work. The scratch buffers are kept
+//! between calls (generation stamps avoid clearing them).
+
+use crate::map::GridGeometry;
+use std::collections::BinaryHeap;
+
+const SQRT2: f32 = std::f32::consts::SQRT_2;
+/// max over directions of octile(v) / |v| = sqrt(4 − 2√2).
+const OCTILE_OVER_EUCLID: f64 = 1.082_392_200_292_394;
+
+/// Which cell centres a pose may occupy, padded with a blocked border so
+/// the search needs no bounds checks.
+#[derive(Debug, Clone)]
+pub struct Passable {
+    width: usize,
+    height: usize,
+    bits: Vec<bool>,
+}
+
+impl Passable {
+    /// `passable(index)` for every cell of `g` (row-major, unpadded index).
+    pub fn from_fn(g: &GridGeometry, mut passable: impl FnMut(usize) -> bool) -> Self {
+        let pw = g.width + 2;
+        let mut bits = vec![false; pw * (g.height + 2)];
+        for iy in 0..g.height {
+            let row = (iy + 1) * pw + 1;
+            for ix in 0..g.width {
+                bits[row + ix] = passable(iy * g.width + ix);
+            }
+        }
+        Self {
+            width: g.width,
+            height: g.height,
+            bits,
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    pub fn get(&self, ix: usize, iy: usize) -> bool {
+        ix < self.width && iy < self.height && self.bits[(iy + 1) * (self.width + 2) + ix + 1]
+    }
+
+    /// Marks a cell blocked.
+    pub fn block(&mut self, ix: usize, iy: usize) {
+        if ix < self.width && iy < self.height {
+            self.bits[(iy + 1) * (self.width + 2) + ix + 1] = false;
+        }
+    }
+}
+
+/// The goal region X_goal: a disc around the goal position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalRegion {
+    pub x: f64,
+    pub y: f64,
+    pub radius_m: f64,
+}
+
+impl GoalRegion {
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        (x - self.x).hypot(y - self.y) <= self.radius_m
+    }
+
+    /// Grid cells making up the region (centre within the radius, or
+    /// containing the goal position).
+    pub fn cells(&self, g: &GridGeometry) -> Vec<usize> {
+        let mut out = Vec::new();
+        let reach = (self.radius_m / g.resolution).ceil() as i64 + 1;
+        let (cx, cy) = g.cell_of_signed(self.x, self.y);
+        for iy in cy - reach..=cy + reach {
+            for ix in cx - reach..=cx + reach {
+                if ix < 0 || iy < 0 || ix as usize >= g.width || iy as usize >= g.height {
+                    continue;
+                }
+                let (x, y) = g.center(ix as usize, iy as usize);
+                if self.contains(x, y) || (ix == cx && iy == cy) {
+                    out.push(g.index(ix as usize, iy as usize));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A path of cell indices (row-major, unpadded) from start to goal region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridPath {
+    pub cells: Vec<usize>,
+    /// Travelled distance through the cell centres (m).
+    pub length_m: f64,
+}
+
+/// Why a search found no path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchFailure {
+    /// The start cell is off the grid.
+    StartOffGrid,
+    /// No cell of the goal region is passable.
+    GoalBlocked,
+    /// Every reachable cell was expanded without meeting the goal region.
+    NoPath,
+}
+
+/// Reusable A\* search state.
+#[derive(Debug, Default)]
+pub struct AStar {
+    g: Vec<f32>,
+    parent: Vec<u32>,
+    stamp: Vec<u32>,
+    goal_stamp: Vec<u32>,
+    generation: u32,
+    heap: BinaryHeap<(u64, u32)>,
+    expansions: usize,
+}
+
+impl AStar {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Cells expanded by the last search.
+    pub fn expansions(&self) -> usize {
+        self.expansions
+    }
+
+    /// Shortest 8-connected path from cell `start` (unpadded index) to the
+    /// goal region.
+    pub fn search(
+        &mut self,
+        g: &GridGeometry,
+        passable: &Passable,
+        start: usize,
+        goal: &GoalRegion,
+    ) -> Result<GridPath, SearchFailure> {
+        debug_assert_eq!((passable.width, passable.height), (g.width, g.height));
+        if start >= g.len() {
+            return Err(SearchFailure::StartOffGrid);
+        }
+        let pw = g.width + 2;
+        let n = pw * (g.height + 2);
+        if self.stamp.len() != n {
+            self.g = vec![0.0; n];
+            self.parent = vec![0; n];
+            self.stamp = vec![0; n];
+            self.goal_stamp = vec![0; n];
+            self.generation = 0;
+        }
+        // Two stamps per generation: open (2k) and closed (2k + 1).
+        if self.generation >= u32::MAX / 2 - 1 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.goal_stamp.iter_mut().for_each(|s| *s = 0);
+            self.generation = 0;
+        }
+        self.generation += 1;
+        let open = self.generation * 2;
+        let closed = open + 1;
+        self.heap.clear();
+        self.expansions = 0;
+
+        let pad = |i: usize| (i / g.width + 1) * pw + i % g.width + 1;
+        let mut any_goal = false;
+        for c in goal.cells(g) {
+            let p = pad(c);
+            if passable.bits[p] {
+                self.goal_stamp[p] = self.generation;
+                any_goal = true;
+            }
+        }
+        if !any_goal {
+            return Err(SearchFailure::GoalBlocked);
+        }
+
+        // Heuristic in cell units, from the goal position in cell coordinates.
+        let gx = ((goal.x - g.origin_x) / g.resolution - 0.5) as f32;
+        let gy = ((goal.y - g.origin_y) / g.resolution - 0.5) as f32;
+        let slack = (goal.radius_m / g.resolution * OCTILE_OVER_EUCLID) as f32;
+        let h = |ix: u32, iy: u32| -> f32 {
+            let dx = (ix as f32 - gx).abs();
+            let dy = (iy as f32 - gy).abs();
+            let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+            (hi + (SQRT2 - 1.0) * lo - slack).max(0.0)
+        };
+        let key = |f: f32, gv: f32| -> u64 {
+            // Min-heap order on (f, −g) folded into one integer; BinaryHeap
+            // is a max-heap, hence the complement. Non-negative f32 bit
+            // patterns order like the floats.
+            !(((f.to_bits() as u64) << 32) | (u32::MAX - gv.to_bits()) as u64)
+        };
+
+        let (sx, sy) = g.coords(start);
+        let sp = pad(start);
+        self.g[sp] = 0.0;
+        self.parent[sp] = sp as u32;
+        self.stamp[sp] = open;
+        let pack = |ix: usize, iy: usize| ((iy as u32) << 16) | ix as u32;
+        self.heap
+            .push((key(h(sx as u32, sy as u32), 0.0), pack(sx, sy)));
+
+        let offsets: [(isize, isize, f32); 8] = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, SQRT2),
+            (-1, 1, SQRT2),
+            (1, -1, SQRT2),
+            (-1, -1, SQRT2),
+        ];
+        let pwi = pw as isize;
+        let bits = &passable.bits;
+        while let Some((_, xy)) = self.heap.pop() {
+            let ix = (xy & 0xffff) as usize;
+            let iy = (xy >> 16) as usize;
+            let p = (iy + 1) * pw + ix + 1;
+            if self.stamp[p] == closed {
+                continue;
+            }
+            self.stamp[p] = closed;
+            self.expansions += 1;
+            if self.goal_stamp[p] == self.generation {
+                return Ok(self.reconstruct(g, p, pw));
+            }
+            let gp = self.g[p];
+            for &(dx, dy, cost) in &offsets {
+                let q = (p as isize + dx + dy * pwi) as usize;
+                if !bits[q] {
+                    continue;
+                }
+                if dx != 0 && dy != 0 {
+                    // No corner cutting.
+                    let a = (p as isize + dx) as usize;
+                    let b = (p as isize + dy * pwi) as usize;
+                    if !(bits[a] && bits[b]) {
+                        continue;
+                    }
+                }
+                let sq = self.stamp[q];
+                if sq == closed {
+                    continue;
+                }
+                let gq = gp + cost;
+                if sq == open && gq >= self.g[q] {
+                    continue;
+                }
+                self.g[q] = gq;
+                self.parent[q] = p as u32;
+                self.stamp[q] = open;
+                let qx = (ix as isize + dx) as u32;
+                let qy = (iy as isize + dy) as u32;
+                self.heap.push((key(gq + h(qx, qy), gq), (qy << 16) | qx));
+            }
+        }
+        Err(SearchFailure::NoPath)
+    }
+
+    fn reconstruct(&self, g: &GridGeometry, goal: usize, pw: usize) -> GridPath {
+        let mut cells = Vec::new();
+        let mut p = goal;
+        loop {
+            let ix = p % pw - 1;
+            let iy = p / pw - 1;
+            cells.push(iy * g.width + ix);
+            let parent = self.parent[p] as usize;
+            if parent == p {
+                break;
+            }
+            p = parent;
+        }
+        cells.reverse();
+        let length_m = f64::from(self.g[goal]) * g.resolution;
+        GridPath { cells, length_m }
+    }
+}
+
+/// Whether a grid is small enough for the packed (x, y) heap entries.
+pub fn fits(g: &GridGeometry) -> bool {
+    g.width < 1 << 16 && g.height < 1 << 16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{DenseGrid, OccupancyMap};
+
+    fn plan(art: &str) -> (Result<GridPath, SearchFailure>, GridGeometry) {
+        let m = DenseGrid::from_ascii(art, 1.0).unwrap();
+        let g = m.grid.geometry();
+        let passable = Passable::from_fn(&g, |i| {
+            let (ix, iy) = g.coords(i);
+            m.grid.occupancy(ix, iy).is_none_or(|p| p < 0.5)
+        });
+        let (sx, sy) = m.marks[&'S'];
+        let (gx, gy) = m.marks[&'G'];
+        let start = g.index(sx as usize, sy as usize);
+        let goal = GoalRegion {
+            x: gx,
+            y: gy,
+            radius_m: 0.0,
+        };
+        (AStar::new().search(&g, &passable, start, &goal), g)
+    }
+
+    #[test]
+    fn straight_and_diagonal_costs() {
+        let (p, _) = plan("S...G");
+        assert!((p.unwrap().length_m - 4.0).abs() < 1e-6);
+        let (p, _) = plan(
+            "
+            ...G
+            ....
+            ....
+            S...
+            ",
+        );
+        assert!((p.unwrap().length_m - 3.0 * std::f64::consts::SQRT_2).abs() < 1e-5);
+    }
+
+    #[test]
+    fn goes_around_walls_without_cutting_corners() {
+        let (p, g) = plan(
+            "
+            S#G
+            .#.
+            ...
+            ",
+        );
+        let p = p.unwrap();
+        // Down two, across two, up two: every diagonal shortcut would cut
+        // past the wall's foot or a wall cell.
+        assert!((p.length_m - 6.0).abs() < 1e-5, "{}", p.length_m);
+        assert_eq!(p.cells.first(), Some(&g.index(0, 2)));
+        assert_eq!(p.cells.last(), Some(&g.index(2, 2)));
+    }
+
+    #[test]
+    fn enclosed_goal_has_no_path() {
+        let (p, _) = plan(
+            "
+            S..###
+            ...#G#
+            ...###
+            ",
+        );
+        assert_eq!(p, Err(SearchFailure::NoPath));
+        let (p, _) = plan("S.#");
+        assert!(p.is_err());
+    }
+
+    #[test]
+    fn goal_region_is_a_disc() {
+        let m = DenseGrid::from_ascii("S.......#", 1.0).unwrap();
+        let g = m.grid.geometry();
+        let passable = Passable::from_fn(&g, |i| i != 8);
+        let goal = GoalRegion {
+            x: 8.5,
+            y: 0.5,
+            radius_m: 2.0,
+        };
+        let p = AStar::new().search(&g, &passable, 0, &goal).unwrap();
+        // The goal cell itself is blocked; the nearest region cell is at x = 6.5.
+        assert_eq!(p.cells.last(), Some(&6));
+        let goal = GoalRegion {
+            x: 8.5,
+            y: 0.5,
+            radius_m: 0.4,
+        };
+        assert_eq!(
+            AStar::new().search(&g, &passable, 0, &goal),
+            Err(SearchFailure::GoalBlocked)
+        );
+    }
+
+    #[test]
+    fn matches_dijkstra_on_a_random_maze() {
+        // Optimality check against an independent Dijkstra on the same graph.
+        let w = 40;
+        let h = 30;
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: w,
+            height: h,
+        };
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let free: Vec<bool> = (0..w * h).map(|i| i == 0 || rnd() % 100 >= 28).collect();
+        let passable = Passable::from_fn(&g, |i| free[i]);
+        let mut astar = AStar::new();
+        for goal_cell in [w * h - 1, w * 20 + 33, 17] {
+            if !free[goal_cell] {
+                continue;
+            }
+            let (gx, gy) = g.center_of_index(goal_cell);
+            let goal = GoalRegion {
+                x: gx,
+                y: gy,
+                radius_m: 0.0,
+            };
+            let ours = astar
+                .search(&g, &passable, 0, &goal)
+                .ok()
+                .map(|p| p.length_m);
+            let succ = |&(x, y): &(usize, usize)| {
+                let mut v = Vec::new();
+                for (dx, dy, c) in [
+                    (1i64, 0i64, 1000u64),
+                    (-1, 0, 1000),
+                    (0, 1, 1000),
+                    (0, -1, 1000),
+                    (1, 1, 1414),
+                    (-1, 1, 1414),
+                    (1, -1, 1414),
+                    (-1, -1, 1414),
+                ] {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    let ok = |x: i64, y: i64| {
+                        x >= 0
+                            && y >= 0
+                            && (x as usize) < w
+                            && (y as usize) < h
+                            && free[y as usize * w + x as usize]
+                    };
+                    if ok(nx, ny)
+                        && (dx == 0
+                            || dy == 0
+                            || (ok(x as i64 + dx, y as i64) && ok(x as i64, y as i64 + dy)))
+                    {
+                        v.push(((nx as usize, ny as usize), c));
+                    }
+                }
+                v
+            };
+            let target = g.coords(goal_cell);
+            let theirs = pathfinding::prelude::dijkstra(&(0, 0), succ, |p| *p == target)
+                .map(|(_, c)| c as f64 / 1000.0);
+            match (ours, theirs) {
+                (Some(a), Some(b)) => assert!((a - b).abs() < 0.01 * b.max(1.0), "{a} vs {b}"),
+                (a, b) => assert_eq!(a.is_some(), b.is_some()),
+            }
+        }
+    }
+}

@@ -1,0 +1,100 @@
+//! The traditional planner of Sec. III and V-C, the paper's baseline: one
+//! threshold (0.3) turns every measured cell into O or F, unknown space is
+//! free, and A\* with the same footprint replans from scratch every call.
+//! B3.5 and B7 are this planner on maps built with 3.5 m and 7 m ranges.
+
+use crate::astar::AStar;
+use crate::astar::GoalRegion;
+use crate::cells::Thresholds;
+use crate::map::OccupancyMap;
+use crate::params::{ParamError, Params};
+use crate::planner::{
+    cells_report, check_finite, check_request, search_error, timings, GlobalPlanner, PlanError,
+    PlanRequest, Planned,
+};
+use crate::report::{HypothesisReport, Report, Stage};
+use crate::snapshot::Snapshot;
+use crate::stage3;
+use std::time::Instant;
+
+/// The single-threshold A\* planner.
+#[derive(Debug)]
+pub struct ThresholdPlanner {
+    params: Params,
+    astar: AStar,
+    report: Option<Report>,
+}
+
+impl ThresholdPlanner {
+    pub fn new(params: Params) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            astar: AStar::new(),
+            report: None,
+        })
+    }
+}
+
+impl GlobalPlanner for ThresholdPlanner {
+    fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
+        let t0 = Instant::now();
+        check_finite(req)?;
+        // With one threshold there are no N cells, so C_N plays no part.
+        let snap = Snapshot::new(
+            map,
+            Thresholds::Single {
+                threshold: self.params.baseline_threshold,
+            },
+            self.params.footprint_radius_m,
+            0,
+            Some((req.start.x, req.start.y)),
+        )
+        .map_err(PlanError::InvalidMap)?;
+        check_request(&snap, req)?;
+        let snapshot_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let region = GoalRegion {
+            x: req.goal.x,
+            y: req.goal.y,
+            radius_m: self.params.goal_tolerance_m,
+        };
+        let t = Instant::now();
+        let path = stage3::replan(&snap, &mut self.astar, req.start, &region, req.goal.yaw);
+        let astar_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut report = Report::new(Stage::Replanning, "");
+        report.cells = Some(cells_report(&snap));
+        let result = match path {
+            Ok(h) => {
+                report.reason = format!(
+                    "threshold {}: A* path of {:.2} m",
+                    self.params.baseline_threshold, h.length_m
+                );
+                report.hypotheses = vec![HypothesisReport::from(&h)];
+                Ok(Planned {
+                    plan: h.poses,
+                    stage: Stage::Replanning,
+                })
+            }
+            Err(f) => {
+                let e = search_error(f, &req.goal);
+                report.reason = e.to_string();
+                Err(e)
+            }
+        };
+        report.timings = timings(snapshot_ms, astar_ms, t0.elapsed().as_secs_f64() * 1e3);
+        self.report = Some(report);
+        result
+    }
+
+    fn last_report(&self) -> Option<&Report> {
+        self.report.as_ref()
+    }
+
+    fn reset(&mut self) {
+        self.report = None;
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+}

@@ -1,0 +1,289 @@
+//! The footprint c(p) of a pose (Sec. III) and the collision rules built on it.
+//!
+//! c(p) is the set of cells whose centres lie within the robot's
+//! circumscribed radius of the pose's position (READING-THE-PAPER.md,
+//! point 2); the cell containing the position always belongs to it.
+//!
+//! Three rules read the classes of c(p):
+//! * **A\* validity** (Sec. IV-A): no O cell, at most C_N N cells; U is free.
+//! * **RRT safety** (Sec. IV-A, "all poses along each path can be safely
+//!   reached"): no O, no U, at most C_N N cells.
+//! * **Stage-2 safety** (Sec. IV-B): every cell is F.
+//!
+//! Cells off the grid count as unknown.
+
+use crate::cells::{CellClass, ClassGrid};
+use crate::map::GridGeometry;
+
+/// The cell offsets of a disc footprint.
+#[derive(Debug, Clone)]
+pub struct Footprint {
+    radius_m: f64,
+    resolution: f64,
+    offsets: Vec<(i32, i32)>,
+    reach: i32,
+}
+
+/// Per-class cell counts inside one footprint.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FootprintCounts {
+    pub obstacle: u32,
+    pub uncertain: u32,
+    pub unknown: u32,
+    pub free: u32,
+}
+
+impl FootprintCounts {
+    /// A\* validity: no O, at most `c_n` N; U is free.
+    pub fn passable(&self, c_n: u32) -> bool {
+        self.obstacle == 0 && self.uncertain <= c_n
+    }
+
+    /// RRT safety: also no U.
+    pub fn safe(&self, c_n: u32) -> bool {
+        self.passable(c_n) && self.unknown == 0
+    }
+
+    /// Stage-2 safety: every cell free.
+    pub fn all_free(&self) -> bool {
+        self.obstacle == 0 && self.uncertain == 0 && self.unknown == 0
+    }
+}
+
+impl Footprint {
+    /// The footprint of a disc of `radius_m` on a grid of `resolution`.
+    pub fn new(radius_m: f64, resolution: f64) -> Self {
+        let reach = (radius_m / resolution).floor() as i32 + 1;
+        let mut offsets = Vec::new();
+        let r2 = radius_m * radius_m + 1e-9;
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let d2 =
+                    (f64::from(dx) * resolution).powi(2) + (f64::from(dy) * resolution).powi(2);
+                if d2 <= r2 {
+                    offsets.push((dx, dy));
+                }
+            }
+        }
+        let reach = offsets
+            .iter()
+            .map(|&(dx, dy)| dx.abs().max(dy.abs()))
+            .max()
+            .unwrap_or(0);
+        Self {
+            radius_m,
+            resolution,
+            offsets,
+            reach,
+        }
+    }
+
+    pub fn radius_m(&self) -> f64 {
+        self.radius_m
+    }
+
+    /// Offsets (cells) of the footprint of a pose at a cell centre.
+    pub fn offsets(&self) -> &[(i32, i32)] {
+        &self.offsets
+    }
+
+    /// Largest offset along either axis (cells).
+    pub fn reach(&self) -> i32 {
+        self.reach
+    }
+
+    /// Calls `f` with every cell of the footprint of a pose at the centre of
+    /// cell (ix, iy): `Some(index)` on the grid, `None` off it.
+    pub fn for_each_at_cell(
+        &self,
+        g: &GridGeometry,
+        ix: usize,
+        iy: usize,
+        mut f: impl FnMut(Option<usize>),
+    ) {
+        for &(dx, dy) in &self.offsets {
+            let x = ix as i64 + i64::from(dx);
+            let y = iy as i64 + i64::from(dy);
+            if x >= 0 && y >= 0 && (x as usize) < g.width && (y as usize) < g.height {
+                f(Some(g.index(x as usize, y as usize)));
+            } else {
+                f(None);
+            }
+        }
+    }
+
+    /// Calls `f` with every cell of the footprint of a pose at an arbitrary
+    /// position: cells whose centres lie within the radius, plus the cell
+    /// containing the position.
+    pub fn for_each_at(&self, g: &GridGeometry, x: f64, y: f64, mut f: impl FnMut(Option<usize>)) {
+        let (cx, cy) = g.cell_of_signed(x, y);
+        let r2 = self.radius_m * self.radius_m + 1e-9;
+        let reach = i64::from(self.reach) + 1;
+        for iy in cy - reach..=cy + reach {
+            for ix in cx - reach..=cx + reach {
+                let centre_x = g.origin_x + (ix as f64 + 0.5) * self.resolution;
+                let centre_y = g.origin_y + (iy as f64 + 0.5) * self.resolution;
+                let inside = (centre_x - x).powi(2) + (centre_y - y).powi(2) <= r2;
+                if !(inside || (ix == cx && iy == cy)) {
+                    continue;
+                }
+                if ix >= 0 && iy >= 0 && (ix as usize) < g.width && (iy as usize) < g.height {
+                    f(Some(g.index(ix as usize, iy as usize)));
+                } else {
+                    f(None);
+                }
+            }
+        }
+    }
+
+    /// Class counts of the footprint of a pose at an arbitrary position.
+    pub fn counts_at(&self, grid: &ClassGrid, x: f64, y: f64) -> FootprintCounts {
+        let mut c = FootprintCounts::default();
+        self.for_each_at(grid.geometry(), x, y, |cell| {
+            match cell.map(|i| grid.class(i)) {
+                Some(CellClass::Obstacle) => c.obstacle += 1,
+                Some(CellClass::Uncertain) => c.uncertain += 1,
+                Some(CellClass::Free) => c.free += 1,
+                Some(CellClass::Unknown) | None => c.unknown += 1,
+            }
+        });
+        c
+    }
+
+    /// Class counts of the footprint of a pose at the centre of a cell.
+    pub fn counts_at_cell(&self, grid: &ClassGrid, index: usize) -> FootprintCounts {
+        let g = grid.geometry();
+        let (ix, iy) = g.coords(index);
+        let mut c = FootprintCounts::default();
+        self.for_each_at_cell(g, ix, iy, |cell| match cell.map(|i| grid.class(i)) {
+            Some(CellClass::Obstacle) => c.obstacle += 1,
+            Some(CellClass::Uncertain) => c.uncertain += 1,
+            Some(CellClass::Free) => c.free += 1,
+            Some(CellClass::Unknown) | None => c.unknown += 1,
+        });
+        c
+    }
+}
+
+/// For every cell, how many O and N cells the footprint of a pose at its
+/// centre holds: what A\* needs to test validity in O(1).
+///
+/// Built by stamping the footprint around each O and N cell (the disc is
+/// symmetric), which costs O((|O| + |N|)·|c(p)|) rather than O(|M|·|c(p)|):
+/// obstacles and uncertain cells are a small part of a map.
+#[derive(Debug, Clone)]
+pub struct FootprintStats {
+    obstacle: Vec<u16>,
+    uncertain: Vec<u16>,
+}
+
+impl FootprintStats {
+    pub fn compute(grid: &ClassGrid, footprint: &Footprint) -> Self {
+        let g = *grid.geometry();
+        let mut obstacle = vec![0u16; g.len()];
+        let mut uncertain = vec![0u16; g.len()];
+        for (i, &class) in grid.classes().iter().enumerate() {
+            let target = match class {
+                CellClass::Obstacle => &mut obstacle,
+                CellClass::Uncertain => &mut uncertain,
+                _ => continue,
+            };
+            let (ix, iy) = g.coords(i);
+            stamp(&g, footprint, ix, iy, target);
+        }
+        Self {
+            obstacle,
+            uncertain,
+        }
+    }
+
+    /// A\* validity of a pose at the centre of cell `index`.
+    pub fn passable(&self, index: usize, c_n: u32) -> bool {
+        self.obstacle[index] == 0 && u32::from(self.uncertain[index]) <= c_n
+    }
+
+    /// Adds obstacles to the counts (the D_HYP mask of hypothesis 2).
+    pub fn add_obstacles(&mut self, grid: &GridGeometry, footprint: &Footprint, cells: &[usize]) {
+        for &i in cells {
+            let (ix, iy) = grid.coords(i);
+            stamp(grid, footprint, ix, iy, &mut self.obstacle);
+        }
+    }
+}
+
+fn stamp(g: &GridGeometry, footprint: &Footprint, ix: usize, iy: usize, target: &mut [u16]) {
+    footprint.for_each_at_cell(g, ix, iy, |cell| {
+        if let Some(j) = cell {
+            target[j] = target[j].saturating_add(1);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::Thresholds;
+    use crate::map::DenseGrid;
+
+    fn classes(art: &str) -> ClassGrid {
+        let m = DenseGrid::from_ascii(art, 0.25).unwrap().grid;
+        ClassGrid::classify(
+            &m,
+            Thresholds::Uncertainty {
+                p_l: 0.18,
+                p_h: 0.75,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn jackal_footprint_is_a_plus_of_nine_cells_at_quarter_metre() {
+        // 0.34 m radius at 0.25 m: centre, 4 neighbours at 0.25 m, 4 diagonals at 0.354 m
+        // fall just outside — the disc holds 5 cells, or 9 with the diagonals at 0.36 m.
+        let f = Footprint::new(0.34, 0.25);
+        assert_eq!(f.offsets().len(), 5);
+        let f = Footprint::new(0.36, 0.25);
+        assert_eq!(f.offsets().len(), 9);
+        assert_eq!(Footprint::new(0.1, 0.25).offsets(), &[(0, 0)]);
+    }
+
+    #[test]
+    fn stamped_counts_match_direct_counts() {
+        let grid = classes(
+            "
+            ..~..?
+            .#...?
+            ...~~?
+            ......
+            ",
+        );
+        let f = Footprint::new(0.36, 0.25);
+        let stats = FootprintStats::compute(&grid, &f);
+        for i in 0..grid.geometry().len() {
+            let c = f.counts_at_cell(&grid, i);
+            assert_eq!(u32::from(stats.obstacle[i]), c.obstacle, "cell {i}");
+            assert_eq!(u32::from(stats.uncertain[i]), c.uncertain, "cell {i}");
+            let (x, y) = grid.geometry().center_of_index(i);
+            assert_eq!(f.counts_at(&grid, x, y), c, "continuous at centre of {i}");
+        }
+    }
+
+    #[test]
+    fn validity_rules() {
+        let c = FootprintCounts {
+            obstacle: 0,
+            uncertain: 2,
+            unknown: 3,
+            free: 4,
+        };
+        assert!(c.passable(2) && !c.passable(1));
+        assert!(!c.safe(2));
+        assert!(!c.all_free());
+        let c = FootprintCounts {
+            obstacle: 1,
+            ..Default::default()
+        };
+        assert!(!c.passable(10));
+    }
+}

@@ -1,0 +1,235 @@
+//! Path hypotheses (Sec. IV-A): hypothesis 1 by A\* with U free, and
+//! hypothesis 2 by A\* on a copy of the map where the cells near path 1's
+//! U and N cells are marked as obstacles (the D_HYP mask).
+
+use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
+use crate::cells::CellClass;
+use crate::geometry::{path_length, Pose2};
+use crate::snapshot::Snapshot;
+use serde::Serialize;
+
+/// One path hypothesis π: poses from the robot to the goal region, with
+/// the U and N cells its footprints cross.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Hypothesis {
+    pub poses: Vec<Pose2>,
+    pub length_m: f64,
+    /// Distinct U cells in the footprints c(p_i) of the poses.
+    pub unknown_cells: usize,
+    /// Distinct N cells in the footprints c(p_i) of the poses.
+    pub uncertain_cells: usize,
+}
+
+impl Hypothesis {
+    /// A hypothesis through `poses`, with its U/N counts read off `snap`.
+    pub fn from_poses(snap: &Snapshot, poses: Vec<Pose2>) -> Self {
+        let cells = uncertain_cells_along(snap, &poses);
+        let unknown_cells = cells
+            .iter()
+            .filter(|&&c| snap.classes.class(c) == CellClass::Unknown)
+            .count();
+        Self {
+            length_m: path_length(&poses),
+            uncertain_cells: cells.len() - unknown_cells,
+            unknown_cells,
+            poses,
+        }
+    }
+
+    /// U + N cells crossed (the quantity Stage 2 compares, point 11).
+    pub fn unsure_cells(&self) -> usize {
+        self.unknown_cells + self.uncertain_cells
+    }
+
+    /// True when the hypothesis crosses no U or N cell.
+    pub fn is_certain(&self) -> bool {
+        self.unsure_cells() == 0
+    }
+}
+
+/// Turns an A\* cell path into poses: the first pose is the robot's own
+/// position, the others the cell centres; each heading points to the next
+/// pose and the last one keeps the final direction of travel (or
+/// `final_yaw` when given).
+pub fn poses_from_cells(
+    snap: &Snapshot,
+    path: &GridPath,
+    start: Pose2,
+    final_yaw: Option<f64>,
+) -> Vec<Pose2> {
+    let g = snap.geometry();
+    let mut pts: Vec<(f64, f64)> = Vec::with_capacity(path.cells.len() + 1);
+    pts.push((start.x, start.y));
+    for (k, &c) in path.cells.iter().enumerate() {
+        // The first cell is the one the robot stands in: its centre would
+        // send the robot sideways before it sets off.
+        if k == 0 {
+            continue;
+        }
+        pts.push(g.center_of_index(c));
+    }
+    with_headings(&pts, start.yaw, final_yaw)
+}
+
+/// Poses through points with headings along the polyline.
+pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>) -> Vec<Pose2> {
+    let mut poses = Vec::with_capacity(pts.len());
+    let mut last_yaw = first_yaw;
+    for (k, &(x, y)) in pts.iter().enumerate() {
+        let yaw = match pts.get(k + 1) {
+            Some(&(nx, ny)) if (nx - x).hypot(ny - y) > 1e-9 => (ny - y).atan2(nx - x),
+            _ => last_yaw,
+        };
+        last_yaw = yaw;
+        poses.push(Pose2::new(x, y, yaw));
+    }
+    if let (Some(last), Some(yaw)) = (poses.last_mut(), final_yaw) {
+        last.yaw = yaw;
+    }
+    poses
+}
+
+/// Distinct U and N cells in the footprints of `poses`, sorted.
+pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
+    let g = snap.geometry();
+    let mut cells = Vec::new();
+    for p in poses {
+        snap.footprint.for_each_at(g, p.x, p.y, |c| {
+            if let Some(i) = c {
+                if matches!(
+                    snap.classes.class(i),
+                    CellClass::Unknown | CellClass::Uncertain
+                ) {
+                    cells.push(i);
+                }
+            }
+        });
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+}
+
+/// The D_HYP mask (READING-THE-PAPER.md, point 4): cells within Manhattan
+/// distance `d_hyp` of any seed cell, except those whose centres lie within
+/// `protect_radius_m` of one of the `protected` points (start and goal).
+pub fn mask_cells(
+    snap: &Snapshot,
+    seeds: &[usize],
+    d_hyp: u32,
+    protected: &[(f64, f64)],
+    protect_radius_m: f64,
+) -> Vec<usize> {
+    let g = snap.geometry();
+    let d = i64::from(d_hyp);
+    let mut hit = vec![false; g.len()];
+    for &s in seeds {
+        let (sx, sy) = g.coords(s);
+        for dy in -d..=d {
+            let rem = d - dy.abs();
+            for dx in -rem..=rem {
+                let x = sx as i64 + dx;
+                let y = sy as i64 + dy;
+                if x >= 0 && y >= 0 && (x as usize) < g.width && (y as usize) < g.height {
+                    hit[g.index(x as usize, y as usize)] = true;
+                }
+            }
+        }
+    }
+    (0..g.len())
+        .filter(|&i| hit[i])
+        .filter(|&i| {
+            let (x, y) = g.center_of_index(i);
+            protected
+                .iter()
+                .all(|&(px, py)| (x - px).hypot(y - py) > protect_radius_m)
+        })
+        .collect()
+}
+
+/// The outcome of hypothesis generation.
+#[derive(Debug, Clone)]
+pub struct HypothesisSet {
+    pub first: Hypothesis,
+    /// None when hypothesis 1 is certain or no second path exists.
+    pub second: Option<Hypothesis>,
+    /// The cells the D_HYP mask marked as obstacles (empty when no second
+    /// hypothesis was attempted).
+    pub mask: Vec<usize>,
+}
+
+impl HypothesisSet {
+    /// The hypotheses sorted by length: index 0 has rank k = 1.
+    pub fn ranked(&self) -> Vec<&Hypothesis> {
+        let mut v: Vec<&Hypothesis> = std::iter::once(&self.first)
+            .chain(self.second.as_ref())
+            .collect();
+        v.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
+        v
+    }
+}
+
+/// Settings of hypothesis generation, from [`crate::Params`].
+#[derive(Debug, Clone, Copy)]
+pub struct HypothesisSettings {
+    pub d_hyp: u32,
+    pub protect_radius_m: f64,
+}
+
+/// Plans hypothesis 1 and, when it crosses U or N cells, hypothesis 2.
+pub fn generate(
+    snap: &Snapshot,
+    astar: &mut AStar,
+    start: Pose2,
+    goal: &GoalRegion,
+    settings: HypothesisSettings,
+) -> Result<HypothesisSet, SearchFailure> {
+    let g = snap.geometry();
+    let start_cell = g
+        .cell_of(start.x, start.y)
+        .map(|(ix, iy)| g.index(ix, iy))
+        .ok_or(SearchFailure::StartOffGrid)?;
+    let path1 = astar.search(g, &snap.passable, start_cell, goal)?;
+    let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, None));
+    if first.is_certain() {
+        return Ok(HypothesisSet {
+            first,
+            second: None,
+            mask: Vec::new(),
+        });
+    }
+    let seeds = uncertain_cells_along(snap, &first.poses);
+    let mask = mask_cells(
+        snap,
+        &seeds,
+        settings.d_hyp,
+        &[(start.x, start.y), (goal.x, goal.y)],
+        settings.protect_radius_m,
+    );
+    let masked = masked_passable(snap, &mask);
+    let second = astar
+        .search(g, &masked, start_cell, goal)
+        .ok()
+        .map(|p| Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, None)));
+    Ok(HypothesisSet {
+        first,
+        second,
+        mask,
+    })
+}
+
+/// The A\* validity bitmap of the map copy with the masked cells as obstacles.
+fn masked_passable(snap: &Snapshot, mask: &[usize]) -> Passable {
+    let g = snap.geometry();
+    let mut passable = snap.passable.clone();
+    for &m in mask {
+        let (ix, iy) = g.coords(m);
+        snap.footprint.for_each_at_cell(g, ix, iy, |c| {
+            if let Some(i) = c {
+                let (x, y) = g.coords(i);
+                passable.block(x, y);
+            }
+        });
+    }
+    passable
+}

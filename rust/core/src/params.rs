@@ -1,0 +1,394 @@
+//! The planner's parameters: one typed struct, the paper's names in the doc
+//! comments, the paper's values (Sec. V-C, "NBV Planner Implementation") as
+//! defaults, and one function that validates them.
+//!
+//! The same field names are used in TOML files (`--params FILE.toml`), in the
+//! ROS parameter server (`~/NBVPlanner/<name>`) and in the C ABI. Unknown keys
+//! are errors, so a misspelt parameter never silently falls back to its default.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// A parameter that failed validation: which field, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid parameter `{field}`: {reason}")]
+pub struct ParamError {
+    /// The offending field, as spelt in TOML and on the parameter server.
+    pub field: String,
+    /// What is wrong with its value.
+    pub reason: String,
+}
+
+impl ParamError {
+    fn new(field: &str, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.to_owned(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// The depth camera used to predict what a candidate NBV pose would see
+/// (the "camera plane" test of Sec. IV-A). Defaults: the simulated ZED of
+/// Sec. V-A (672 × 376 pixels, 107° horizontal FOV, 7 m mapping range).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraParams {
+    /// Horizontal field of view (degrees). Paper: 107.
+    pub hfov_deg: f64,
+    /// Image width (pixels). Paper: 672.
+    pub width_px: u32,
+    /// Image height (pixels). Paper: 376. With the width and the horizontal
+    /// FOV it fixes the vertical FOV of a square-pixel pinhole camera.
+    pub height_px: u32,
+    /// Height of the optical centre above the ground (m). Not in the paper;
+    /// a ZED 2 on a Jackal's top plate sits at about 0.4 m.
+    pub height_m: f64,
+    /// Range within which a cell can count as seen (m): the mapping range,
+    /// 7 m for the NBV planner in the paper.
+    pub range_m: f64,
+}
+
+impl Default for CameraParams {
+    fn default() -> Self {
+        Self {
+            hfov_deg: 107.0,
+            width_px: 672,
+            height_px: 376,
+            height_m: 0.4,
+            range_m: 7.0,
+        }
+    }
+}
+
+impl CameraParams {
+    /// Horizontal half-FOV (rad).
+    pub fn half_hfov_rad(&self) -> f64 {
+        0.5 * self.hfov_deg.to_radians()
+    }
+
+    /// Vertical half-FOV (rad) of the square-pixel pinhole with this width,
+    /// height and horizontal FOV.
+    pub fn half_vfov_rad(&self) -> f64 {
+        (self.half_hfov_rad().tan() * f64::from(self.height_px) / f64::from(self.width_px)).atan()
+    }
+}
+
+/// The kinematic motion primitives the RRTs of Sec. IV-A are grown with:
+/// forward arcs of curvature {−1/r, 0, +1/r} of one length, plus turns in
+/// place (READING-THE-PAPER.md, point 5). A Jackal is a skid-steer robot
+/// that can turn in place, so the turns are kinematically feasible.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrimitiveParams {
+    /// Arc length of every forward primitive (m).
+    pub length_m: f64,
+    /// Turning radius r of the curved primitives (m).
+    pub turn_radius_m: f64,
+    /// Heading change of a turn in place (degrees); 0 disables turns in place.
+    pub turn_in_place_deg: f64,
+}
+
+impl Default for PrimitiveParams {
+    fn default() -> Self {
+        Self {
+            length_m: 0.5,
+            turn_radius_m: 1.0,
+            turn_in_place_deg: 45.0,
+        }
+    }
+}
+
+/// Every parameter of the NBV planner and of the threshold baseline.
+///
+/// `Params::default()` is the paper's configuration; [`Params::validate`] is
+/// the one place that checks a configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// p_l in the paper: a cell with p(c) ≤ p_l is free (F). Paper: 0.18.
+    pub p_l: f64,
+    /// p_h in the paper: a cell with p(c) ≥ p_h is an obstacle (O). Paper: 0.75.
+    pub p_h: f64,
+    /// C_N in the paper: how many uncertain (N) cells one footprint may hold
+    /// and still count as collision-free. Paper: 2.
+    pub c_n: u32,
+    /// D_HYP in the paper: Manhattan radius (cells) masked as obstacles around
+    /// every U/N cell along hypothesis 1 to force hypothesis 2 elsewhere. Paper: 4.
+    pub d_hyp: u32,
+    /// Radius (m) around start and goal inside which the D_HYP mask is not
+    /// applied ("unless they are close to the start and goal pose"). Not fixed
+    /// by the paper; default: footprint radius plus two 0.25 m cells.
+    pub mask_protect_radius_m: f64,
+    /// |P| in the paper: number of candidate NBV poses (RRT nodes). Paper: 200.
+    pub num_candidates: u32,
+    /// R_RRT in the paper: radius around the robot within which the candidate
+    /// RRT is grown (m). Paper: 4.
+    pub r_rrt_m: f64,
+    /// Attempts to add one RRT node, per requested node, before growth stops.
+    pub rrt_tries_per_node: u32,
+    /// N_REL in the paper: at most this many best candidates are tried for
+    /// relinking. Paper: 7.
+    pub n_rel: u32,
+    /// Node budget of each relinking RRT grown from a candidate.
+    pub relink_max_nodes: u32,
+    /// Relink tolerance (m): a relinking RRT reaches a hypothesis when one of
+    /// its nodes is this close to one of the hypothesis' poses.
+    pub relink_tolerance_m: f64,
+    /// α in the paper: weight of the entropy term in J (Eq. 1). Paper: 0.5.
+    pub alpha: f64,
+    /// β in the paper: exponent of the rank weight k(c)^β (Eqs. 4, 5). Paper: 2.
+    pub beta: f64,
+    /// γ in the paper: visibility floor defining C′ for the distance term (Eq. 5). Paper: 0.05.
+    pub gamma: f64,
+    /// Radius of the footprint c(p) (m): cells whose centres lie within it.
+    /// Jackal's circumscribed radius (0.51 × 0.43 m body) is about 0.34 m.
+    pub footprint_radius_m: f64,
+    /// The camera model used for the camera-plane test and for visibility.
+    pub camera: CameraParams,
+    /// The motion primitives of both RRTs.
+    pub primitives: PrimitiveParams,
+    /// Radius of the goal region X_goal around the goal position (m).
+    pub goal_tolerance_m: f64,
+    /// Stage 2: the NBV pose counts as reached within this distance (m). It
+    /// must be wider than the local planner's goal tolerance so that the
+    /// planner switches plans before move_base declares the goal reached
+    /// at the end of the NBV segment (READING-THE-PAPER.md, point 10).
+    pub nbv_position_tolerance_m: f64,
+    /// Stage 2: heading tolerance at the NBV pose (degrees).
+    pub nbv_yaw_tolerance_deg: f64,
+    /// Stage 2 gives up on reaching the NBV pose after this many planning
+    /// calls and decides with the map it has (a stuck robot must not wait
+    /// forever; not in the paper).
+    pub nbv_max_calls: u32,
+    /// The baseline's single threshold: p(c) ≥ this is an obstacle, anything
+    /// else (unknown included) is free. Paper: 0.3.
+    pub baseline_threshold: f64,
+    /// Seed of every random choice the planner makes.
+    pub seed: u64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            p_l: 0.18,
+            p_h: 0.75,
+            c_n: 2,
+            d_hyp: 4,
+            mask_protect_radius_m: 0.34 + 0.5,
+            num_candidates: 200,
+            r_rrt_m: 4.0,
+            rrt_tries_per_node: 20,
+            n_rel: 7,
+            relink_max_nodes: 300,
+            relink_tolerance_m: 0.5,
+            alpha: 0.5,
+            beta: 2.0,
+            gamma: 0.05,
+            footprint_radius_m: 0.34,
+            camera: CameraParams::default(),
+            primitives: PrimitiveParams::default(),
+            goal_tolerance_m: 0.3,
+            nbv_position_tolerance_m: 0.35,
+            nbv_yaw_tolerance_deg: 30.0,
+            nbv_max_calls: 30,
+            baseline_threshold: 0.3,
+            seed: 1,
+        }
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<f64, ParamError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!("must be a finite number, got {v}"),
+        ))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ParamError> {
+    if finite(field, v)? > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must be > 0, got {v}")))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ParamError> {
+    if finite(field, v)? >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must be >= 0, got {v}")))
+    }
+}
+
+fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
+    if (lo..=hi).contains(&finite(field, v)?) {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            field,
+            format!("must lie in [{lo}, {hi}], got {v}"),
+        ))
+    }
+}
+
+fn at_least(field: &str, v: u32, lo: u32) -> Result<(), ParamError> {
+    if v >= lo {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must be >= {lo}, got {v}")))
+    }
+}
+
+impl Params {
+    /// Checks every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        in_closed("p_l", self.p_l, 0.0, 1.0)?;
+        in_closed("p_h", self.p_h, 0.0, 1.0)?;
+        if self.p_l >= self.p_h {
+            return Err(ParamError::new(
+                "p_l",
+                format!("must be below p_h ({}), got {}", self.p_h, self.p_l),
+            ));
+        }
+        non_negative("mask_protect_radius_m", self.mask_protect_radius_m)?;
+        at_least("num_candidates", self.num_candidates, 1)?;
+        if self.num_candidates > 100_000 {
+            return Err(ParamError::new("num_candidates", "must be <= 100000"));
+        }
+        positive("r_rrt_m", self.r_rrt_m)?;
+        at_least("rrt_tries_per_node", self.rrt_tries_per_node, 1)?;
+        at_least("n_rel", self.n_rel, 1)?;
+        at_least("relink_max_nodes", self.relink_max_nodes, 1)?;
+        positive("relink_tolerance_m", self.relink_tolerance_m)?;
+        in_closed("alpha", self.alpha, 0.0, 1.0)?;
+        non_negative("beta", self.beta)?;
+        in_closed("gamma", self.gamma, 0.0, 1.0)?;
+        non_negative("footprint_radius_m", self.footprint_radius_m)?;
+        if self.footprint_radius_m > 10.0 {
+            return Err(ParamError::new("footprint_radius_m", "must be <= 10 m"));
+        }
+        let c = &self.camera;
+        positive("camera.hfov_deg", c.hfov_deg)?;
+        if c.hfov_deg >= 180.0 {
+            return Err(ParamError::new(
+                "camera.hfov_deg",
+                format!(
+                    "a pinhole camera needs a FOV below 180°, got {}",
+                    c.hfov_deg
+                ),
+            ));
+        }
+        at_least("camera.width_px", c.width_px, 1)?;
+        at_least("camera.height_px", c.height_px, 1)?;
+        non_negative("camera.height_m", c.height_m)?;
+        positive("camera.range_m", c.range_m)?;
+        let m = &self.primitives;
+        positive("primitives.length_m", m.length_m)?;
+        positive("primitives.turn_radius_m", m.turn_radius_m)?;
+        in_closed(
+            "primitives.turn_in_place_deg",
+            m.turn_in_place_deg,
+            0.0,
+            180.0,
+        )?;
+        non_negative("goal_tolerance_m", self.goal_tolerance_m)?;
+        positive("nbv_position_tolerance_m", self.nbv_position_tolerance_m)?;
+        in_closed(
+            "nbv_yaw_tolerance_deg",
+            self.nbv_yaw_tolerance_deg,
+            0.0,
+            180.0,
+        )?;
+        at_least("nbv_max_calls", self.nbv_max_calls, 1)?;
+        in_closed("baseline_threshold", self.baseline_threshold, 0.0, 1.0)?;
+        Ok(())
+    }
+
+    /// Parses a TOML document (any subset of the fields; the rest keep the
+    /// paper's defaults) and validates the result.
+    pub fn from_toml(text: &str) -> Result<Self, ParamError> {
+        let p: Params = toml::from_str(text).map_err(|e| {
+            let field = e.message().split('`').nth(1).unwrap_or("<toml>").to_owned();
+            ParamError {
+                field,
+                reason: e.to_string().trim().replace('\n', " "),
+            }
+        })?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The same parameters as a TOML document.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Heading tolerance at the NBV pose (rad).
+    pub fn nbv_yaw_tolerance_rad(&self) -> f64 {
+        self.nbv_yaw_tolerance_deg * PI / 180.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let p = Params::default();
+        p.validate().unwrap();
+        assert_eq!((p.p_l, p.p_h, p.c_n, p.d_hyp), (0.18, 0.75, 2, 4));
+        assert_eq!((p.num_candidates, p.r_rrt_m, p.n_rel), (200, 4.0, 7));
+        assert_eq!((p.alpha, p.beta, p.gamma), (0.5, 2.0, 0.05));
+        assert_eq!(p.baseline_threshold, 0.3);
+        assert_eq!((p.camera.width_px, p.camera.height_px), (672, 376));
+    }
+
+    #[test]
+    fn vertical_fov_follows_from_the_image_shape() {
+        let c = CameraParams::default();
+        // tan(53.5°) · 376 / 672 = 0.756 → 37.1°
+        assert!((c.half_vfov_rad().to_degrees() - 37.1).abs() < 0.1);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let p = Params {
+            p_l: 0.8,
+            ..Params::default()
+        };
+        assert_eq!(p.validate().unwrap_err().field, "p_l");
+        let p = Params {
+            alpha: f64::NAN,
+            ..Params::default()
+        };
+        assert_eq!(p.validate().unwrap_err().field, "alpha");
+        let mut p = Params::default();
+        p.camera.hfov_deg = 200.0;
+        assert_eq!(p.validate().unwrap_err().field, "camera.hfov_deg");
+        let p = Params {
+            n_rel: 0,
+            ..Params::default()
+        };
+        assert_eq!(p.validate().unwrap_err().field, "n_rel");
+    }
+
+    #[test]
+    fn toml_round_trip_partial_and_unknown_keys() {
+        let p = Params::from_toml("alpha = 0.7\n[camera]\nrange_m = 5.0\n").unwrap();
+        assert_eq!(p.alpha, 0.7);
+        assert_eq!(p.camera.range_m, 5.0);
+        assert_eq!(p.beta, 2.0);
+        let back = Params::from_toml(&p.to_toml()).unwrap();
+        assert_eq!(back, p);
+        let e = Params::from_toml("alpah = 0.7\n").unwrap_err();
+        assert!(e.to_string().contains("alpah"), "{e}");
+        let e = Params::from_toml("gamma = 2.0\n").unwrap_err();
+        assert_eq!(e.field, "gamma");
+    }
+}

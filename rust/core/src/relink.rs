@@ -1,0 +1,131 @@
+//! Relinking (Sec. IV-A): the best candidates, in order of J, try to grow
+//! an RRT from the candidate NBV pose that reaches both hypotheses
+//! (READING-THE-PAPER.md, point 9). The first that succeeds becomes the NBV
+//! pose; its links say how the robot gets from the NBV pose back onto each
+//! hypothesis.
+//!
+//! A link must land on a hypothesis pose no earlier along it than the pose
+//! nearest to the candidate: a link running back towards the start, where
+//! the hypotheses coincide, would prove nothing about either of them.
+
+use crate::geometry::Pose2;
+use crate::hypotheses::Hypothesis;
+use crate::rrt::{sample_disc, Growth, Primitive, Tree};
+use rand::{Rng, RngExt};
+
+/// Where a relinking tree meets one hypothesis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link {
+    /// Tree node that reaches the hypothesis.
+    pub node: usize,
+    /// Index of the hypothesis pose it reaches.
+    pub pose_index: usize,
+}
+
+/// A successful relinking: the tree grown from the candidate and one link
+/// per hypothesis (same order as the hypotheses given).
+#[derive(Debug, Clone)]
+pub struct Relinked {
+    pub tree: Tree,
+    pub links: Vec<Link>,
+}
+
+impl Relinked {
+    /// The route from the NBV pose along hypothesis `k`: the tree branch to
+    /// the link, then the hypothesis from the pose after the link on.
+    pub fn route(&self, k: usize, hypothesis: &Hypothesis, step_m: f64) -> Vec<Pose2> {
+        let link = self.links[k];
+        let mut poses = self.tree.branch_poses(link.node, step_m);
+        poses.extend_from_slice(&hypothesis.poses[link.pose_index + 1..]);
+        poses
+    }
+}
+
+/// Settings of one relinking attempt.
+#[derive(Debug, Clone, Copy)]
+pub struct RelinkSettings {
+    pub growth: Growth,
+    pub tolerance_m: f64,
+}
+
+/// Tries to link `candidate` to every hypothesis in `hyps`.
+pub fn relink<R: Rng>(
+    candidate: Pose2,
+    hyps: &[&Hypothesis],
+    primitives: &[Primitive],
+    settings: RelinkSettings,
+    rng: &mut R,
+    safe: impl Fn(f64, f64) -> bool,
+) -> Option<Relinked> {
+    let radius = settings.growth.radius_m;
+    // Eligible link poses per hypothesis: from the one nearest the candidate
+    // on, within the tree's radius.
+    let eligible: Vec<Vec<usize>> = hyps
+        .iter()
+        .map(|h| {
+            let nearest = h
+                .poses
+                .iter()
+                .enumerate()
+                .min_by(|a, b| candidate.distance(a.1).total_cmp(&candidate.distance(b.1)))
+                .map_or(0, |(i, _)| i);
+            (nearest..h.poses.len())
+                .filter(|&i| candidate.distance(&h.poses[i]) <= radius)
+                .collect()
+        })
+        .collect();
+    if eligible.iter().any(Vec::is_empty) {
+        return None;
+    }
+    let mut links: Vec<Option<Link>> = vec![None; hyps.len()];
+    let mut tree = Tree::new(candidate);
+    let tol = settings.tolerance_m;
+    let try_link = |node_index: usize, pose: &Pose2, links: &mut Vec<Option<Link>>| {
+        for (k, h) in hyps.iter().enumerate() {
+            if links[k].is_some() {
+                continue;
+            }
+            if let Some(&i) = eligible[k]
+                .iter()
+                .find(|&&i| h.poses[i].distance(pose) <= tol)
+            {
+                links[k] = Some(Link {
+                    node: node_index,
+                    pose_index: i,
+                });
+            }
+        }
+        links.iter().all(Option::is_some)
+    };
+    if !try_link(0, &candidate, &mut links) {
+        let mut count = 1usize;
+        let links_cell = std::cell::RefCell::new(&mut links);
+        let unreached = |links: &Vec<Option<Link>>| -> Vec<usize> {
+            (0..hyps.len()).filter(|&k| links[k].is_none()).collect()
+        };
+        tree.grow(
+            primitives,
+            settings.growth,
+            rng,
+            |r| {
+                // Half the draws aim at a pose of a hypothesis not yet reached.
+                let open = unreached(&links_cell.borrow());
+                if !open.is_empty() && r.random_range(0.0..1.0f64) < 0.5 {
+                    let k = open[r.random_range(0..open.len())];
+                    let i = eligible[k][r.random_range(0..eligible[k].len())];
+                    (hyps[k].poses[i].x, hyps[k].poses[i].y)
+                } else {
+                    sample_disc(r, candidate.x, candidate.y, radius)
+                }
+            },
+            &safe,
+            |node| {
+                let done = try_link(count, &node.pose, &mut links_cell.borrow_mut());
+                count += 1;
+                done
+            },
+        );
+    }
+    let links: Option<Vec<Link>> = links.into_iter().collect();
+    links.map(|links| Relinked { tree, links })
+}

@@ -1,0 +1,161 @@
+//! What each planning call returns besides the plan: everything a person
+//! (or rviz) needs to judge the decision.
+
+use crate::cells::CellClass;
+use crate::geometry::Pose2;
+use crate::hypotheses::Hypothesis;
+use crate::map::GridGeometry;
+use crate::objective::Score;
+use crate::stage1::Candidate;
+use serde::ser::{Serialize, Serializer};
+use std::sync::Arc;
+
+/// The three stages of Sec. IV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Stage 1: hypotheses and NBV generation.
+    Hypotheses = 1,
+    /// Stage 2: navigation to the NBV pose, hypothesis commitment.
+    NavigateToNbv = 2,
+    /// Stage 3: hypothesis following and replanning.
+    Replanning = 3,
+}
+
+impl Serialize for Stage {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(*self as u8)
+    }
+}
+
+impl Stage {
+    pub fn number(self) -> u8 {
+        self as u8
+    }
+}
+
+/// A hypothesis as reported.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HypothesisReport {
+    pub length_m: f64,
+    pub unknown_cells: usize,
+    pub uncertain_cells: usize,
+    pub poses: Vec<Pose2>,
+}
+
+impl From<&Hypothesis> for HypothesisReport {
+    fn from(h: &Hypothesis) -> Self {
+        Self {
+            length_m: h.length_m,
+            unknown_cells: h.unknown_cells,
+            uncertain_cells: h.uncertain_cells,
+            poses: h.poses.clone(),
+        }
+    }
+}
+
+/// A scored candidate NBV pose.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CandidateReport {
+    pub pose: Pose2,
+    pub j: f64,
+    pub j_h: f64,
+    pub j_d: f64,
+}
+
+impl From<&Candidate> for CandidateReport {
+    fn from(c: &Candidate) -> Self {
+        Self {
+            pose: c.pose,
+            j: c.score.j,
+            j_h: c.score.j_h,
+            j_d: c.score.j_d,
+        }
+    }
+}
+
+/// The chosen NBV pose.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NbvReport {
+    pub pose: Pose2,
+    pub score: Score,
+    /// Rank of the chosen candidate by J (0 = best; higher when better
+    /// candidates failed to relink).
+    pub rank: usize,
+    /// The common segment from the robot to the NBV pose.
+    pub segment: Vec<Pose2>,
+}
+
+/// The classified grid the call planned on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellsReport {
+    pub geometry: GridGeometry,
+    pub classes: Vec<CellClass>,
+}
+
+impl Serialize for CellsReport {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let letters: String = self.classes.iter().map(|c| c.letter()).collect();
+        let mut st = s.serialize_struct("CellsReport", 2)?;
+        st.serialize_field("geometry", &self.geometry)?;
+        st.serialize_field("classes", &letters)?;
+        st.end()
+    }
+}
+
+/// Wall-clock time of each step of the call (ms; zero when not run).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    pub snapshot_ms: f64,
+    pub hypotheses_ms: f64,
+    pub rrt_ms: f64,
+    pub objective_ms: f64,
+    pub relink_ms: f64,
+    pub decision_ms: f64,
+    pub astar_ms: f64,
+    pub total_ms: f64,
+}
+
+/// Everything one planning call decided and why.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// Stage the planner is in after this call.
+    pub stage: Stage,
+    /// One line saying what was decided and why.
+    pub reason: String,
+    /// The current hypotheses (shortest first); in Stage 3, the path followed.
+    pub hypotheses: Vec<HypothesisReport>,
+    /// Scored candidates, best first (from the last Stage 1).
+    pub candidates: Vec<CandidateReport>,
+    pub nbv: Option<NbvReport>,
+    /// Edges of the candidate RRT as [x0, y0, x1, y1].
+    pub rrt_edges: Vec<[f64; 4]>,
+    /// Edges of the successful relinking RRT.
+    pub relink_edges: Vec<[f64; 4]>,
+    /// Cells the D_HYP mask marked for hypothesis 2.
+    pub mask_cells: Vec<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cells: Option<Arc<CellsReport>>,
+    pub timings: Timings,
+}
+
+impl Report {
+    pub fn new(stage: Stage, reason: impl Into<String>) -> Self {
+        Self {
+            stage,
+            reason: reason.into(),
+            hypotheses: Vec::new(),
+            candidates: Vec::new(),
+            nbv: None,
+            rrt_edges: Vec::new(),
+            relink_edges: Vec::new(),
+            mask_cells: Vec::new(),
+            cells: None,
+            timings: Timings::default(),
+        }
+    }
+}
+
+pub(crate) fn edges(e: &[(Pose2, Pose2)]) -> Vec<[f64; 4]> {
+    e.iter().map(|(a, b)| [a.x, a.y, b.x, b.y]).collect()
+}

@@ -1,0 +1,350 @@
+//! The RRT of kinematic motion primitives (Sec. IV-A), used twice: grown
+//! from the robot it yields the candidate NBV poses P; grown from a
+//! candidate it relinks the candidate to the hypotheses.
+//!
+//! Each extension picks a target point with the caller's sampler, finds the
+//! tree node closest to it (distance plus a heading term, so a node already
+//! facing the target wins), and applies the primitive whose end lands
+//! closest. An extension is kept only when every pose along the primitive
+//! is safe (no O, no U, at most C_N N in the footprint — point 5) and stays
+//! within the radius; near-duplicates of existing nodes are dropped so the
+//! candidates spread out.
+
+use crate::geometry::{angle_diff, wrap_angle, Pose2};
+use crate::params::PrimitiveParams;
+use rand::{Rng, RngExt};
+use serde::Serialize;
+
+/// One motion primitive: a forward arc of `curvature` over `length_m`, or a
+/// turn in place by `turn_rad` when `length_m` is zero.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Primitive {
+    pub curvature: f64,
+    pub length_m: f64,
+    pub turn_rad: f64,
+}
+
+impl Primitive {
+    /// The pose reached after a fraction `s` ∈ [0, 1] of the primitive.
+    pub fn apply(&self, from: &Pose2, s: f64) -> Pose2 {
+        if self.length_m == 0.0 {
+            return Pose2::new(from.x, from.y, wrap_angle(from.yaw + s * self.turn_rad));
+        }
+        let l = s * self.length_m;
+        if self.curvature.abs() < 1e-9 {
+            return Pose2::new(
+                from.x + l * from.yaw.cos(),
+                from.y + l * from.yaw.sin(),
+                from.yaw,
+            );
+        }
+        let k = self.curvature;
+        let yaw = from.yaw + k * l;
+        Pose2::new(
+            from.x + (yaw.sin() - from.yaw.sin()) / k,
+            from.y - (yaw.cos() - from.yaw.cos()) / k,
+            wrap_angle(yaw),
+        )
+    }
+}
+
+/// The primitive set of READING-THE-PAPER.md point 5: arcs of curvature
+/// {−1/r, 0, +1/r} and, if enabled, turns in place to either side.
+pub fn primitive_set(p: &PrimitiveParams) -> Vec<Primitive> {
+    let k = 1.0 / p.turn_radius_m;
+    let mut v = vec![
+        Primitive {
+            curvature: 0.0,
+            length_m: p.length_m,
+            turn_rad: 0.0,
+        },
+        Primitive {
+            curvature: k,
+            length_m: p.length_m,
+            turn_rad: 0.0,
+        },
+        Primitive {
+            curvature: -k,
+            length_m: p.length_m,
+            turn_rad: 0.0,
+        },
+    ];
+    if p.turn_in_place_deg > 0.0 {
+        let t = p.turn_in_place_deg.to_radians();
+        v.push(Primitive {
+            curvature: 0.0,
+            length_m: 0.0,
+            turn_rad: t,
+        });
+        v.push(Primitive {
+            curvature: 0.0,
+            length_m: 0.0,
+            turn_rad: -t,
+        });
+    }
+    v
+}
+
+/// A tree node: a pose, its parent (the root is its own parent), the
+/// primitive leading to it and the path length from the root.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Node {
+    pub pose: Pose2,
+    pub parent: u32,
+    pub primitive: Option<Primitive>,
+    pub cost_m: f64,
+}
+
+/// A tree of motion primitives.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Tree {
+    pub nodes: Vec<Node>,
+}
+
+/// Limits of one growth.
+#[derive(Debug, Clone, Copy)]
+pub struct Growth {
+    /// Nodes to add (besides the root).
+    pub max_nodes: usize,
+    /// Extension attempts before giving up.
+    pub max_tries: usize,
+    /// Every pose stays within this distance of the root (m).
+    pub radius_m: f64,
+    /// Spacing of the safety checks along a primitive (m).
+    pub check_step_m: f64,
+}
+
+/// Weight of heading misalignment in the nearest-node metric (m per rad).
+const HEADING_WEIGHT_M: f64 = 0.25;
+
+fn score(pose: &Pose2, tx: f64, ty: f64) -> f64 {
+    let d = pose.distance_to(tx, ty);
+    if d < 1e-9 {
+        return 0.0;
+    }
+    d + HEADING_WEIGHT_M * angle_diff(pose.yaw, (ty - pose.y).atan2(tx - pose.x))
+}
+
+impl Tree {
+    pub fn new(root: Pose2) -> Self {
+        Self {
+            nodes: vec![Node {
+                pose: root,
+                parent: 0,
+                primitive: None,
+                cost_m: 0.0,
+            }],
+        }
+    }
+
+    pub fn root(&self) -> Pose2 {
+        self.nodes[0].pose
+    }
+
+    /// Grows the tree. `target` draws the point to extend towards; `safe`
+    /// decides whether a pose at (x, y) may be visited; `stop` is checked
+    /// after every new node and ends growth early when it returns true.
+    pub fn grow<R: Rng>(
+        &mut self,
+        primitives: &[Primitive],
+        limits: Growth,
+        rng: &mut R,
+        mut target: impl FnMut(&mut R) -> (f64, f64),
+        safe: impl Fn(f64, f64) -> bool,
+        mut stop: impl FnMut(&Node) -> bool,
+    ) {
+        let root = self.root();
+        let mut added = 0;
+        let mut ranked: Vec<(f64, usize)> = Vec::with_capacity(primitives.len());
+        for _ in 0..limits.max_tries {
+            if added >= limits.max_nodes {
+                break;
+            }
+            let (tx, ty) = target(rng);
+            let Some(near) = self.nearest(tx, ty) else {
+                break;
+            };
+            let from = self.nodes[near].pose;
+            ranked.clear();
+            ranked.extend(
+                primitives
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| (score(&p.apply(&from, 1.0), tx, ty), k)),
+            );
+            ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for &(_, k) in &ranked {
+                let prim = primitives[k];
+                let end = prim.apply(&from, 1.0);
+                if self.is_duplicate(&end) {
+                    continue;
+                }
+                if !self.primitive_ok(&prim, &from, &root, limits, &safe) {
+                    continue;
+                }
+                self.nodes.push(Node {
+                    pose: end,
+                    parent: near as u32,
+                    primitive: Some(prim),
+                    cost_m: self.nodes[near].cost_m + prim.length_m,
+                });
+                added += 1;
+                if let Some(last) = self.nodes.last() {
+                    if stop(last) {
+                        return;
+                    }
+                }
+                break;
+            }
+        }
+    }
+
+    fn primitive_ok(
+        &self,
+        prim: &Primitive,
+        from: &Pose2,
+        root: &Pose2,
+        limits: Growth,
+        safe: &impl Fn(f64, f64) -> bool,
+    ) -> bool {
+        let steps = (prim.length_m / limits.check_step_m).ceil().max(1.0) as usize;
+        (1..=steps).all(|s| {
+            let p = prim.apply(from, s as f64 / steps as f64);
+            root.distance(&p) <= limits.radius_m && safe(p.x, p.y)
+        })
+    }
+
+    fn nearest(&self, tx: f64, ty: f64) -> Option<usize> {
+        self.nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (score(&n.pose, tx, ty), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            .map(|(_, i)| i)
+    }
+
+    fn is_duplicate(&self, p: &Pose2) -> bool {
+        self.nodes
+            .iter()
+            .any(|n| n.pose.distance(p) < 0.1 && angle_diff(n.pose.yaw, p.yaw) < 10f64.to_radians())
+    }
+
+    /// Node indices from the root to `node`.
+    pub fn branch(&self, node: usize) -> Vec<usize> {
+        let mut v = vec![node];
+        let mut n = node;
+        while n != 0 {
+            n = self.nodes[n].parent as usize;
+            v.push(n);
+        }
+        v.reverse();
+        v
+    }
+
+    /// The poses along the branch from the root to `node`, densified every
+    /// `step_m` along each primitive (turns in place add one pose).
+    pub fn branch_poses(&self, node: usize, step_m: f64) -> Vec<Pose2> {
+        let mut out = vec![self.root()];
+        let branch = self.branch(node);
+        for w in branch.windows(2) {
+            let from = self.nodes[w[0]].pose;
+            let n = &self.nodes[w[1]];
+            let Some(prim) = n.primitive else { continue };
+            let steps = (prim.length_m / step_m).ceil().max(1.0) as usize;
+            for s in 1..=steps {
+                out.push(prim.apply(&from, s as f64 / steps as f64));
+            }
+        }
+        out
+    }
+
+    /// Edges as (parent pose, child pose), for display.
+    pub fn edges(&self) -> Vec<(Pose2, Pose2)> {
+        self.nodes
+            .iter()
+            .skip(1)
+            .map(|n| (self.nodes[n.parent as usize].pose, n.pose))
+            .collect()
+    }
+}
+
+/// A uniformly distributed point in the disc of `radius` around (cx, cy).
+pub fn sample_disc<R: Rng>(rng: &mut R, cx: f64, cy: f64, radius: f64) -> (f64, f64) {
+    let r = radius * rng.random_range(0.0..1.0f64).sqrt();
+    let a = rng.random_range(0.0..std::f64::consts::TAU);
+    (cx + r * a.cos(), cy + r * a.sin())
+}
+
+/// The deterministic generator behind every random choice: a seed mixed
+/// with the context of the draw (goal epoch, candidate rank, ...).
+pub fn rng_for(seed: u64, stream: u64) -> rand_pcg::Pcg64Mcg {
+    use rand::SeedableRng;
+    // splitmix64 of the pair, so nearby seeds give unrelated streams.
+    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    rand_pcg::Pcg64Mcg::seed_from_u64(z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arcs_end_where_geometry_says() {
+        let p = Primitive {
+            curvature: 1.0,
+            length_m: std::f64::consts::FRAC_PI_2,
+            turn_rad: 0.0,
+        };
+        let e = p.apply(&Pose2::new(0.0, 0.0, 0.0), 1.0);
+        // A quarter circle of radius 1 turning left from the origin, facing +x.
+        assert!((e.x - 1.0).abs() < 1e-9 && (e.y - 1.0).abs() < 1e-9);
+        assert!((e.yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        let t = Primitive {
+            curvature: 0.0,
+            length_m: 0.0,
+            turn_rad: 1.0,
+        };
+        assert_eq!(
+            t.apply(&Pose2::new(1.0, 2.0, 0.5), 1.0),
+            Pose2::new(1.0, 2.0, 1.5)
+        );
+    }
+
+    #[test]
+    fn growth_respects_radius_safety_and_seed() {
+        let prims = primitive_set(&PrimitiveParams::default());
+        let limits = Growth {
+            max_nodes: 150,
+            max_tries: 3000,
+            radius_m: 2.0,
+            check_step_m: 0.1,
+        };
+        let grow = |seed| {
+            let mut t = Tree::new(Pose2::new(0.0, 0.0, 0.0));
+            let mut rng = rng_for(seed, 0);
+            // A wall at x = 1 the tree must not cross.
+            t.grow(
+                &prims,
+                limits,
+                &mut rng,
+                |r| sample_disc(r, 0.0, 0.0, 2.0),
+                |x, _| x < 1.0,
+                |_| false,
+            );
+            t
+        };
+        let t = grow(7);
+        assert!(t.nodes.len() > 50, "{}", t.nodes.len());
+        for n in &t.nodes {
+            assert!(n.pose.distance_to(0.0, 0.0) <= 2.0 + 1e-9);
+            assert!(n.pose.x < 1.0);
+        }
+        let poses = t.branch_poses(t.nodes.len() - 1, 0.1);
+        assert!(poses.iter().all(|p| p.x < 1.0));
+        assert_eq!(grow(7).nodes, t.nodes);
+        assert_ne!(grow(8).nodes, t.nodes);
+    }
+}

@@ -1,0 +1,83 @@
+//! One planning call's view of the map: classes, footprint counts and the
+//! A\* validity bitmap, computed once and shared by every step of the call.
+
+use crate::astar::{GoalRegion, Passable};
+use crate::cells::{CellClass, ClassGrid, Thresholds};
+use crate::footprint::{Footprint, FootprintStats};
+use crate::map::{GridGeometry, OccupancyMap};
+
+/// The map as one planning call sees it.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    pub classes: ClassGrid,
+    pub footprint: Footprint,
+    pub stats: FootprintStats,
+    /// A\* validity (no O, at most C_N N, U free) of a pose at each cell centre.
+    pub passable: Passable,
+    pub c_n: u32,
+}
+
+impl Snapshot {
+    pub fn new<M: OccupancyMap + ?Sized>(
+        map: &M,
+        thresholds: Thresholds,
+        footprint_radius_m: f64,
+        c_n: u32,
+        robot: Option<(f64, f64)>,
+    ) -> Result<Self, String> {
+        let mut classes = ClassGrid::classify(map, thresholds)?;
+        let g = *classes.geometry();
+        let footprint = Footprint::new(footprint_radius_m, g.resolution);
+        // The robot's own footprint is free space: the robot stands there.
+        // Without this rule the unknown cells behind a robot that has just
+        // started (its camera looks ahead) would make every path "cross
+        // unknown space" and the RRT unable to leave its root.
+        if let Some((x, y)) = robot {
+            footprint.for_each_at(&g, x, y, |c| {
+                if let Some(i) = c {
+                    classes.set_class(i, CellClass::Free);
+                }
+            });
+        }
+        if !crate::astar::fits(&g) {
+            return Err(format!(
+                "map too large for the planner ({} × {} cells)",
+                g.width, g.height
+            ));
+        }
+        let stats = FootprintStats::compute(&classes, &footprint);
+        let passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
+        Ok(Self {
+            classes,
+            footprint,
+            stats,
+            passable,
+            c_n,
+        })
+    }
+
+    pub fn geometry(&self) -> &GridGeometry {
+        self.classes.geometry()
+    }
+
+    /// RRT safety of a pose at an arbitrary position (no O, no U, ≤ C_N N).
+    pub fn safe_at(&self, x: f64, y: f64) -> bool {
+        self.footprint.counts_at(&self.classes, x, y).safe(self.c_n)
+    }
+
+    /// A\* validity of a pose at an arbitrary position.
+    pub fn passable_at(&self, x: f64, y: f64) -> bool {
+        self.footprint
+            .counts_at(&self.classes, x, y)
+            .passable(self.c_n)
+    }
+
+    /// Whether any cell of the goal region is passable.
+    pub fn goal_open(&self, goal: &GoalRegion) -> bool {
+        let g = self.geometry();
+        goal.cells(g).into_iter().any(|c| {
+            let (ix, iy) = g.coords(c);
+            self.passable.get(ix, iy)
+        })
+    }
+}

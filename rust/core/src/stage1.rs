@@ -1,0 +1,227 @@
+//! Stage 1 (Sec. IV-A): hypotheses, candidate NBV poses, the objective,
+//! and relinking.
+//!
+//! 1. Hypothesis 1; if it crosses no U or N cell, go straight to Stage 3.
+//! 2. Hypothesis 2 on the D_HYP-masked map; none → Stage 3.
+//! 3. An RRT of motion primitives within R_RRT of the robot; its nodes are
+//!    the candidate NBV poses P.
+//! 4. J for every candidate; sort by decreasing J.
+//! 5. Relink the best N_REL candidates in turn; the first that links to
+//!    both hypotheses is the NBV pose, and the RRT branch from the robot to
+//!    it is the common segment handed to move_base. None → Stage 3.
+
+use crate::astar::{AStar, GoalRegion, SearchFailure};
+use crate::geometry::Pose2;
+use crate::hypotheses::{generate, Hypothesis, HypothesisSet, HypothesisSettings};
+use crate::objective::{evaluate, target_cells, Score};
+use crate::params::Params;
+use crate::relink::{relink, RelinkSettings, Relinked};
+use crate::rrt::{primitive_set, rng_for, sample_disc, Growth, Tree};
+use crate::snapshot::Snapshot;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// A scored candidate NBV pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub pose: Pose2,
+    pub score: Score,
+}
+
+/// The chosen NBV pose and what it links to.
+#[derive(Debug, Clone)]
+pub struct NbvChoice {
+    pub pose: Pose2,
+    pub score: Score,
+    /// Rank of the chosen candidate in the J ordering (0 = best).
+    pub rank: usize,
+    /// The common segment: the RRT branch from the robot to the NBV pose.
+    pub segment: Vec<Pose2>,
+    pub relinked: Relinked,
+    /// The route from the NBV pose along each hypothesis (shortest first).
+    pub routes: Vec<Vec<Pose2>>,
+}
+
+/// Wall-clock time of each step (ms).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Stage1Timings {
+    pub hypotheses_ms: f64,
+    pub rrt_ms: f64,
+    pub objective_ms: f64,
+    pub relink_ms: f64,
+}
+
+/// How Stage 1 ended.
+#[derive(Debug, Clone)]
+pub enum Stage1Result {
+    /// Hypothesis 1 crosses no U or N cell: Stage 3 directly.
+    Certain,
+    /// No second hypothesis exists: Stage 3 directly.
+    SingleHypothesis,
+    /// Two hypotheses but no candidate could be relinked: Stage 3 follows the shortest.
+    NoRelink,
+    /// Two hypotheses and an NBV pose: Stage 2.
+    Nbv(Box<NbvChoice>),
+}
+
+/// Everything Stage 1 computed.
+#[derive(Debug, Clone)]
+pub struct Stage1 {
+    pub hypotheses: HypothesisSet,
+    /// Candidates sorted by decreasing J (ties by growth order).
+    pub candidates: Vec<Candidate>,
+    pub tree: Option<Tree>,
+    pub result: Stage1Result,
+    pub timings: Stage1Timings,
+}
+
+impl Stage1 {
+    /// The hypotheses, shortest first.
+    pub fn ranked(&self) -> Vec<&Hypothesis> {
+        self.hypotheses.ranked()
+    }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Runs Stage 1 from `start`. `stream` separates the random streams of
+/// successive Stage-1 runs under one seed.
+pub fn run(
+    snap: &Snapshot,
+    astar: &mut AStar,
+    start: Pose2,
+    goal: &GoalRegion,
+    params: &Params,
+    stream: u64,
+) -> Result<Stage1, SearchFailure> {
+    let mut timings = Stage1Timings::default();
+    let t = Instant::now();
+    let settings = HypothesisSettings {
+        d_hyp: params.d_hyp,
+        protect_radius_m: params.mask_protect_radius_m,
+    };
+    let hypotheses = generate(snap, astar, start, goal, settings)?;
+    timings.hypotheses_ms = ms(t);
+    let done = |hypotheses, result, timings| {
+        Ok(Stage1 {
+            hypotheses,
+            candidates: Vec::new(),
+            tree: None,
+            result,
+            timings,
+        })
+    };
+    if hypotheses.first.is_certain() {
+        return done(hypotheses, Stage1Result::Certain, timings);
+    }
+    if hypotheses.second.is_none() {
+        return done(hypotheses, Stage1Result::SingleHypothesis, timings);
+    }
+
+    // Candidate NBV poses: an RRT of motion primitives around the robot.
+    let t = Instant::now();
+    let primitives = primitive_set(&params.primitives);
+    let step = 0.5 * snap.geometry().resolution;
+    let n = params.num_candidates as usize;
+    let growth = Growth {
+        max_nodes: n,
+        max_tries: n * params.rrt_tries_per_node as usize,
+        radius_m: params.r_rrt_m,
+        check_step_m: step,
+    };
+    let mut tree = Tree::new(start);
+    let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20));
+    let safe = |x: f64, y: f64| snap.safe_at(x, y);
+    tree.grow(
+        &primitives,
+        growth,
+        &mut rng,
+        |r| sample_disc(r, start.x, start.y, params.r_rrt_m),
+        safe,
+        |_| false,
+    );
+    timings.rrt_ms = ms(t);
+
+    // The objective over every candidate (Eq. 1).
+    let t = Instant::now();
+    let ranked = hypotheses.ranked();
+    let targets = target_cells(snap, &ranked, &start, params.beta);
+    let poses: Vec<Pose2> = tree.nodes.iter().skip(1).map(|n| n.pose).collect();
+    let scores = evaluate(
+        snap,
+        &targets,
+        &poses,
+        &params.camera,
+        params.alpha,
+        params.gamma,
+    );
+    let mut order: Vec<usize> = (0..poses.len()).collect();
+    order.sort_by(|&a, &b| scores[b].j.total_cmp(&scores[a].j).then(a.cmp(&b)));
+    let candidates: Vec<Candidate> = order
+        .iter()
+        .map(|&i| Candidate {
+            pose: poses[i],
+            score: scores[i],
+        })
+        .collect();
+    timings.objective_ms = ms(t);
+
+    // Relinking of the best N_REL candidates; the first success wins.
+    // Attempts run in parallel, but `find_map_first` keeps the choice that
+    // of the sequential order, and each attempt has its own random stream.
+    let t = Instant::now();
+    let relink_settings = RelinkSettings {
+        growth: Growth {
+            max_nodes: params.relink_max_nodes as usize,
+            max_tries: params.relink_max_nodes as usize * params.rrt_tries_per_node as usize,
+            radius_m: params.r_rrt_m,
+            check_step_m: step,
+        },
+        tolerance_m: params.relink_tolerance_m,
+    };
+    let tried = (params.n_rel as usize).min(order.len());
+    let found = order[..tried]
+        .par_iter()
+        .enumerate()
+        .find_map_first(|(rank, &i)| {
+            let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
+            relink(
+                poses[i],
+                &ranked,
+                &primitives,
+                relink_settings,
+                &mut rng,
+                safe,
+            )
+            .map(|r| (rank, i, r))
+        });
+    timings.relink_ms = ms(t);
+
+    let result = match found {
+        None => Stage1Result::NoRelink,
+        Some((rank, i, relinked)) => {
+            let routes = ranked
+                .iter()
+                .enumerate()
+                .map(|(k, h)| relinked.route(k, h, step))
+                .collect();
+            Stage1Result::Nbv(Box::new(NbvChoice {
+                pose: poses[i],
+                score: scores[i],
+                rank,
+                segment: tree.branch_poses(i + 1, step),
+                relinked,
+                routes,
+            }))
+        }
+    };
+    Ok(Stage1 {
+        hypotheses,
+        candidates,
+        tree: Some(tree),
+        result,
+        timings,
+    })
+}
