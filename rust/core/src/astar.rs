@@ -369,7 +369,7 @@ mod tests {
             ",
         );
         assert_eq!(p, Err(SearchFailure::NoPath));
-        let (p, _) = plan("S.#");
+        let (p, _) = plan("S.#G");
         assert!(p.is_err());
     }
 

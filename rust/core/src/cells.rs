@@ -94,19 +94,20 @@ impl ClassGrid {
                         (class, 0.5)
                     }
                     Some(p) if (0.0..=1.0).contains(&p) => {
-                        let pd = f64::from(p);
+                        // Compare in the map's own precision: 0.18 stored as
+                        // f32 must meet p_l = 0.18 exactly (p ≤ p_l is F).
                         let class = match thresholds {
                             Thresholds::Uncertainty { p_l, p_h } => {
-                                if pd >= p_h {
+                                if p >= p_h as f32 {
                                     CellClass::Obstacle
-                                } else if pd <= p_l {
+                                } else if p <= p_l as f32 {
                                     CellClass::Free
                                 } else {
                                     CellClass::Uncertain
                                 }
                             }
                             Thresholds::Single { threshold } => {
-                                if pd >= threshold {
+                                if p >= threshold as f32 {
                                     CellClass::Obstacle
                                 } else {
                                     CellClass::Free

@@ -113,6 +113,12 @@ pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
 /// The D_HYP mask (READING-THE-PAPER.md, point 4): cells within Manhattan
 /// distance `d_hyp` of any seed cell, except those whose centres lie within
 /// `protect_radius_m` of one of the `protected` points (start and goal).
+///
+/// Seeds inside a protected disc are ignored too. Sparing only the masked
+/// cells is not enough: with D_HYP = 4 cells and the default radius
+/// (footprint + 2 cells), the mask around path 1's last unknown cells would
+/// close a ring round the protected disc of a goal that lies in unknown
+/// space, and no second hypothesis could ever reach it.
 pub fn mask_cells(
     snap: &Snapshot,
     seeds: &[usize],
@@ -122,8 +128,14 @@ pub fn mask_cells(
 ) -> Vec<usize> {
     let g = snap.geometry();
     let d = i64::from(d_hyp);
+    let protects = |i: usize| {
+        let (x, y) = g.center_of_index(i);
+        protected
+            .iter()
+            .any(|&(px, py)| (x - px).hypot(y - py) <= protect_radius_m)
+    };
     let mut hit = vec![false; g.len()];
-    for &s in seeds {
+    for &s in seeds.iter().filter(|&&s| !protects(s)) {
         let (sx, sy) = g.coords(s);
         for dy in -d..=d {
             let rem = d - dy.abs();

@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>nbv_planner</name>
+  <version>0.1.0</version>
+  <description>
+    A move_base global planner that reasons about the uncertain occupancy of an
+    OctoMap: the next-best-view planner of Banfi, Woo and Campbell ("Is it Worth
+    to Reason about Uncertainty in Occupancy Grid Maps during Path Planning?"),
+    with its traditional threshold baseline. The planning core is Rust.
+  </description>
+  <maintainer email="maintainers@nbv-planner.invalid">nbv_planner maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+</package>

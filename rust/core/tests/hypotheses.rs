@@ -1,0 +1,125 @@
+//! Hypothesis generation and the D_HYP mask (Sec. IV-A) on hand-drawn maps.
+
+mod common;
+
+use common::*;
+use nbv_core::astar::{AStar, GoalRegion};
+use nbv_core::hypotheses::{generate, HypothesisSettings};
+use nbv_core::snapshot::Snapshot;
+use nbv_core::{Params, Thresholds};
+
+#[test]
+fn the_mask_spares_cells_near_start_and_goal() {
+    // Unknown space right from the start to the goal: every cell of path 1
+    // is U, so without protection the mask would wall in start and goal.
+    let m = ascii(
+        "
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..????????????????????????
+        ..S?????????????????????G?
+        ..????????????????????????
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ..........................
+        ",
+    );
+    let params = Params::default();
+    let req = request(&m, 0);
+    let snap = Snapshot::new(
+        &m.grid,
+        Thresholds::Uncertainty {
+            p_l: params.p_l,
+            p_h: params.p_h,
+        },
+        params.footprint_radius_m,
+        params.c_n,
+        Some((req.start.x, req.start.y)),
+    )
+    .unwrap();
+    let goal = GoalRegion {
+        x: req.goal.x,
+        y: req.goal.y,
+        radius_m: params.goal_tolerance_m,
+    };
+    let settings = HypothesisSettings {
+        d_hyp: params.d_hyp,
+        protect_radius_m: params.mask_protect_radius_m,
+    };
+    let set = generate(&snap, &mut AStar::new(), req.start, &goal, settings).unwrap();
+    assert!(set.first.unknown_cells > 10);
+    let g = snap.geometry();
+    let dist = |i: usize, (x, y): (f64, f64)| {
+        let (cx, cy) = g.center_of_index(i);
+        (cx - x).hypot(cy - y)
+    };
+    let (s, gl) = ((req.start.x, req.start.y), (req.goal.x, req.goal.y));
+    assert!(!set.mask.is_empty());
+    for &c in &set.mask {
+        assert!(
+            dist(c, s) > params.mask_protect_radius_m && dist(c, gl) > params.mask_protect_radius_m
+        );
+    }
+    // The mask reaches D_HYP = 4 cells (1 m) off path 1 and no further.
+    let max_off = set
+        .mask
+        .iter()
+        .map(|&c| (g.center_of_index(c).1 - req.start.y).abs())
+        .fold(0.0, f64::max);
+    assert!(max_off > 0.9 && max_off < 1.6, "{max_off}");
+    // Hypothesis 2 leaves the protected start and reaches the protected goal.
+    let second = set.second.expect("a way round the mask exists");
+    assert!(
+        second.poses.iter().any(|p| (p.y - req.start.y).abs() > 1.0),
+        "it detours round the masked band"
+    );
+    assert!(second.length_m > set.first.length_m);
+}
+
+#[test]
+fn uncertain_cells_are_tolerated_up_to_c_n() {
+    // A single line of uncertain cells (far-clamped obstacles): the plus-shaped
+    // footprint crossing it holds at most 2 of them, within C_N = 2...
+    let line = "
+        .........
+        .........
+        ....G....
+        .........
+        ooooooooo
+        .........
+        ....S....
+        .........
+        ";
+    let m = ascii(line);
+    let params = Params::default();
+    let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
+    use nbv_core::GlobalPlanner;
+    assert!(p.plan(&m.grid, &request(&m, 0)).is_ok());
+    // ...but not with C_N = 1: the line is then a wall.
+    let mut p = nbv_core::NbvPlanner::new(Params {
+        c_n: 1,
+        ..params.clone()
+    })
+    .unwrap();
+    assert!(p
+        .plan(&m.grid, &request(&m, 0))
+        .unwrap_err()
+        .is_unreachable());
+    // The baseline treats 0.7 ≥ 0.3 as an obstacle whatever C_N.
+    let mut b = nbv_core::ThresholdPlanner::new(params).unwrap();
+    assert!(b
+        .plan(&m.grid, &request(&m, 0))
+        .unwrap_err()
+        .is_unreachable());
+}

@@ -1,0 +1,404 @@
+//! The stage machine of Sec. IV on hand-drawn maps. Expected behaviour is
+//! taken from the paper's text.
+
+mod common;
+
+use common::*;
+use nbv_core::cells::CellClass;
+use nbv_core::footprint::Footprint;
+use nbv_core::{
+    ClassGrid, GlobalPlanner, Goal, NbvPlanner, OccupancyMap, Params, PlanError, PlanRequest,
+    Pose2, Stage, Thresholds,
+};
+
+fn planner() -> NbvPlanner {
+    NbvPlanner::new(Params::default()).unwrap()
+}
+
+/// No pose of the plan has an obstacle of `map` in its footprint.
+fn collision_free(map: &dyn OccupancyMap, plan: &[Pose2]) -> bool {
+    let classes = ClassGrid::classify(
+        map,
+        Thresholds::Uncertainty {
+            p_l: 0.18,
+            p_h: 0.75,
+        },
+    )
+    .unwrap();
+    let f = Footprint::new(Params::default().footprint_radius_m, RES);
+    plan.iter()
+        .all(|p| f.counts_at(&classes, p.x, p.y).obstacle == 0)
+}
+
+#[test]
+fn known_free_map_gives_one_hypothesis_and_goes_to_stage_3() {
+    // Sec. IV-A: "If the first hypothesis is not traversing any cells in U
+    // or N, there is no need to compute a second one and the planner
+    // directly proceeds to Stage 3."
+    let m = gaps_revealed('.');
+    let mut p = planner();
+    let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    let r = p.last_report().unwrap();
+    assert_eq!(r.hypotheses.len(), 1);
+    assert_eq!(
+        r.hypotheses[0].unknown_cells + r.hypotheses[0].uncertain_cells,
+        0
+    );
+    assert!(r.nbv.is_none() && r.candidates.is_empty());
+    // The straight way through the (now free) near gap: 25 cells = 6.25 m.
+    assert!(
+        (r.hypotheses[0].length_m - 6.25).abs() < 0.3,
+        "{}",
+        r.hypotheses[0].length_m
+    );
+    assert!(collision_free(&m.grid, &out.plan));
+}
+
+#[test]
+fn unknown_gap_gives_two_hypotheses_and_an_nbv_looking_at_it() {
+    let m = ascii(GAPS);
+    let mut p = planner();
+    let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+    assert_eq!(out.stage, Stage::NavigateToNbv);
+    let r = p.last_report().unwrap();
+    assert_eq!(r.hypotheses.len(), 2);
+    let (short, long) = (&r.hypotheses[0], &r.hypotheses[1]);
+    // Hypothesis 1 goes through the unknown gap, hypothesis 2 round the detour.
+    assert!(short.unknown_cells > 0);
+    assert!(
+        short.length_m < 7.5 && long.length_m > 10.0,
+        "{} {}",
+        short.length_m,
+        long.length_m
+    );
+    assert!(
+        long.poses.iter().any(|q| q.x > 6.0),
+        "hypothesis 2 takes the far gap"
+    );
+    assert_eq!(
+        r.candidates.len(),
+        Params::default().num_candidates as usize
+    );
+    assert!(
+        r.candidates.windows(2).all(|w| w[0].j >= w[1].j),
+        "sorted by decreasing J"
+    );
+    assert!(r
+        .candidates
+        .iter()
+        .all(|c| (0.0..=1.0 + 1e-9).contains(&c.j)));
+
+    // The NBV pose sees unknown cells of the shorter hypothesis: the gap.
+    let nbv = r.nbv.as_ref().unwrap();
+    let cam = nbv_core::visibility::Camera::at(&nbv.pose, &Params::default().camera);
+    let g = m.grid.geometry();
+    let sees_gap = (0..g.len()).any(|i| {
+        let (ix, iy) = g.coords(i);
+        let (x, y) = g.center(ix, iy);
+        m.grid.occupancy(ix, iy).is_none() && (2.0..4.0).contains(&x) && cam.sees_ground(x, y)
+    });
+    assert!(sees_gap, "NBV {:?} does not look at the gap", nbv.pose);
+    // The plan is the common segment and ends at the NBV pose, orientation included.
+    let last = out.plan.last().unwrap();
+    assert_eq!(*last, nbv.pose);
+    assert!(collision_free(&m.grid, &out.plan));
+}
+
+#[test]
+fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
+    use nbv_core::astar::{AStar, GoalRegion};
+    use nbv_core::hypotheses::{generate, HypothesisSettings};
+    use nbv_core::objective::{evaluate, target_cells};
+    use nbv_core::snapshot::Snapshot;
+    let m = ascii(GAPS);
+    let params = Params::default();
+    let req = request(&m, 0);
+    let snap = Snapshot::new(
+        &m.grid,
+        Thresholds::Uncertainty {
+            p_l: 0.18,
+            p_h: 0.75,
+        },
+        params.footprint_radius_m,
+        params.c_n,
+        Some((req.start.x, req.start.y)),
+    )
+    .unwrap();
+    let goal = GoalRegion {
+        x: req.goal.x,
+        y: req.goal.y,
+        radius_m: params.goal_tolerance_m,
+    };
+    let set = generate(
+        &snap,
+        &mut AStar::new(),
+        req.start,
+        &goal,
+        HypothesisSettings {
+            d_hyp: 4,
+            protect_radius_m: 0.84,
+        },
+    )
+    .unwrap();
+    let ranked = set.ranked();
+    let targets = target_cells(&snap, &ranked, &req.start, params.beta);
+    assert!(targets
+        .iter()
+        .any(|t| t.rank == 1 && snap.classes.class(t.index) == CellClass::Unknown));
+    let at = |yaw: f64| Pose2::new(req.start.x, req.start.y + 0.75, yaw);
+    let scores = evaluate(
+        &snap,
+        &targets,
+        &[
+            at(std::f64::consts::FRAC_PI_2),
+            at(-std::f64::consts::FRAC_PI_2),
+        ],
+        &params.camera,
+        params.alpha,
+        params.gamma,
+    );
+    assert!(scores[0].j > scores[1].j, "{:?}", scores);
+    assert!(scores[0].j_h > 0.0);
+    assert_eq!(
+        scores[1].j_h, 0.0,
+        "nothing of the hypotheses lies behind the robot"
+    );
+}
+
+/// Runs Stage 1 on GAPS, then drives the robot to the NBV pose on `after`,
+/// with a map update after arrival; returns the plan of the deciding call.
+fn reveal(after: &nbv_core::map::AsciiMap) -> (NbvPlanner, Result<nbv_core::Planned, PlanError>) {
+    let before = ascii(GAPS);
+    let mut p = planner();
+    let req = request(&before, 0);
+    p.plan(&before.grid, &req).unwrap();
+    let nbv = p.last_report().unwrap().nbv.as_ref().unwrap().pose;
+    let at_nbv = PlanRequest {
+        start: nbv,
+        map_stamp: 1,
+        ..req
+    };
+    let waiting = p.plan(&after.grid, &at_nbv).unwrap();
+    // Sec. IV-B / point 10: the decision waits for a map update from the NBV pose.
+    assert_eq!(waiting.stage, Stage::NavigateToNbv);
+    let decided = p.plan(
+        &after.grid,
+        &PlanRequest {
+            map_stamp: 2,
+            ..at_nbv
+        },
+    );
+    (p, decided)
+}
+
+#[test]
+fn a_hypothesis_revealed_blocked_is_dropped_and_the_other_committed() {
+    let after = gaps_revealed('#');
+    let (p, decided) = reveal(&after);
+    let out = decided.unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    assert!(
+        out.plan.iter().any(|q| q.x > 6.0),
+        "committed to the detour"
+    );
+    assert!(collision_free(&after.grid, &out.plan));
+    let (gx, gy) = after.marks[&'G'];
+    assert!(
+        out.plan.last().unwrap().distance_to(gx, gy) <= Params::default().goal_tolerance_m + 1e-9
+    );
+    assert!(
+        p.last_report().unwrap().reason.contains("Stage 2"),
+        "{}",
+        p.last_report().unwrap().reason
+    );
+}
+
+#[test]
+fn a_hypothesis_revealed_free_is_committed() {
+    let after = gaps_revealed('.');
+    let (_, decided) = reveal(&after);
+    let out = decided.unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    // The short way through the near gap, now all free, is safe (Sec. IV-B).
+    assert!(out.plan.iter().all(|q| q.x < 5.0), "took the near gap");
+}
+
+#[test]
+fn every_way_blocked_is_unreachable() {
+    // Both gaps closed: both hypotheses collide, and the reachability check fails.
+    let after = ascii(
+        &GAPS
+            .replace('?', "#")
+            .replace("############....##", "##################"),
+    );
+    let (mut p, decided) = reveal(&after);
+    assert!(
+        matches!(decided, Err(PlanError::Unreachable(_))),
+        "{decided:?}"
+    );
+    // Stage 3 keeps reporting it.
+    assert!(p
+        .plan(&after.grid, &request(&after, 3))
+        .unwrap_err()
+        .is_unreachable());
+}
+
+#[test]
+fn an_enclosed_goal_is_unreachable() {
+    let m = ascii(
+        "
+        ####################
+        #..................#
+        #..S.......#####...#
+        #..........#...#...#
+        #..........#.G.#...#
+        #..........#...#...#
+        #..........#####...#
+        #..................#
+        ####################
+        ",
+    );
+    let mut p = planner();
+    let e = p.plan(&m.grid, &request(&m, 0)).unwrap_err();
+    assert!(matches!(e, PlanError::Unreachable(_)), "{e}");
+    let mut b = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+    assert!(b
+        .plan(&m.grid, &request(&m, 0))
+        .unwrap_err()
+        .is_unreachable());
+}
+
+#[test]
+fn the_same_seed_gives_the_same_plan_with_one_and_two_threads() {
+    let m = ascii(GAPS);
+    let run = |threads: usize, seed: u64| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut p = NbvPlanner::new(Params {
+                seed,
+                ..Params::default()
+            })
+            .unwrap();
+            let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+            let r = p.last_report().unwrap();
+            (
+                out.plan,
+                r.candidates
+                    .iter()
+                    .map(|c| (c.pose, c.j))
+                    .collect::<Vec<_>>(),
+            )
+        })
+    };
+    let one = run(1, 7);
+    assert_eq!(one, run(2, 7));
+    assert_eq!(one, run(1, 7));
+    assert_ne!(one.1, run(2, 8).1, "another seed grows another tree");
+}
+
+#[test]
+fn invalid_parameters_and_poses_are_errors_that_change_nothing() {
+    assert_eq!(
+        NbvPlanner::new(Params {
+            c_n: 2,
+            p_h: 0.1,
+            ..Params::default()
+        })
+        .unwrap_err()
+        .field,
+        "p_l"
+    );
+    let m = ascii(GAPS);
+    let mut p = planner();
+    let good = request(&m, 0);
+    for bad in [
+        PlanRequest {
+            start: Pose2::new(f64::NAN, 1.0, 0.0),
+            ..good
+        },
+        PlanRequest {
+            start: Pose2::new(1.0, 1.0, f64::INFINITY),
+            ..good
+        },
+        PlanRequest {
+            goal: Goal {
+                x: 1.0,
+                y: f64::NAN,
+                yaw: None,
+            },
+            ..good
+        },
+        PlanRequest {
+            goal: Goal {
+                x: 1.0,
+                y: 1.0,
+                yaw: Some(f64::NAN),
+            },
+            ..good
+        },
+        PlanRequest {
+            goal: Goal {
+                x: 100.0,
+                y: 1.0,
+                yaw: None,
+            },
+            ..good
+        },
+        PlanRequest {
+            start: Pose2::new(-3.0, 1.0, 0.0),
+            ..good
+        },
+    ] {
+        let e = p.plan(&m.grid, &bad).unwrap_err();
+        assert!(matches!(e, PlanError::InvalidInput(_)), "{e}");
+        assert!(p.last_report().is_none(), "a rejected call leaves no trace");
+    }
+    // After the rejected calls the planner behaves like a fresh one.
+    let a = p.plan(&m.grid, &good).unwrap();
+    let b = planner().plan(&m.grid, &good).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn a_goal_in_an_obstacle_is_reported_blocked() {
+    let m = ascii(
+        "
+        ##########
+        #S...####G
+        #....#####
+        ##########
+        ",
+    );
+    let e = planner().plan(&m.grid, &request(&m, 0)).unwrap_err();
+    assert!(matches!(e, PlanError::GoalBlocked(_)), "{e}");
+}
+
+#[test]
+fn a_new_goal_resets_the_stages() {
+    let m = ascii(GAPS);
+    let mut p = planner();
+    let req = request(&m, 0);
+    assert_eq!(p.plan(&m.grid, &req).unwrap().stage, Stage::NavigateToNbv);
+    // A goal on this side of the wall: known free, Stage 3 at once.
+    let near = PlanRequest {
+        goal: Goal {
+            x: 6.0,
+            y: 1.5,
+            yaw: Some(0.0),
+        },
+        ..req
+    };
+    let out = p.plan(&m.grid, &near).unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    assert_eq!(
+        out.plan.last().unwrap().yaw,
+        0.0,
+        "the goal heading is kept"
+    );
+    // Back to the first goal: Stage 1 again.
+    assert_eq!(p.plan(&m.grid, &req).unwrap().stage, Stage::NavigateToNbv);
+}
