@@ -1,1 +1,261 @@
-fn main() {}
+//! Criterion benchmarks of the planner core (issue 3).
+//!
+//! * `astar/open80`: A* hypothesis 1 on the 80 × 80 Open-world first view,
+//!   footprint checks included (classification, footprint counts, A*).
+//! * `stage1/open80`: a full Stage 1 there (two hypotheses, RRT of 200
+//!   candidates, objective, relinking), through the planner's public call.
+//! * `astar1000/*`: 1000 × 1000 cells at 0.05 m, random 5 × 5 blocks on 10 %
+//!   of the cells, corner to corner, one-cell footprint: our A* against the
+//!   `pathfinding` crate's `astar` on the same graph and heuristic (and our
+//!   plain A*, to show what jump-point search buys).
+//! * `stage1_candidates/N` and `stage1_map/W`: Stage 1 against |P| and
+//!   against the map's side (cells).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nbv_core::astar::{AStar, GoalRegion, Method, Passable};
+use nbv_core::map::GridGeometry;
+use nbv_core::scenes::{first_view, OPEN_GOAL, OPEN_WORLD};
+use nbv_core::snapshot::Snapshot;
+use nbv_core::{
+    scenes, DenseGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Thresholds,
+};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn nbv_thresholds(p: &Params) -> Thresholds {
+    Thresholds::Uncertainty {
+        p_l: p.p_l,
+        p_h: p.p_h,
+    }
+}
+
+fn open_request(start: Pose2) -> PlanRequest {
+    PlanRequest {
+        start,
+        goal: Goal {
+            x: OPEN_GOAL.0,
+            y: OPEN_GOAL.1,
+            yaw: None,
+        },
+        map_stamp: 0,
+    }
+}
+
+fn bench_open80(c: &mut Criterion) {
+    let (map, start, (gx, gy)) = scenes::open_world_right_start();
+    let params = Params::default();
+    let goal = GoalRegion {
+        x: gx,
+        y: gy,
+        radius_m: params.goal_tolerance_m,
+    };
+    let mut astar = AStar::new();
+    c.bench_function("astar/open80", |b| {
+        b.iter(|| {
+            let snap = Snapshot::new(
+                &map,
+                nbv_thresholds(&params),
+                params.footprint_radius_m,
+                params.c_n,
+                Some((start.x, start.y)),
+            )
+            .unwrap();
+            let g = snap.geometry();
+            let (ix, iy) = g.cell_of(start.x, start.y).unwrap();
+            black_box(
+                astar
+                    .search(g, &snap.passable, g.index(ix, iy), &goal)
+                    .unwrap()
+                    .length_m,
+            )
+        })
+    });
+    let mut planner = NbvPlanner::new(params).unwrap();
+    let req = open_request(start);
+    c.bench_function("stage1/open80", |b| {
+        b.iter(|| {
+            planner.reset();
+            let out = planner.plan(&map, &req).unwrap();
+            assert_eq!(out.stage, nbv_core::Stage::NavigateToNbv);
+            black_box(out.plan.len())
+        })
+    });
+}
+
+/// The 1000 × 1000 grid: random 5 × 5 blocks until 10 % of the cells are
+/// blocked, corners kept free.
+fn random_blocks(side: usize, seed: u64) -> Vec<bool> {
+    let mut free = vec![true; side * side];
+    let mut state = seed | 1;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let target = side * side / 10;
+    let mut blocked = 0;
+    while blocked < target {
+        let x0 = (next() % (side as u64 - 5)) as usize;
+        let y0 = (next() % (side as u64 - 5)) as usize;
+        for y in y0..y0 + 5 {
+            for x in x0..x0 + 5 {
+                if free[y * side + x] {
+                    free[y * side + x] = false;
+                    blocked += 1;
+                }
+            }
+        }
+    }
+    for (x, y) in [(0, 0), (side - 1, side - 1)] {
+        free[y * side + x] = true;
+    }
+    free
+}
+
+fn bench_astar1000(c: &mut Criterion) {
+    const SIDE: usize = 1000;
+    let free = random_blocks(SIDE, 42);
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.05,
+        width: SIDE,
+        height: SIDE,
+    };
+    let passable = Passable::from_fn(&g, |i| free[i]);
+    let (gx, gy) = g.center(SIDE - 1, SIDE - 1);
+    let goal = GoalRegion {
+        x: gx,
+        y: gy,
+        radius_m: 0.0,
+    };
+    let mut astar = AStar::new();
+    let ours = astar
+        .search(&g, &passable, 0, &goal)
+        .expect("corner to corner is connected");
+
+    // The same graph for `pathfinding`: 8-connected, no corner cutting,
+    // integer costs 1000 / 1414 and the octile heuristic in those units.
+    let ok = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < SIDE
+            && (y as usize) < SIDE
+            && free[y as usize * SIDE + x as usize]
+    };
+    let successors = |&(x, y): &(i64, i64)| {
+        let mut v = Vec::with_capacity(8);
+        for (dx, dy, cost) in [
+            (1, 0, 1000u32),
+            (-1, 0, 1000),
+            (0, 1, 1000),
+            (0, -1, 1000),
+            (1, 1, 1414),
+            (-1, 1, 1414),
+            (1, -1, 1414),
+            (-1, -1, 1414),
+        ] {
+            let (nx, ny) = (x + dx, y + dy);
+            if ok(nx, ny) && (dx == 0 || dy == 0 || (ok(x + dx, y) && ok(x, y + dy))) {
+                v.push(((nx, ny), cost));
+            }
+        }
+        v
+    };
+    let target = (SIDE as i64 - 1, SIDE as i64 - 1);
+    let heuristic = |&(x, y): &(i64, i64)| {
+        let dx = (target.0 - x).unsigned_abs() as u32;
+        let dy = (target.1 - y).unsigned_abs() as u32;
+        1000 * dx.max(dy) + 414 * dx.min(dy)
+    };
+    let theirs =
+        pathfinding::prelude::astar(&(0i64, 0i64), successors, heuristic, |p| *p == target)
+            .unwrap();
+    let their_len = f64::from(theirs.1) / 1000.0 * g.resolution;
+    println!(
+        "astar1000: ours {:.3} m ({} expansions), pathfinding {:.3} m — both optimal on this graph",
+        ours.length_m,
+        astar.expansions(),
+        their_len
+    );
+    assert!((ours.length_m - their_len).abs() < 0.01 * their_len);
+
+    let mut group = c.benchmark_group("astar1000");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    group.bench_function("ours", |b| {
+        b.iter(|| black_box(astar.search(&g, &passable, 0, &goal).unwrap().length_m))
+    });
+    let mut plain = AStar::with_method(Method::Plain);
+    group.bench_function("ours_plain_astar", |b| {
+        b.iter(|| black_box(plain.search(&g, &passable, 0, &goal).unwrap().length_m))
+    });
+    group.bench_function("pathfinding", |b| {
+        b.iter(|| {
+            black_box(
+                pathfinding::prelude::astar(&(0i64, 0i64), successors, heuristic, |p| *p == target)
+                    .unwrap()
+                    .1,
+            )
+        })
+    });
+    group.finish();
+}
+
+/// The Open world's first view on a square window of `side` cells.
+fn open_window(side: usize) -> (DenseGrid, Pose2) {
+    let half = side as f64 * 0.25 / 2.0;
+    let g = GridGeometry {
+        origin_x: -half,
+        origin_y: -half,
+        resolution: 0.25,
+        width: side,
+        height: side,
+    };
+    let start = Pose2::new(3.0, -6.0, std::f64::consts::FRAC_PI_2);
+    (first_view(OPEN_WORLD, g, start, 107.0, 7.0, 3.5), start)
+}
+
+fn bench_scaling(c: &mut Criterion) {
+    let (map, start) = open_window(80);
+    let req = open_request(start);
+    let mut group = c.benchmark_group("stage1_candidates");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(3));
+    for n in [50u32, 200, 500, 1000, 2000] {
+        let mut planner = NbvPlanner::new(Params {
+            num_candidates: n,
+            ..Params::default()
+        })
+        .unwrap();
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                planner.reset();
+                black_box(planner.plan(&map, &req).unwrap().plan.len())
+            })
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("stage1_map");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(3));
+    for side in [80usize, 160, 240, 400] {
+        let (map, start) = open_window(side);
+        let req = open_request(start);
+        let mut planner = NbvPlanner::new(Params::default()).unwrap();
+        group.bench_with_input(BenchmarkId::from_parameter(side), &side, |b, _| {
+            b.iter(|| {
+                planner.reset();
+                black_box(planner.plan(&map, &req).unwrap().plan.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_open80, bench_astar1000, bench_scaling);
+criterion_main!(benches);

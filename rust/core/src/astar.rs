@@ -128,9 +128,23 @@ pub enum SearchFailure {
     NoPath,
 }
 
+/// How successors are generated.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Every passable neighbour (the textbook A\*).
+    Plain,
+    /// Jump-point search (Harabor & Grastien 2011), the variant without
+    /// corner cutting: the same shortest paths with far fewer heap
+    /// operations, since straight and diagonal runs through open space are
+    /// scanned rather than queued. The default.
+    #[default]
+    JumpPoint,
+}
+
 /// Reusable A\* search state.
 #[derive(Debug, Default)]
 pub struct AStar {
+    method: Method,
     g: Vec<f32>,
     parent: Vec<u32>,
     stamp: Vec<u32>,
@@ -143,6 +157,14 @@ pub struct AStar {
 impl AStar {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A search using `method` for successors.
+    pub fn with_method(method: Method) -> Self {
+        Self {
+            method,
+            ..Self::default()
+        }
     }
 
     /// Cells expanded by the last search.
@@ -248,54 +270,239 @@ impl AStar {
                 return Ok(self.reconstruct(g, p, pw));
             }
             let gp = self.g[p];
-            for &(dx, dy, cost) in &offsets {
-                let q = (p as isize + dx + dy * pwi) as usize;
-                if !bits[q] {
-                    continue;
-                }
-                if dx != 0 && dy != 0 {
-                    // No corner cutting.
-                    let a = (p as isize + dx) as usize;
-                    let b = (p as isize + dy * pwi) as usize;
-                    if !(bits[a] && bits[b]) {
-                        continue;
-                    }
-                }
-                let sq = self.stamp[q];
+            let mut relax = |this: &mut Self, q: usize, qx: usize, qy: usize, cost: f32| {
+                let sq = this.stamp[q];
                 if sq == closed {
-                    continue;
+                    return;
                 }
                 let gq = gp + cost;
-                if sq == open && gq >= self.g[q] {
-                    continue;
+                if sq == open && gq >= this.g[q] {
+                    return;
                 }
-                self.g[q] = gq;
-                self.parent[q] = p as u32;
-                self.stamp[q] = open;
-                let qx = (ix as isize + dx) as u32;
-                let qy = (iy as isize + dy) as u32;
-                self.heap.push((key(gq + h(qx, qy), gq), (qy << 16) | qx));
+                this.g[q] = gq;
+                this.parent[q] = p as u32;
+                this.stamp[q] = open;
+                this.heap.push((
+                    key(gq + h(qx as u32, qy as u32), gq),
+                    ((qy as u32) << 16) | qx as u32,
+                ));
+            };
+            match self.method {
+                Method::Plain => {
+                    for &(dx, dy, cost) in &offsets {
+                        let q = (p as isize + dx + dy * pwi) as usize;
+                        if !bits[q] {
+                            continue;
+                        }
+                        if dx != 0 && dy != 0 {
+                            // No corner cutting.
+                            let a = (p as isize + dx) as usize;
+                            let b = (p as isize + dy * pwi) as usize;
+                            if !(bits[a] && bits[b]) {
+                                continue;
+                            }
+                        }
+                        relax(
+                            self,
+                            q,
+                            (ix as isize + dx) as usize,
+                            (iy as isize + dy) as usize,
+                            cost,
+                        );
+                    }
+                }
+                Method::JumpPoint => {
+                    let parent = self.parent[p] as usize;
+                    let (dirs, count) = jps::directions(bits, p, parent, pw);
+                    for &(dx, dy) in &dirs[..count] {
+                        let Some(q) =
+                            jps::jump(bits, &self.goal_stamp, self.generation, p, dx, dy, pw)
+                        else {
+                            continue;
+                        };
+                        let (qx, qy) = (q % pw - 1, q / pw - 1);
+                        let (ddx, ddy) = (qx.abs_diff(ix) as f32, qy.abs_diff(iy) as f32);
+                        // Jump segments are straight or diagonal: octile = exact length.
+                        let cost = ddx.max(ddy) + (SQRT2 - 1.0) * ddx.min(ddy);
+                        relax(self, q, qx, qy, cost);
+                    }
+                }
             }
         }
         Err(SearchFailure::NoPath)
     }
 
     fn reconstruct(&self, g: &GridGeometry, goal: usize, pw: usize) -> GridPath {
+        // Parents may be jump points several cells away: fill in the straight
+        // or diagonal run between them cell by cell.
         let mut cells = Vec::new();
+        let unpad = |p: usize| (p / pw - 1) * g.width + p % pw - 1;
         let mut p = goal;
+        cells.push(unpad(p));
         loop {
-            let ix = p % pw - 1;
-            let iy = p / pw - 1;
-            cells.push(iy * g.width + ix);
             let parent = self.parent[p] as usize;
             if parent == p {
                 break;
+            }
+            let step_x = ((parent % pw) as isize - (p % pw) as isize).signum();
+            let step_y = ((parent / pw) as isize - (p / pw) as isize).signum();
+            let step = step_x + step_y * pw as isize;
+            let mut q = p;
+            while q != parent {
+                q = (q as isize + step) as usize;
+                cells.push(unpad(q));
             }
             p = parent;
         }
         cells.reverse();
         let length_m = f64::from(self.g[goal]) * g.resolution;
         GridPath { cells, length_m }
+    }
+}
+
+/// Jump-point search without corner cutting, on the padded bitmap (the
+/// border is blocked, so no bounds checks are needed).
+mod jps {
+    /// Successor directions of `p` reached from `parent`: the natural ones
+    /// and the forced ones (a neighbour is forced when the cell behind it,
+    /// seen from the direction of travel, is blocked). All eight, subject to
+    /// the corner rule, at the start.
+    pub(super) fn directions(
+        bits: &[bool],
+        p: usize,
+        parent: usize,
+        pw: usize,
+    ) -> ([(isize, isize); 8], usize) {
+        let pwi = pw as isize;
+        let at = |dx: isize, dy: isize| bits[(p as isize + dx + dy * pwi) as usize];
+        let diagonal_ok = |dx: isize, dy: isize| at(dx, 0) && at(0, dy);
+        let mut out = [(0isize, 0isize); 8];
+        let mut n = 0;
+        let mut add = |d: (isize, isize)| {
+            out[n] = d;
+            n += 1;
+        };
+        if parent == p {
+            for d in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                add(d);
+            }
+            for (dx, dy) in [(1, 1), (-1, 1), (1, -1), (-1, -1)] {
+                if diagonal_ok(dx, dy) {
+                    add((dx, dy));
+                }
+            }
+            return (out, n);
+        }
+        let dx = ((p % pw) as isize - (parent % pw) as isize).signum();
+        let dy = ((p / pw) as isize - (parent / pw) as isize).signum();
+        match (dx, dy) {
+            (0, dy) => {
+                add((0, dy));
+                for sx in [-1, 1] {
+                    if at(sx, 0) && !at(sx, -dy) {
+                        add((sx, 0));
+                        if diagonal_ok(sx, dy) {
+                            add((sx, dy));
+                        }
+                    }
+                }
+            }
+            (dx, 0) => {
+                add((dx, 0));
+                for sy in [-1, 1] {
+                    if at(0, sy) && !at(-dx, sy) {
+                        add((0, sy));
+                        if diagonal_ok(dx, sy) {
+                            add((dx, sy));
+                        }
+                    }
+                }
+            }
+            (dx, dy) => {
+                add((dx, 0));
+                add((0, dy));
+                if diagonal_ok(dx, dy) {
+                    add((dx, dy));
+                }
+            }
+        }
+        (out, n)
+    }
+
+    /// Scans from `p` in direction (dx, dy) and returns the first jump
+    /// point: a goal cell, a cell with a forced neighbour, or (diagonally)
+    /// a cell from which a straight scan finds one.
+    pub(super) fn jump(
+        bits: &[bool],
+        goal: &[u32],
+        generation: u32,
+        p: usize,
+        dx: isize,
+        dy: isize,
+        pw: usize,
+    ) -> Option<usize> {
+        let pwi = pw as isize;
+        let step = dx + dy * pwi;
+        let mut q = p as isize;
+        loop {
+            q += step;
+            let c = q as usize;
+            if !bits[c] {
+                return None;
+            }
+            if goal[c] == generation {
+                return Some(c);
+            }
+            if dx != 0 && dy != 0 {
+                if straight(bits, goal, generation, c, dx, 0, pw).is_some()
+                    || straight(bits, goal, generation, c, 0, dy, pw).is_some()
+                {
+                    return Some(c);
+                }
+                // The corner rule for the next diagonal step.
+                if !(bits[(q + dx) as usize] && bits[(q + dy * pwi) as usize]) {
+                    return None;
+                }
+            } else if forced(bits, c, dx, dy, pw) {
+                return Some(c);
+            }
+        }
+    }
+
+    fn straight(
+        bits: &[bool],
+        goal: &[u32],
+        generation: u32,
+        p: usize,
+        dx: isize,
+        dy: isize,
+        pw: usize,
+    ) -> Option<usize> {
+        // `p` itself was checked by the diagonal scan; start one step on.
+        let step = dx + dy * pw as isize;
+        let mut q = p as isize;
+        loop {
+            q += step;
+            let c = q as usize;
+            if !bits[c] {
+                return None;
+            }
+            if goal[c] == generation || forced(bits, c, dx, dy, pw) {
+                return Some(c);
+            }
+        }
+    }
+
+    /// A straight move into `c` along (dx, dy) has a forced neighbour.
+    #[inline]
+    fn forced(bits: &[bool], c: usize, dx: isize, dy: isize, pw: usize) -> bool {
+        let pwi = pw as isize;
+        let at = |ox: isize, oy: isize| bits[(c as isize + ox + oy * pwi) as usize];
+        if dy == 0 {
+            (at(0, 1) && !at(-dx, 1)) || (at(0, -1) && !at(-dx, -1))
+        } else {
+            (at(1, 0) && !at(1, -dy)) || (at(-1, 0) && !at(-1, -dy))
+        }
     }
 }
 
@@ -395,6 +602,79 @@ mod tests {
             AStar::new().search(&g, &passable, 0, &goal),
             Err(SearchFailure::GoalBlocked)
         );
+    }
+
+    #[test]
+    fn jump_point_search_finds_the_same_lengths_as_plain_astar() {
+        let mut state = 99u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut jps = AStar::with_method(Method::JumpPoint);
+        let mut plain = AStar::with_method(Method::Plain);
+        for case in 0..3000 {
+            let w = 5 + (rnd() % 40) as usize;
+            let h = 5 + (rnd() % 40) as usize;
+            let density = rnd() % 45;
+            let g = GridGeometry {
+                origin_x: 0.0,
+                origin_y: 0.0,
+                resolution: 1.0,
+                width: w,
+                height: h,
+            };
+            let free: Vec<bool> = (0..w * h).map(|_| rnd() % 100 >= density).collect();
+            let passable = Passable::from_fn(&g, |i| free[i]);
+            let start = (rnd() as usize) % (w * h);
+            let goal_cell = (rnd() as usize) % (w * h);
+            let (gx, gy) = g.center_of_index(goal_cell);
+            let radius_m = [0.0, 0.0, 1.0, 2.5][case % 4];
+            let goal = GoalRegion {
+                x: gx,
+                y: gy,
+                radius_m,
+            };
+            let a = jps.search(&g, &passable, start, &goal);
+            let b = plain.search(&g, &passable, start, &goal);
+            match (&a, &b) {
+                (Ok(a), Ok(b)) => {
+                    assert!(
+                        (a.length_m - b.length_m).abs() < 1e-3,
+                        "case {case}: jps {} vs plain {}",
+                        a.length_m,
+                        b.length_m
+                    );
+                    // The filled-in path is connected and as long as claimed.
+                    let len: f64 = a
+                        .cells
+                        .windows(2)
+                        .map(|c| {
+                            let (x0, y0) = g.coords(c[0]);
+                            let (x1, y1) = g.coords(c[1]);
+                            let (dx, dy) = (x0.abs_diff(x1), y0.abs_diff(y1));
+                            assert!(
+                                dx <= 1 && dy <= 1 && dx + dy > 0,
+                                "case {case}: gap in path"
+                            );
+                            if dx + dy == 2 {
+                                std::f64::consts::SQRT_2
+                            } else {
+                                1.0
+                            }
+                        })
+                        .sum();
+                    assert!((len - a.length_m).abs() < 1e-3, "case {case}");
+                    assert!(
+                        a.cells[1..].iter().all(|&c| free[c]),
+                        "case {case}: through a blocked cell"
+                    );
+                }
+                _ => assert_eq!(a.is_ok(), b.is_ok(), "case {case}: {a:?} vs {b:?}"),
+            }
+        }
     }
 
     #[test]

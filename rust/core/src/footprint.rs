@@ -136,6 +136,45 @@ impl Footprint {
         }
     }
 
+    /// RRT safety of a pose at an arbitrary position (no O, no U — cells off
+    /// the grid count as U — and at most `c_n` N cells), stopping at the
+    /// first O or U cell. Same cells as [`Footprint::for_each_at`], visited
+    /// over the disc's bounding box only.
+    pub fn safe_at(&self, grid: &ClassGrid, x: f64, y: f64, c_n: u32) -> bool {
+        let g = grid.geometry();
+        let (cx, cy) = g.cell_of_signed(x, y);
+        let r = self.radius_m;
+        let r2 = r * r + 1e-9;
+        let (lx, ly) = g.cell_of_signed(x - r, y - r);
+        let (hx, hy) = g.cell_of_signed(x + r, y + r);
+        if lx.min(cx) < 0
+            || ly.min(cy) < 0
+            || hx.max(cx) >= g.width as i64
+            || hy.max(cy) >= g.height as i64
+        {
+            // Some footprint cell may lie off the grid: take the general path.
+            return self.counts_at(grid, x, y).safe(c_n);
+        }
+        let classes = grid.classes();
+        let mut uncertain = 0;
+        for iy in ly..=hy {
+            let dy = g.origin_y + (iy as f64 + 0.5) * g.resolution - y;
+            let row = iy as usize * g.width;
+            for ix in lx..=hx {
+                let dx = g.origin_x + (ix as f64 + 0.5) * g.resolution - x;
+                if dx * dx + dy * dy > r2 && !(ix == cx && iy == cy) {
+                    continue;
+                }
+                match classes[row + ix as usize] {
+                    CellClass::Obstacle | CellClass::Unknown => return false,
+                    CellClass::Uncertain => uncertain += 1,
+                    CellClass::Free => {}
+                }
+            }
+        }
+        uncertain <= c_n
+    }
+
     /// Class counts of the footprint of a pose at an arbitrary position.
     pub fn counts_at(&self, grid: &ClassGrid, x: f64, y: f64) -> FootprintCounts {
         let mut c = FootprintCounts::default();
@@ -266,6 +305,14 @@ mod tests {
             assert_eq!(u32::from(stats.uncertain[i]), c.uncertain, "cell {i}");
             let (x, y) = grid.geometry().center_of_index(i);
             assert_eq!(f.counts_at(&grid, x, y), c, "continuous at centre of {i}");
+            for (ox, oy) in [(0.0, 0.0), (0.07, -0.11), (-0.12, 0.03)] {
+                let (px, py) = (x + ox, y + oy);
+                assert_eq!(
+                    f.safe_at(&grid, px, py, 1),
+                    f.counts_at(&grid, px, py).safe(1),
+                    "safe_at near {i}"
+                );
+            }
         }
     }
 

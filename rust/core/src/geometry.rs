@@ -28,7 +28,10 @@ impl Pose2 {
     }
 
     pub fn distance_to(&self, x: f64, y: f64) -> f64 {
-        (self.x - x).hypot(self.y - y)
+        // sqrt of squares: libm's hypot guards against overflow we cannot
+        // meet with map coordinates and costs several times more.
+        let (dx, dy) = (self.x - x, self.y - y);
+        (dx * dx + dy * dy).sqrt()
     }
 
     pub fn distance(&self, other: &Pose2) -> f64 {

@@ -148,15 +148,7 @@ pub fn mask_cells(
             }
         }
     }
-    (0..g.len())
-        .filter(|&i| hit[i])
-        .filter(|&i| {
-            let (x, y) = g.center_of_index(i);
-            protected
-                .iter()
-                .all(|&(px, py)| (x - px).hypot(y - py) > protect_radius_m)
-        })
-        .collect()
+    (0..g.len()).filter(|&i| hit[i] && !protects(i)).collect()
 }
 
 /// The outcome of hypothesis generation.

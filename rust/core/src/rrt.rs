@@ -114,15 +114,27 @@ pub struct Growth {
     pub check_step_m: f64,
 }
 
-/// Weight of heading misalignment in the nearest-node metric (m per rad).
-const HEADING_WEIGHT_M: f64 = 0.25;
+/// Weight of heading misalignment in the nearest-node metric (m): a node
+/// facing away from the target counts 2·0.4 m farther than one facing it.
+const HEADING_WEIGHT_M: f64 = 0.4;
 
-fn score(pose: &Pose2, tx: f64, ty: f64) -> f64 {
-    let d = pose.distance_to(tx, ty);
+/// Nearest-node metric: distance plus W·(1 − cos Δ), Δ the angle between
+/// the node's heading (unit vector `c`, `s`) and the direction to the
+/// target. The cosine comes from a dot product, so no trigonometry runs in
+/// the RRT's inner loop; the metric is never below the distance, which the
+/// bucket search relies on.
+fn score_at(x: f64, y: f64, c: f64, s: f64, tx: f64, ty: f64) -> f64 {
+    let (dx, dy) = (tx - x, ty - y);
+    let d = (dx * dx + dy * dy).sqrt();
     if d < 1e-9 {
         return 0.0;
     }
-    d + HEADING_WEIGHT_M * angle_diff(pose.yaw, (ty - pose.y).atan2(tx - pose.x))
+    d + HEADING_WEIGHT_M * (1.0 - (dx * c + dy * s) / d)
+}
+
+fn score(pose: &Pose2, tx: f64, ty: f64) -> f64 {
+    let (s, c) = pose.yaw.sin_cos();
+    score_at(pose.x, pose.y, c, s, tx, ty)
 }
 
 impl Tree {
@@ -154,6 +166,10 @@ impl Tree {
         mut stop: impl FnMut(&Node) -> bool,
     ) {
         let root = self.root();
+        let mut index = Buckets::new(root.x, root.y, limits.radius_m);
+        for (i, n) in self.nodes.iter().enumerate() {
+            index.insert(i, &n.pose);
+        }
         let mut added = 0;
         let mut ranked: Vec<(f64, usize)> = Vec::with_capacity(primitives.len());
         for _ in 0..limits.max_tries {
@@ -161,7 +177,7 @@ impl Tree {
                 break;
             }
             let (tx, ty) = target(rng);
-            let Some(near) = self.nearest(tx, ty) else {
+            let Some(near) = index.nearest(tx, ty) else {
                 break;
             };
             let from = self.nodes[near].pose;
@@ -176,7 +192,7 @@ impl Tree {
             for &(_, k) in &ranked {
                 let prim = primitives[k];
                 let end = prim.apply(&from, 1.0);
-                if self.is_duplicate(&end) {
+                if index.has_duplicate(&self.nodes, &end) {
                     continue;
                 }
                 if !self.primitive_ok(&prim, &from, &root, limits, &safe) {
@@ -189,6 +205,7 @@ impl Tree {
                     cost_m: self.nodes[near].cost_m + prim.length_m,
                 });
                 added += 1;
+                index.insert(self.nodes.len() - 1, &end);
                 if let Some(last) = self.nodes.last() {
                     if stop(last) {
                         return;
@@ -212,21 +229,6 @@ impl Tree {
             let p = prim.apply(from, s as f64 / steps as f64);
             root.distance(&p) <= limits.radius_m && safe(p.x, p.y)
         })
-    }
-
-    fn nearest(&self, tx: f64, ty: f64) -> Option<usize> {
-        self.nodes
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (score(&n.pose, tx, ty), i))
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
-            .map(|(_, i)| i)
-    }
-
-    fn is_duplicate(&self, p: &Pose2) -> bool {
-        self.nodes
-            .iter()
-            .any(|n| n.pose.distance(p) < 0.1 && angle_diff(n.pose.yaw, p.yaw) < 10f64.to_radians())
     }
 
     /// Node indices from the root to `node`.
@@ -265,6 +267,127 @@ impl Tree {
             .skip(1)
             .map(|n| (self.nodes[n.parent as usize].pose, n.pose))
             .collect()
+    }
+}
+
+/// Distance below which two nodes with similar headings are duplicates (m).
+const DUPLICATE_M: f64 = 0.1;
+/// Heading difference below which two close nodes are duplicates (rad).
+const DUPLICATE_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// A bucket grid over the tree's disc, so that nearest-node queries and
+/// duplicate checks cost O(nodes nearby) instead of O(all nodes): without
+/// it Stage 1 grows with |P|² (and worse, as failed tries multiply).
+struct Buckets {
+    x0: f64,
+    y0: f64,
+    side: i64,
+    /// Per bucket: node index, position and heading unit vector.
+    cells: Vec<Vec<Entry>>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    index: u32,
+    x: f64,
+    y: f64,
+    cos: f64,
+    sin: f64,
+}
+
+const BUCKET_M: f64 = 0.5;
+
+impl Buckets {
+    fn new(cx: f64, cy: f64, radius: f64) -> Self {
+        let side = ((2.0 * radius) / BUCKET_M).ceil().max(1.0) as i64 + 2;
+        Self {
+            x0: cx - radius - BUCKET_M,
+            y0: cy - radius - BUCKET_M,
+            side,
+            cells: vec![Vec::new(); (side * side) as usize],
+        }
+    }
+
+    fn key(&self, x: f64, y: f64) -> (i64, i64) {
+        (
+            ((x - self.x0) / BUCKET_M).floor() as i64,
+            ((y - self.y0) / BUCKET_M).floor() as i64,
+        )
+    }
+
+    fn bucket(&self, bx: i64, by: i64) -> Option<&Vec<Entry>> {
+        (bx >= 0 && by >= 0 && bx < self.side && by < self.side)
+            .then(|| &self.cells[(by * self.side + bx) as usize])
+    }
+
+    fn insert(&mut self, i: usize, pose: &Pose2) {
+        let (bx, by) = self.key(pose.x, pose.y);
+        let (bx, by) = (bx.clamp(0, self.side - 1), by.clamp(0, self.side - 1));
+        let (sin, cos) = pose.yaw.sin_cos();
+        self.cells[(by * self.side + bx) as usize].push(Entry {
+            index: i as u32,
+            x: pose.x,
+            y: pose.y,
+            cos,
+            sin,
+        });
+    }
+
+    /// The node minimising `score` (distance plus heading term), ties to
+    /// the lower index — the same answer as a scan over every node. Rings
+    /// of buckets are searched outwards until no closer node can exist.
+    fn nearest(&self, tx: f64, ty: f64) -> Option<usize> {
+        let (kx, ky) = self.key(tx, ty);
+        let mut best: Option<(f64, usize)> = None;
+        let far = (kx.abs().max(ky.abs()) + self.side) * 2;
+        for ring in 0..=far {
+            if let Some((b, _)) = best {
+                if (ring - 1) as f64 * BUCKET_M > b {
+                    break;
+                }
+            }
+            // Only the ring's perimeter: O(ring) buckets, not O(ring²).
+            let mut visit = |bx: i64, by: i64| {
+                let Some(cell) = self.bucket(bx, by) else {
+                    return;
+                };
+                for e in cell {
+                    let i = e.index as usize;
+                    let sc = score_at(e.x, e.y, e.cos, e.sin, tx, ty);
+                    if best.is_none_or(|(b, bi)| sc < b || (sc == b && i < bi)) {
+                        best = Some((sc, i));
+                    }
+                }
+            };
+            if ring == 0 {
+                visit(kx, ky);
+                continue;
+            }
+            for d in -ring..=ring {
+                visit(kx + d, ky - ring);
+                visit(kx + d, ky + ring);
+            }
+            for d in -ring + 1..ring {
+                visit(kx - ring, ky + d);
+                visit(kx + ring, ky + d);
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+
+    fn has_duplicate(&self, nodes: &[Node], p: &Pose2) -> bool {
+        let (kx, ky) = self.key(p.x, p.y);
+        (ky - 1..=ky + 1).any(|by| {
+            (kx - 1..=kx + 1).any(|bx| {
+                self.bucket(bx, by).is_some_and(|cell| {
+                    cell.iter().any(|e| {
+                        let (dx, dy) = (e.x - p.x, e.y - p.y);
+                        dx * dx + dy * dy < DUPLICATE_M * DUPLICATE_M
+                            && angle_diff(nodes[e.index as usize].pose.yaw, p.yaw) < DUPLICATE_RAD
+                    })
+                })
+            })
+        })
     }
 }
 
@@ -311,6 +434,37 @@ mod tests {
             t.apply(&Pose2::new(1.0, 2.0, 0.5), 1.0),
             Pose2::new(1.0, 2.0, 1.5)
         );
+    }
+
+    #[test]
+    fn bucket_nearest_equals_a_full_scan() {
+        let mut rng = rng_for(3, 3);
+        let nodes: Vec<Node> = (0..500)
+            .map(|_| {
+                let (x, y) = sample_disc(&mut rng, 1.0, -2.0, 4.0);
+                let yaw = rng.random_range(-3.0..3.0);
+                Node {
+                    pose: Pose2::new(x, y, yaw),
+                    parent: 0,
+                    primitive: None,
+                    cost_m: 0.0,
+                }
+            })
+            .collect();
+        let mut b = Buckets::new(1.0, -2.0, 4.0);
+        for (i, n) in nodes.iter().enumerate() {
+            b.insert(i, &n.pose);
+        }
+        for _ in 0..300 {
+            let (tx, ty) = sample_disc(&mut rng, 1.0, -2.0, 6.0);
+            let scan = nodes
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (score(&n.pose, tx, ty), i))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                .map(|(_, i)| i);
+            assert_eq!(b.nearest(tx, ty), scan);
+        }
     }
 
     #[test]

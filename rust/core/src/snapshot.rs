@@ -62,7 +62,7 @@ impl Snapshot {
 
     /// RRT safety of a pose at an arbitrary position (no O, no U, ≤ C_N N).
     pub fn safe_at(&self, x: f64, y: f64) -> bool {
-        self.footprint.counts_at(&self.classes, x, y).safe(self.c_n)
+        self.footprint.safe_at(&self.classes, x, y, self.c_n)
     }
 
     /// A\* validity of a pose at an arbitrary position.
