@@ -270,7 +270,7 @@ impl AStar {
                 return Ok(self.reconstruct(g, p, pw));
             }
             let gp = self.g[p];
-            let mut relax = |this: &mut Self, q: usize, qx: usize, qy: usize, cost: f32| {
+            let relax = |this: &mut Self, q: usize, qx: usize, qy: usize, cost: f32| {
                 let sq = this.stamp[q];
                 if sq == closed {
                     return;
