@@ -1,0 +1,158 @@
+//! The 2-D planning grid (READING-THE-PAPER.md, point 1).
+//!
+//! The robot drives on the ground, so it plans on a 2-D grid at the map's
+//! resolution. A column's occupancy p(c) is the highest probability among
+//! its *observed* voxels in the obstacle band — from `band_min_z_m` to
+//! `band_max_z_m` above the ground: above the ground voxel, up to the
+//! robot's height. A column with no observed voxel in the band is unknown
+//! (U). Columns are aligned with OctoMap's voxels (boundaries at multiples
+//! of the resolution), so each column is exactly one stack of voxels.
+
+use crate::error::{OctomapError, Result};
+use crate::tree::{probability, OcTree};
+use nbv_core::map::{DenseGrid, GridGeometry};
+use serde::{Deserialize, Serialize};
+
+/// How columns are read off the tree.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GridExtraction {
+    /// Height of the ground (m, map frame).
+    pub ground_z_m: f64,
+    /// Lowest voxel centre of the obstacle band, above the ground (m). At
+    /// 0.25 m the default skips the voxel holding the ground hits.
+    pub band_min_z_m: f64,
+    /// Highest voxel centre of the band, above the ground (m): the robot's
+    /// height (a Jackal with a ZED is about 0.5 m tall; margin included).
+    pub band_max_z_m: f64,
+    /// Margin added around robot and goal when choosing the window (m).
+    pub window_margin_m: f64,
+    /// Largest window side (m), a bound on the planner's work.
+    pub max_window_m: f64,
+}
+
+impl Default for GridExtraction {
+    fn default() -> Self {
+        Self {
+            ground_z_m: 0.0,
+            band_min_z_m: 0.2,
+            band_max_z_m: 0.8,
+            window_margin_m: 6.0,
+            max_window_m: 60.0,
+        }
+    }
+}
+
+impl GridExtraction {
+    pub fn validate(&self) -> Result<()> {
+        let all = [
+            self.ground_z_m,
+            self.band_min_z_m,
+            self.band_max_z_m,
+            self.window_margin_m,
+            self.max_window_m,
+        ];
+        if !all.iter().all(|v| v.is_finite()) {
+            return Err(OctomapError::InvalidInput(
+                "grid extraction parameters must be finite".into(),
+            ));
+        }
+        if self.band_min_z_m >= self.band_max_z_m {
+            return Err(OctomapError::InvalidInput(
+                "band_min_z_m must be below band_max_z_m".into(),
+            ));
+        }
+        if self.window_margin_m < 0.0 || self.max_window_m <= 0.0 {
+            return Err(OctomapError::InvalidInput(
+                "window sizes must be positive".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The window `[x_min, y_min, x_max, y_max]` around some points (robot
+    /// and goal) with the margin, each side at most `max_window_m`
+    /// (centred on the points when it would be larger).
+    pub fn window_around(&self, points: &[(f64, f64)]) -> Result<[f64; 4]> {
+        if points.is_empty() || !points.iter().all(|p| p.0.is_finite() && p.1.is_finite()) {
+            return Err(OctomapError::InvalidInput(
+                "window points must be finite".into(),
+            ));
+        }
+        let lo_x = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) - self.window_margin_m;
+        let hi_x =
+            points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) + self.window_margin_m;
+        let lo_y = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) - self.window_margin_m;
+        let hi_y =
+            points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) + self.window_margin_m;
+        let clamp = |lo: f64, hi: f64| {
+            if hi - lo <= self.max_window_m {
+                (lo, hi)
+            } else {
+                let mid = 0.5 * (lo + hi);
+                (mid - 0.5 * self.max_window_m, mid + 0.5 * self.max_window_m)
+            }
+        };
+        let (x0, x1) = clamp(lo_x, hi_x);
+        let (y0, y1) = clamp(lo_y, hi_y);
+        Ok([x0, y0, x1, y1])
+    }
+}
+
+/// The extracted grid: a dense grid the planner core reads.
+pub type PlanningGrid = DenseGrid;
+
+/// Extracts the planning grid over `window` = `[x_min, y_min, x_max, y_max]`.
+pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<PlanningGrid> {
+    cfg.validate()?;
+    if !window.iter().all(|v| v.is_finite()) || window[0] >= window[2] || window[1] >= window[3] {
+        return Err(OctomapError::InvalidInput(format!(
+            "empty or non-finite window {window:?}"
+        )));
+    }
+    let res = tree.resolution();
+    let ix0 = (window[0] / res).floor();
+    let iy0 = (window[1] / res).floor();
+    let width = ((window[2] / res).ceil() - ix0).max(1.0) as usize;
+    let height = ((window[3] / res).ceil() - iy0).max(1.0) as usize;
+    let geometry = GridGeometry {
+        origin_x: ix0 * res,
+        origin_y: iy0 * res,
+        resolution: res,
+        width,
+        height,
+    };
+    geometry.validate().map_err(OctomapError::InvalidInput)?;
+    let zlo = cfg.ground_z_m + cfg.band_min_z_m;
+    let zhi = cfg.ground_z_m + cfg.band_max_z_m;
+    let eps = 1e-6 * res;
+    let [bx0, by0, bx1, by1] = geometry.bounds();
+    let leaves = tree.leaves_in_box([bx0 + eps, by0 + eps, zlo], [bx1 - eps, by1 - eps, zhi])?;
+    let mut cells = vec![f32::NAN; geometry.len()];
+    for leaf in leaves {
+        // The leaf's voxel centres in z: from z − s/2 + res/2 to z + s/2 − res/2.
+        let half = 0.5 * (leaf.size - res);
+        if leaf.z + half < zlo - eps || leaf.z - half > zhi + eps {
+            continue;
+        }
+        let p = probability(leaf.log_odds);
+        let h = 0.5 * leaf.size;
+        let cx0 = (((leaf.x - h - geometry.origin_x) / res + 0.5)
+            .floor()
+            .max(0.0)) as usize;
+        let cy0 = (((leaf.y - h - geometry.origin_y) / res + 0.5)
+            .floor()
+            .max(0.0)) as usize;
+        let cx1 = (((leaf.x + h - geometry.origin_x) / res + 0.5).floor() as usize).min(width);
+        let cy1 = (((leaf.y + h - geometry.origin_y) / res + 0.5).floor() as usize).min(height);
+        for iy in cy0..cy1 {
+            for ix in cx0..cx1 {
+                let c = &mut cells[iy * width + ix];
+                if c.is_nan() || p > *c {
+                    *c = p;
+                }
+            }
+        }
+    }
+    DenseGrid::from_cells(geometry, cells).map_err(OctomapError::InvalidInput)
+}

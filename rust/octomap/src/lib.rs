@@ -1,0 +1,24 @@
+//! # nbv-octomap
+//!
+//! The map the paper's planner reads — a probabilistic OctoMap — through
+//! the real OctoMap library (`liboctomap-dev`):
+//!
+//! * [`tree`]: a safe owner of an `OcTree` (create, sensor model, query,
+//!   ray casts, leaves, scan updates, serialisation);
+//! * [`io`]: `.ot` files and `octomap_msgs/Octomap` data, validated before
+//!   OctoMap parses them;
+//! * [`grid`]: the 2-D planning grid the core plans on (READING-THE-PAPER.md,
+//!   point 1), implementing `nbv_core::OccupancyMap`;
+//! * [`mapping`]: cloud insertion with the paper's range-aware clamping
+//!   (Sec. V-B), shared by the simulator and the ROS mapping node.
+
+pub mod error;
+pub mod grid;
+pub mod io;
+pub mod mapping;
+pub mod tree;
+
+pub use error::{OctomapError, Result};
+pub use grid::{GridExtraction, PlanningGrid};
+pub use mapping::{InsertStats, RangeAwareMapper};
+pub use tree::{Key, Leaf, OcTree, SensorModel};

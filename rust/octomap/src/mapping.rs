@@ -1,0 +1,194 @@
+//! Cloud insertion with the paper's range-aware clamping (Sec. V-B).
+//!
+//! 1. Voxel-downsample the cloud at 0.25 m (one centroid per voxel).
+//! 2. OctoMap's beam model (hit 0.7, miss 0.2, clamped to [0.12, 0.85]):
+//!    free voxels along each ray, occupied voxels at the end points; rays
+//!    longer than the max range (7 m) clear space up to it and mark nothing.
+//! 3. The far clamp: voxels hit from beyond the reliable range (3.5 m) and
+//!    above the ground may rise to 0.7 at most. The *increase* is capped,
+//!    not the value: a voxel that near hits already raised above 0.7 keeps
+//!    its value (READING-THE-PAPER.md, point 14), while plain clamping
+//!    would lower it. Far measurements alone therefore never make a cell an
+//!    obstacle for the NBV planner (p_h = 0.75): only a near look can.
+//!
+//! The simulator and the ROS mapping node both call [`RangeAwareMapper::insert`].
+
+use crate::error::{OctomapError, Result};
+use crate::tree::{log_odds, Key, OcTree, SensorModel};
+use serde::{Deserialize, Serialize};
+
+/// The mapping configuration; defaults are the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RangeAwareMapper {
+    pub resolution_m: f64,
+    pub sensor: SensorModel,
+    /// Mapping range (m): 7 for NBV and B7, 3.5 for B3.5.
+    pub max_range_m: f64,
+    /// Measurements within this range are reliable (m).
+    pub reliable_range_m: f64,
+    /// Upper probability a far hit may raise a voxel to.
+    pub far_clamp: f64,
+    /// Ground height (m); hits at most `ground_margin_m` above it are ground.
+    pub ground_z_m: f64,
+    pub ground_margin_m: f64,
+    /// Voxel size of the cloud downsampling (m); 0 disables it.
+    pub downsample_m: f64,
+}
+
+impl Default for RangeAwareMapper {
+    fn default() -> Self {
+        Self {
+            resolution_m: 0.25,
+            sensor: SensorModel::default(),
+            max_range_m: 7.0,
+            reliable_range_m: 3.5,
+            far_clamp: 0.7,
+            ground_z_m: 0.0,
+            ground_margin_m: 0.15,
+            downsample_m: 0.25,
+        }
+    }
+}
+
+/// What one insertion did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct InsertStats {
+    pub points: usize,
+    pub downsampled: usize,
+    pub free_voxels: usize,
+    pub occupied_voxels: usize,
+    /// Occupied voxels that received the far clamp.
+    pub far_voxels: usize,
+}
+
+/// One centroid per voxel of side `voxel`, in voxel order (deterministic).
+pub fn downsample(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
+    if voxel <= 0.0 {
+        return points.to_vec();
+    }
+    let inv = 1.0 / voxel;
+    let mut keyed: Vec<(u64, [f32; 3])> = points
+        .iter()
+        .map(|p| {
+            // 21 bits per axis: ±262 km at 0.25 m.
+            let k = |v: f32| ((f64::from(v) * inv).floor() as i64 + (1 << 20)) as u64 & 0x1f_ffff;
+            ((k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2]), *p)
+        })
+        .collect();
+    keyed.sort_unstable_by_key(|e| e.0);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let key = keyed[i].0;
+        let (mut sum, mut n) = ([0.0f64; 3], 0.0);
+        while i < keyed.len() && keyed[i].0 == key {
+            for (s, v) in sum.iter_mut().zip(keyed[i].1) {
+                *s += f64::from(v);
+            }
+            n += 1.0;
+            i += 1;
+        }
+        out.push([
+            (sum[0] / n) as f32,
+            (sum[1] / n) as f32,
+            (sum[2] / n) as f32,
+        ]);
+    }
+    out
+}
+
+impl RangeAwareMapper {
+    pub fn validate(&self) -> Result<()> {
+        self.sensor.validate()?;
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(OctomapError::InvalidInput(format!(
+                    "{name} must be > 0, got {v}"
+                )))
+            }
+        };
+        pos("resolution_m", self.resolution_m)?;
+        pos("max_range_m", self.max_range_m)?;
+        pos("reliable_range_m", self.reliable_range_m)?;
+        if !(self.far_clamp > 0.0 && self.far_clamp < 1.0) {
+            return Err(OctomapError::InvalidInput(format!(
+                "far_clamp must lie in (0, 1), got {}",
+                self.far_clamp
+            )));
+        }
+        if !(self.ground_z_m.is_finite()
+            && self.ground_margin_m.is_finite()
+            && self.downsample_m.is_finite()
+            && self.downsample_m >= 0.0)
+        {
+            return Err(OctomapError::InvalidInput(
+                "ground and downsampling parameters must be finite".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A new tree with this mapper's resolution and sensor model.
+    pub fn new_tree(&self) -> Result<OcTree> {
+        self.validate()?;
+        let mut t = OcTree::new(self.resolution_m)?;
+        t.set_sensor_model(&self.sensor)?;
+        Ok(t)
+    }
+
+    /// Inserts one cloud (map frame) taken from `origin` (the camera's
+    /// optical centre). On error the tree is unchanged.
+    pub fn insert(
+        &self,
+        tree: &mut OcTree,
+        origin: [f64; 3],
+        cloud: &[[f32; 3]],
+    ) -> Result<InsertStats> {
+        self.validate()?;
+        if let Some(bad) = cloud.iter().find(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(OctomapError::InvalidInput(format!(
+                "cloud point {bad:?} is not finite"
+            )));
+        }
+        let points = downsample(cloud, self.downsample_m);
+        let update = tree.compute_update(origin, &points, self.max_range_m)?;
+        // Voxels hit from afar and above the ground, with their prior values.
+        let far: Vec<(Key, Option<f32>)> = update
+            .occupied
+            .iter()
+            .filter(|k| {
+                let c = tree.key_center(k);
+                let d = ((c[0] - origin[0]).powi(2)
+                    + (c[1] - origin[1]).powi(2)
+                    + (c[2] - origin[2]).powi(2))
+                .sqrt();
+                d > self.reliable_range_m && c[2] > self.ground_z_m + self.ground_margin_m
+            })
+            .map(|k| (*k, tree.search_key(k)))
+            .collect();
+        tree.update_keys(&update.free, false)?;
+        tree.update_keys(&update.occupied, true)?;
+        let cap_far = log_odds(self.far_clamp);
+        let (mut keys, mut values) = (Vec::new(), Vec::new());
+        for (k, prior) in &far {
+            let cap = prior.map_or(cap_far, |p| p.max(cap_far));
+            if let Some(now) = tree.search_key(k) {
+                if now > cap {
+                    keys.push(*k);
+                    values.push(cap);
+                }
+            }
+        }
+        tree.set_keys(&keys, &values)?;
+        Ok(InsertStats {
+            points: cloud.len(),
+            downsampled: points.len(),
+            free_voxels: update.free.len(),
+            occupied_voxels: update.occupied.len(),
+            far_voxels: far.len(),
+        })
+    }
+}

@@ -1,0 +1,281 @@
+//! The OctoMap bridge against the real library.
+
+use nbv_core::OccupancyMap;
+use nbv_octomap::grid::extract;
+use nbv_octomap::io::validate_full_data;
+use nbv_octomap::{GridExtraction, OcTree, OctomapError, RangeAwareMapper};
+
+const EYE: [f64; 3] = [0.0, 0.0, 0.5];
+
+/// Points on the plane x = `x`, |y| ≤ half_width, z in [0.3, 0.7].
+fn wall(x: f32, half_width: f32) -> Vec<[f32; 3]> {
+    let mut v = Vec::new();
+    let mut y = -half_width;
+    while y <= half_width {
+        let mut z = 0.3f32;
+        while z <= 0.7 {
+            v.push([x, y, z]);
+            z += 0.05;
+        }
+        y += 0.05;
+    }
+    v
+}
+
+fn mapped(cloud: &[[f32; 3]], times: usize) -> OcTree {
+    let m = RangeAwareMapper::default();
+    let mut t = m.new_tree().unwrap();
+    for _ in 0..times {
+        m.insert(&mut t, EYE, cloud).unwrap();
+    }
+    t
+}
+
+fn sorted_leaves(t: &OcTree) -> Vec<(i64, i64, i64, i64, u32)> {
+    let mut v: Vec<_> = t
+        .leaves()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            (
+                (l.x * 1e3) as i64,
+                (l.y * 1e3) as i64,
+                (l.z * 1e3) as i64,
+                (l.size * 1e3) as i64,
+                l.log_odds.to_bits(),
+            )
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+#[test]
+fn a_wall_gives_free_cells_in_front_occupied_at_it_unknown_behind() {
+    let t = mapped(&wall(3.1, 1.0), 3);
+    let grid = extract(&t, [-1.0, -2.0, 6.0, 2.0], &GridExtraction::default()).unwrap();
+    let g = grid.geometry();
+    let p = |x: f64, y: f64| {
+        let (ix, iy) = g.cell_of(x, y).unwrap();
+        grid.occupancy(ix, iy)
+    };
+    assert!(
+        p(1.6, 0.1).unwrap() <= 0.18,
+        "free in front: {:?}",
+        p(1.6, 0.1)
+    );
+    assert!(
+        p(3.1, 0.1).unwrap() >= 0.75,
+        "occupied at the wall: {:?}",
+        p(3.1, 0.1)
+    );
+    assert_eq!(p(4.6, 0.1), None, "unknown behind");
+    assert_eq!(p(1.6, 1.9), None, "unknown outside the rays");
+    // Columns line up with voxels: the origin is a multiple of the resolution.
+    assert_eq!(g.origin_x % 0.25, 0.0);
+}
+
+#[test]
+fn ot_bytes_and_message_data_round_trip_to_identical_queries() {
+    let mut t = mapped(&wall(3.1, 1.0), 2);
+    let leaves = sorted_leaves(&t);
+    assert!(leaves.len() > 50);
+    let back = OcTree::from_ot_bytes(&t.ot_bytes().unwrap(), Some(0.25)).unwrap();
+    assert_eq!(sorted_leaves(&back), leaves);
+    let data = t.full_data().unwrap();
+    assert_eq!(validate_full_data(&data).unwrap(), t.size());
+    let msg = OcTree::from_message("OcTree", 0.25, false, &data, None).unwrap();
+    assert_eq!(sorted_leaves(&msg), leaves);
+    for q in [[1.0, 0.0, 0.5], [3.1, 0.2, 0.5], [5.0, 0.0, 0.5]] {
+        assert_eq!(msg.search(q).unwrap(), t.search(q).unwrap());
+    }
+    // Files too.
+    let dir = std::env::temp_dir().join(format!("nbv-octomap-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("map.ot");
+    t.write_file(&path, false).unwrap();
+    assert_eq!(
+        sorted_leaves(&OcTree::read_file(&path, None).unwrap()),
+        leaves
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_inputs_give_their_errors() {
+    let mut t = mapped(&wall(3.1, 1.0), 1);
+    let data = t.full_data().unwrap();
+    let ot = t.ot_bytes().unwrap();
+    // Binary maps.
+    assert_eq!(
+        OcTree::from_ot_bytes(&t.bt_bytes().unwrap(), None).unwrap_err(),
+        OctomapError::BinaryMap
+    );
+    assert_eq!(
+        OcTree::from_message("OcTree", 0.25, true, &data, None).unwrap_err(),
+        OctomapError::BinaryMap
+    );
+    assert!(OctomapError::BinaryMap.to_string().contains("octomap_full"));
+    // Other tree types.
+    assert!(matches!(
+        OcTree::from_message("ColorOcTree", 0.25, false, &data, None),
+        Err(OctomapError::UnsupportedTreeId(_))
+    ));
+    // Truncated data, at every cut.
+    for cut in [1, 4, 5, data.len() / 2, data.len() - 1] {
+        assert!(
+            matches!(
+                OcTree::from_message("OcTree", 0.25, false, &data[..cut], None),
+                Err(OctomapError::Truncated(_))
+            ),
+            "cut {cut}"
+        );
+    }
+    assert!(matches!(
+        OcTree::from_ot_bytes(&ot[..ot.len() - 3], None),
+        Err(OctomapError::Truncated(_))
+    ));
+    assert!(matches!(
+        OcTree::from_ot_bytes(&ot[..20], None),
+        Err(OctomapError::Truncated(_))
+    ));
+    // Corrupt data: trailing bytes, NaN log-odds, a wrong node count, garbage.
+    let mut long = data.clone();
+    long.extend_from_slice(&[0, 0, 0, 0, 0]);
+    assert!(matches!(
+        OcTree::from_message("OcTree", 0.25, false, &long, None),
+        Err(OctomapError::Corrupt(_))
+    ));
+    let mut nan = data.clone();
+    nan[..4].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert!(matches!(
+        OcTree::from_message("OcTree", 0.25, false, &nan, None),
+        Err(OctomapError::Corrupt(_))
+    ));
+    let text = String::from_utf8_lossy(&ot).into_owned();
+    let size_line = text
+        .lines()
+        .find(|l| l.starts_with("size "))
+        .unwrap()
+        .to_owned();
+    let wrong = String::from_utf8_lossy(&ot).replacen(&size_line, "size 3", 1);
+    assert!(OcTree::from_ot_bytes(wrong.as_bytes(), None).is_err());
+    assert!(matches!(
+        OcTree::from_ot_bytes(b"hello\nworld\n", None),
+        Err(OctomapError::Corrupt(_))
+    ));
+    let deep = [[0u8, 0, 0, 0, 1]; 20].concat();
+    assert!(
+        matches!(validate_full_data(&deep), Err(OctomapError::Corrupt(_))),
+        "deeper than 16 levels"
+    );
+    // Resolutions.
+    assert!(matches!(
+        OcTree::from_message("OcTree", 0.1, false, &data, Some(0.25)),
+        Err(OctomapError::Resolution(_))
+    ));
+    assert!(matches!(
+        OcTree::from_message("OcTree", -1.0, false, &data, None),
+        Err(OctomapError::Resolution(_))
+    ));
+    assert!(matches!(
+        OcTree::from_message("OcTree", f64::NAN, false, &data, None),
+        Err(OctomapError::Resolution(_))
+    ));
+    assert!(matches!(
+        OcTree::from_ot_bytes(&ot, Some(0.1)),
+        Err(OctomapError::Resolution(_))
+    ));
+    // NaN points change nothing.
+    let size = t.size();
+    let m = RangeAwareMapper::default();
+    let mut cloud = wall(2.0, 0.5);
+    cloud.push([f32::NAN, 0.0, 0.0]);
+    assert!(matches!(
+        m.insert(&mut t, EYE, &cloud),
+        Err(OctomapError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        m.insert(&mut t, [f64::NAN, 0.0, 0.0], &wall(2.0, 0.5)),
+        Err(OctomapError::InvalidInput(_))
+    ));
+    assert_eq!(t.size(), size);
+    assert!(t.search([1e9, 0.0, 0.0]).is_err());
+    assert!(t.cast_ray(EYE, [0.0, 0.0, 0.0], true, 5.0).is_err());
+    // An empty message is an empty tree.
+    assert_eq!(
+        OcTree::from_message("OcTree", 0.25, false, &[], None)
+            .unwrap()
+            .size(),
+        0
+    );
+}
+
+#[test]
+fn the_far_clamp_caps_far_hits_at_0_7_and_spares_near_ones() {
+    // Sec. V-B: hits between 3.5 and 7 m above the ground rise to 0.7 at most.
+    let far = mapped(&wall(5.1, 0.5), 10);
+    let p_far = far.probability_at([5.1, 0.0, 0.5]).unwrap().unwrap();
+    assert!(p_far <= 0.7 + 1e-4 && p_far > 0.6, "{p_far}");
+    let near = mapped(&wall(2.1, 0.5), 10);
+    let p_near = near.probability_at([2.1, 0.0, 0.5]).unwrap().unwrap();
+    assert!((p_near - 0.85).abs() < 1e-3, "{p_near}");
+    // A voxel raised by near hits keeps its value when later hit from afar
+    // (the increase is capped, not the value).
+    let m = RangeAwareMapper::default();
+    let mut t = near;
+    m.insert(&mut t, [-3.0, 0.0, 0.5], &wall(2.1, 0.5)).unwrap();
+    let p_after = t.probability_at([2.1, 0.0, 0.5]).unwrap().unwrap();
+    assert!((p_after - 0.85).abs() < 1e-3, "{p_after}");
+}
+
+#[test]
+fn rays_beyond_the_max_range_clear_up_to_it_and_mark_nothing() {
+    let t = mapped(&wall(9.1, 0.5), 2);
+    assert!(
+        t.probability_at([6.5, 0.0, 0.5]).unwrap().unwrap() < 0.2,
+        "cleared within 7 m"
+    );
+    assert_eq!(
+        t.search([9.1, 0.0, 0.5]).unwrap(),
+        None,
+        "no hit beyond the range"
+    );
+    assert_eq!(t.search([8.0, 0.0, 0.5]).unwrap(), None);
+    // B3.5's mapper clears only 3.5 m.
+    let m = RangeAwareMapper {
+        max_range_m: 3.5,
+        ..RangeAwareMapper::default()
+    };
+    let mut short = m.new_tree().unwrap();
+    m.insert(&mut short, EYE, &wall(5.1, 0.5)).unwrap();
+    assert!(short.search([3.0, 0.0, 0.5]).unwrap().is_some());
+    assert_eq!(short.search([4.5, 0.0, 0.5]).unwrap(), None);
+}
+
+#[test]
+fn downsampling_keeps_one_centroid_per_voxel() {
+    let pts = vec![
+        [0.01f32, 0.01, 0.01],
+        [0.2, 0.2, 0.2],
+        [0.3, 0.0, 0.0],
+        [-0.01, 0.0, 0.0],
+    ];
+    let d = nbv_octomap::mapping::downsample(&pts, 0.25);
+    assert_eq!(d.len(), 3);
+    assert!(
+        d.iter().any(|p| p.iter().all(|v| (v - 0.105).abs() < 1e-6)),
+        "{d:?}"
+    );
+}
+
+#[test]
+fn cast_ray_finds_the_wall() {
+    let t = mapped(&wall(3.1, 1.0), 3);
+    let hit = t
+        .cast_ray(EYE, [1.0, 0.0, 0.0], true, 10.0)
+        .unwrap()
+        .unwrap();
+    assert!((hit[0] - 3.125).abs() < 1e-6, "{hit:?}");
+    assert_eq!(t.cast_ray(EYE, [-1.0, 0.0, 0.0], true, 10.0).unwrap(), None);
+}

@@ -1,0 +1,31 @@
+//! # nbv-sim
+//!
+//! The paper's simulations (Sec. V) without Gazebo: box worlds, a depth
+//! camera, and mapping into OctoMap through the range-aware insertion.
+
+pub mod camera;
+pub mod world;
+
+pub use camera::{CameraModel, DepthImage};
+pub use world::{Aabb, World};
+
+use nbv_core::Pose2;
+use nbv_octomap::{OcTree, RangeAwareMapper};
+
+/// Maps `views` (noise-free) of `world` into a new tree: what a robot would
+/// know after looking from each pose. Returns the tree.
+pub fn map_views(
+    world: &World,
+    camera: &CameraModel,
+    mapper: &RangeAwareMapper,
+    views: &[Pose2],
+    stride: usize,
+) -> nbv_octomap::Result<OcTree> {
+    let mut tree = mapper.new_tree()?;
+    for pose in views {
+        let image = camera.render(world, pose);
+        let (origin, cloud) = camera.cloud(&image, pose, stride);
+        mapper.insert(&mut tree, origin, &cloud)?;
+    }
+    Ok(tree)
+}
