@@ -1,9 +1,10 @@
 //! `nbv`: the project's command-line tool.
 
+mod maps;
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use nbv_core::{scenes, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, ThresholdPlanner};
-use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -30,15 +31,25 @@ enum Command {
     },
     /// Print the paper's default parameters as TOML.
     Params,
+    /// Describe a saved full OctoMap (.ot): resolution, bounds, leaves, and
+    /// the U/O/F/N counts of its planning grid.
+    Inspect(maps::InspectArgs),
+    /// Run one first planning call on a saved full OctoMap (.ot) and print
+    /// the decision as JSON. Exit status: 0 with a plan, 3 when the goal is
+    /// unreachable (or blocked), 2 on invalid input (message on stderr).
+    Plan(maps::PlanArgs),
+    /// Map noise-free camera views of a built-in world into a full OctoMap
+    /// and save it (.ot, or .bt with --binary).
+    Map(maps::MapArgs),
 }
 
-fn load_params(path: &Option<PathBuf>) -> Result<Params> {
+pub(crate) fn load_params(path: &Option<PathBuf>) -> Result<Params> {
     match path {
         None => Ok(Params::default()),
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            Ok(Params::from_toml(&text)?)
+            Params::from_toml(&text).with_context(|| format!("in {}", p.display()))
         }
     }
 }
@@ -62,19 +73,7 @@ fn demo(params: Params) -> Result<serde_json::Value> {
     for (name, planner) in planners.iter_mut() {
         let result = planner.plan(&map, &req);
         let report = planner.last_report();
-        let entry = json!({
-            "status": match &result { Ok(_) => "ok".to_string(), Err(e) => e.to_string() },
-            "stage": report.map(|r| r.stage.number()),
-            "reason": report.map(|r| r.reason.clone()),
-            "hypotheses": report.map(|r| r.hypotheses.iter().map(|h| json!({
-                "length_m": h.length_m, "unknown_cells": h.unknown_cells, "uncertain_cells": h.uncertain_cells,
-            })).collect::<Vec<_>>()),
-            "candidates": report.map(|r| r.candidates.len()),
-            "nbv": report.and_then(|r| r.nbv.as_ref()).map(|n| json!({"pose": [n.pose.x, n.pose.y, n.pose.yaw], "score": n.score.j})),
-            "plan_poses": result.as_ref().map(|p| p.plan.len()).unwrap_or(0),
-            "timing_ms": report.map(|r| r.timings),
-        });
-        out.insert(name.to_string(), entry);
+        out.insert(name.to_string(), maps::decision_json(&result, report));
     }
     Ok(serde_json::Value::Object(out))
 }
@@ -84,14 +83,18 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo { params } => load_params(&params).and_then(demo).map(|v| {
             println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+            ExitCode::SUCCESS
         }),
         Command::Params => {
             print!("{}", Params::default().to_toml());
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
+        Command::Inspect(a) => maps::inspect(&a).map(|()| ExitCode::SUCCESS),
+        Command::Plan(a) => maps::plan(&a),
+        Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("nbv: {e:#}");
             ExitCode::from(2)

@@ -4,6 +4,7 @@
 //! camera, and mapping into OctoMap through the range-aware insertion.
 
 pub mod camera;
+pub mod draw;
 pub mod world;
 
 pub use camera::{CameraModel, DepthImage};

@@ -1,0 +1,311 @@
+//! Pictures of maps and plans: a world-coordinate canvas with the paper's
+//! figure-1 colours, a legend and a metre scale, saved as PNG.
+//!
+//! Text and shapes come from `embedded-graphics` (built-in bitmap fonts, so
+//! no font file is needed); `image` encodes the PNG.
+
+use embedded_graphics::mono_font::{ascii::FONT_6X10, MonoTextStyle};
+use embedded_graphics::pixelcolor::Rgb888;
+use embedded_graphics::prelude::*;
+use embedded_graphics::primitives::{Circle, Line, PrimitiveStyle, Rectangle};
+use embedded_graphics::text::{Baseline, Text};
+use image::{Rgb, RgbImage};
+use nbv_core::cells::CellClass;
+use nbv_core::report::CellsReport;
+use nbv_core::Pose2;
+use std::path::Path;
+
+/// Colours (figure 1 of the paper, on a white page).
+pub mod colors {
+    use embedded_graphics::pixelcolor::Rgb888;
+    pub const BACKGROUND: Rgb888 = Rgb888::new(255, 255, 255);
+    pub const FREE: Rgb888 = Rgb888::new(250, 250, 250);
+    pub const OBSTACLE: Rgb888 = Rgb888::new(60, 60, 60);
+    pub const UNCERTAIN: Rgb888 = Rgb888::new(110, 170, 255);
+    pub const UNKNOWN: Rgb888 = Rgb888::new(255, 200, 220);
+    pub const HYPOTHESIS: Rgb888 = Rgb888::new(20, 60, 200);
+    pub const CANDIDATE: Rgb888 = Rgb888::new(150, 60, 190);
+    pub const NBV: Rgb888 = Rgb888::new(220, 20, 20);
+    pub const RRT: Rgb888 = Rgb888::new(40, 170, 60);
+    pub const START: Rgb888 = Rgb888::new(255, 140, 0);
+    pub const GOAL: Rgb888 = Rgb888::new(230, 190, 0);
+    pub const TRUTH: Rgb888 = Rgb888::new(0, 0, 0);
+    pub const TRAJECTORY: Rgb888 = Rgb888::new(0, 150, 150);
+    pub const TEXT: Rgb888 = Rgb888::new(0, 0, 0);
+}
+
+/// A canvas showing the world rectangle `bounds` at `px_per_m`, with a
+/// strip on the right for the legend.
+pub struct Canvas {
+    image: RgbImage,
+    bounds: [f64; 4],
+    px_per_m: f64,
+    map_width_px: u32,
+    map_height_px: u32,
+    legend: Vec<(Rgb888, String)>,
+}
+
+impl OriginDimensions for Canvas {
+    fn size(&self) -> Size {
+        Size::new(self.image.width(), self.image.height())
+    }
+}
+
+impl DrawTarget for Canvas {
+    type Color = Rgb888;
+    type Error = std::convert::Infallible;
+
+    fn draw_iter<I: IntoIterator<Item = Pixel<Rgb888>>>(
+        &mut self,
+        pixels: I,
+    ) -> Result<(), Self::Error> {
+        for Pixel(p, c) in pixels {
+            if p.x >= 0
+                && p.y >= 0
+                && (p.x as u32) < self.image.width()
+                && (p.y as u32) < self.image.height()
+            {
+                self.image
+                    .put_pixel(p.x as u32, p.y as u32, Rgb([c.r(), c.g(), c.b()]));
+            }
+        }
+        Ok(())
+    }
+}
+
+const LEGEND_PX: u32 = 190;
+const MARGIN_PX: u32 = 30;
+
+impl Canvas {
+    pub fn new(bounds: [f64; 4], px_per_m: f64) -> Self {
+        let map_width_px = ((bounds[2] - bounds[0]) * px_per_m).ceil().max(1.0) as u32;
+        let map_height_px = ((bounds[3] - bounds[1]) * px_per_m).ceil().max(1.0) as u32;
+        let image = RgbImage::from_pixel(
+            map_width_px + LEGEND_PX,
+            map_height_px + MARGIN_PX,
+            Rgb([255, 255, 255]),
+        );
+        Self {
+            image,
+            bounds,
+            px_per_m,
+            map_width_px,
+            map_height_px,
+            legend: Vec::new(),
+        }
+    }
+
+    /// Pixel of a world point.
+    pub fn px(&self, x: f64, y: f64) -> Point {
+        Point::new(
+            ((x - self.bounds[0]) * self.px_per_m) as i32,
+            ((self.bounds[3] - y) * self.px_per_m) as i32,
+        )
+    }
+
+    /// Fills a world rectangle.
+    pub fn fill_rect(&mut self, min: (f64, f64), max: (f64, f64), color: Rgb888) {
+        let a = self.px(min.0, max.1);
+        let b = self.px(max.0, min.1);
+        let size = Size::new((b.x - a.x).max(1) as u32, (b.y - a.y).max(1) as u32);
+        let _ = Rectangle::new(a, size)
+            .into_styled(PrimitiveStyle::with_fill(color))
+            .draw(self);
+    }
+
+    pub fn outline_rect(&mut self, min: (f64, f64), max: (f64, f64), color: Rgb888, width: u32) {
+        let a = self.px(min.0, max.1);
+        let b = self.px(max.0, min.1);
+        let size = Size::new((b.x - a.x).max(1) as u32, (b.y - a.y).max(1) as u32);
+        let _ = Rectangle::new(a, size)
+            .into_styled(PrimitiveStyle::with_stroke(color, width))
+            .draw(self);
+    }
+
+    /// The classified grid, one rectangle per cell.
+    pub fn cells(&mut self, cells: &CellsReport) {
+        let g = cells.geometry;
+        for iy in 0..g.height {
+            for ix in 0..g.width {
+                let color = match cells.classes[g.index(ix, iy)] {
+                    CellClass::Free => colors::FREE,
+                    CellClass::Obstacle => colors::OBSTACLE,
+                    CellClass::Uncertain => colors::UNCERTAIN,
+                    CellClass::Unknown => colors::UNKNOWN,
+                };
+                let x = g.origin_x + ix as f64 * g.resolution;
+                let y = g.origin_y + iy as f64 * g.resolution;
+                self.fill_rect((x, y), (x + g.resolution, y + g.resolution), color);
+            }
+        }
+    }
+
+    pub fn line(&mut self, a: (f64, f64), b: (f64, f64), color: Rgb888, width: u32) {
+        let (pa, pb) = (self.px(a.0, a.1), self.px(b.0, b.1));
+        let _ = Line::new(pa, pb)
+            .into_styled(PrimitiveStyle::with_stroke(color, width))
+            .draw(self);
+    }
+
+    pub fn polyline(&mut self, pts: &[(f64, f64)], color: Rgb888, width: u32) {
+        for w in pts.windows(2) {
+            self.line(w[0], w[1], color, width);
+        }
+    }
+
+    pub fn disc(&mut self, c: (f64, f64), diameter_px: u32, color: Rgb888) {
+        let p = self.px(c.0, c.1) - Point::new(diameter_px as i32 / 2, diameter_px as i32 / 2);
+        let _ = Circle::new(p, diameter_px)
+            .into_styled(PrimitiveStyle::with_fill(color))
+            .draw(self);
+    }
+
+    pub fn ring(&mut self, c: (f64, f64), radius_m: f64, color: Rgb888, width: u32) {
+        let d = (2.0 * radius_m * self.px_per_m).max(3.0) as u32;
+        let p = self.px(c.0, c.1) - Point::new(d as i32 / 2, d as i32 / 2);
+        let _ = Circle::new(p, d)
+            .into_styled(PrimitiveStyle::with_stroke(color, width))
+            .draw(self);
+    }
+
+    /// A pose: a dot with a heading tick of `length_m`.
+    pub fn pose(&mut self, p: &Pose2, length_m: f64, color: Rgb888, dot_px: u32) {
+        self.disc((p.x, p.y), dot_px, color);
+        self.line(
+            (p.x, p.y),
+            (p.x + length_m * p.yaw.cos(), p.y + length_m * p.yaw.sin()),
+            color,
+            2,
+        );
+    }
+
+    pub fn text(&mut self, at: Point, s: &str, color: Rgb888) {
+        let style = MonoTextStyle::new(&FONT_6X10, color);
+        let _ = Text::with_baseline(s, at, style, Baseline::Top).draw(self);
+    }
+
+    /// Adds a legend entry (drawn by [`Canvas::save`]).
+    pub fn legend(&mut self, color: Rgb888, label: impl Into<String>) {
+        self.legend.push((color, label.into()));
+    }
+
+    fn finish(&mut self) {
+        let x0 = self.map_width_px as i32 + 10;
+        let entries = std::mem::take(&mut self.legend);
+        for (k, (color, label)) in entries.iter().enumerate() {
+            let y = 10 + 16 * k as i32;
+            let _ = Rectangle::new(Point::new(x0, y), Size::new(12, 12))
+                .into_styled(PrimitiveStyle::with_fill(*color))
+                .draw(self);
+            let _ = Rectangle::new(Point::new(x0, y), Size::new(12, 12))
+                .into_styled(PrimitiveStyle::with_stroke(colors::TEXT, 1))
+                .draw(self);
+            self.text(Point::new(x0 + 18, y + 1), label, colors::TEXT);
+        }
+        // Scale bar: the largest of 1, 2, 5 m that fits a quarter of the width.
+        let width_m = self.map_width_px as f64 / self.px_per_m;
+        let bar_m = [10.0, 5.0, 2.0, 1.0, 0.5]
+            .into_iter()
+            .find(|m| *m <= width_m / 4.0)
+            .unwrap_or(0.5);
+        let y = self.map_height_px as i32 + 14;
+        let len = (bar_m * self.px_per_m) as i32;
+        let _ = Line::new(Point::new(10, y), Point::new(10 + len, y))
+            .into_styled(PrimitiveStyle::with_stroke(colors::TEXT, 3))
+            .draw(self);
+        for x in [10, 10 + len] {
+            let _ = Line::new(Point::new(x, y - 5), Point::new(x, y + 5))
+                .into_styled(PrimitiveStyle::with_stroke(colors::TEXT, 1))
+                .draw(self);
+        }
+        self.text(
+            Point::new(16 + len, y - 5),
+            &format!("{bar_m} m"),
+            colors::TEXT,
+        );
+        // Frame of the map area.
+        let _ = Rectangle::new(
+            Point::zero(),
+            Size::new(self.map_width_px, self.map_height_px),
+        )
+        .into_styled(PrimitiveStyle::with_stroke(colors::TEXT, 1))
+        .draw(self);
+    }
+
+    /// Draws the legend and scale, then writes the PNG.
+    pub fn save(mut self, path: &Path) -> Result<(), String> {
+        self.finish();
+        self.image
+            .save(path)
+            .map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The finished image (legend and scale drawn).
+    pub fn into_image(mut self) -> RgbImage {
+        self.finish();
+        self.image
+    }
+}
+
+/// A picture of one planning decision: the classified grid, the candidate
+/// RRT, the hypotheses, the candidates, the chosen NBV pose with its
+/// segment, start and goal.
+pub fn report_picture(
+    report: &nbv_core::Report,
+    start: &Pose2,
+    goal: (f64, f64),
+    goal_radius_m: f64,
+) -> Option<Canvas> {
+    let cells = report.cells.as_ref()?;
+    let px_per_m = (900.0
+        / (cells.geometry.width.max(cells.geometry.height) as f64 * cells.geometry.resolution))
+        .clamp(8.0, 60.0);
+    let mut c = Canvas::new(cells.geometry.bounds(), px_per_m);
+    c.cells(cells);
+    c.legend(colors::FREE, "free (F)");
+    c.legend(colors::OBSTACLE, "obstacle (O)");
+    c.legend(colors::UNCERTAIN, "uncertain (N)");
+    c.legend(colors::UNKNOWN, "unknown (U)");
+    if !report.rrt_edges.is_empty() {
+        for e in &report.rrt_edges {
+            c.line((e[0], e[1]), (e[2], e[3]), colors::RRT, 1);
+        }
+        c.legend(colors::RRT, "candidate RRT");
+    }
+    for (k, h) in report.hypotheses.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = h.poses.iter().map(|p| (p.x, p.y)).collect();
+        c.polyline(&pts, colors::HYPOTHESIS, 3);
+        if let Some(last) = pts.get(pts.len() / 2) {
+            let at = c.px(last.0, last.1) + Point::new(6, -12);
+            c.text(
+                at,
+                &format!("H{} {:.1} m", k + 1, h.length_m),
+                colors::HYPOTHESIS,
+            );
+        }
+    }
+    if !report.hypotheses.is_empty() {
+        c.legend(colors::HYPOTHESIS, "path hypotheses");
+    }
+    if !report.candidates.is_empty() {
+        for cand in &report.candidates {
+            c.disc((cand.pose.x, cand.pose.y), 5, colors::CANDIDATE);
+        }
+        c.legend(
+            colors::CANDIDATE,
+            format!("candidates ({})", report.candidates.len()),
+        );
+    }
+    if let Some(nbv) = &report.nbv {
+        let pts: Vec<(f64, f64)> = nbv.segment.iter().map(|p| (p.x, p.y)).collect();
+        c.polyline(&pts, colors::NBV, 3);
+        c.pose(&nbv.pose, 0.6, colors::NBV, 11);
+        c.legend(colors::NBV, format!("NBV (J = {:.2})", nbv.score.j));
+    }
+    c.pose(start, 0.6, colors::START, 11);
+    c.legend(colors::START, "start");
+    c.ring(goal, goal_radius_m.max(0.1), colors::GOAL, 3);
+    c.disc(goal, 7, colors::GOAL);
+    c.legend(colors::GOAL, "goal");
+    Some(c)
+}
