@@ -14,21 +14,23 @@ use crate::map::{DenseGrid, GridGeometry};
 /// An axis-aligned obstacle footprint: [x_min, y_min, x_max, y_max] (m).
 pub type Rect = [f64; 4];
 
-/// The Open world (Sec. V-D, rebuilt from the text): scattered 1 m boxes and
-/// a pocket on the right of the goal (1, 1) that is closed at the top and
-/// towards the goal — the dead end a right start drives into.
+/// The Open world (Sec. V-D, rebuilt from the text; the same boxes as
+/// `config/worlds/open.toml`, which a test keeps in step): scattered boxes
+/// and a pocket on the right of the goal (1, 1) that is closed at the top
+/// and towards the goal — the dead end a right start drives into.
 pub const OPEN_WORLD: &[Rect] = &[
     // The pocket: west wall next to the goal, east wall, north wall.
-    [1.5, -3.5, 2.0, 3.0],
-    [5.0, -3.0, 5.5, 3.5],
+    [1.5, -4.0, 2.0, 3.0],
+    [5.0, -4.0, 5.5, 3.5],
     [1.5, 3.0, 5.5, 3.5],
-    // Scattered boxes.
-    [-1.5, -3.0, -0.5, -2.0],
+    // Clutter inside the pocket.
+    [3.0, -2.0, 3.5, -1.5],
+    // Scattered obstacles.
+    [-1.0, -2.0, 0.0, -1.0],
     [-4.5, -1.0, -3.5, 0.0],
-    [-2.0, 2.0, -1.0, 3.0],
-    [0.0, -1.0, 0.5, -0.5],
-    [3.0, -5.0, 3.5, -4.5],
-    [-3.5, -4.5, -3.0, -4.0],
+    [-2.5, 2.0, -1.5, 3.0],
+    [0.0, 2.5, 1.0, 3.0],
+    [-3.0, -3.5, -2.5, -3.0],
 ];
 
 /// The Open world's goal.

@@ -5,10 +5,11 @@
 
 pub mod camera;
 pub mod draw;
+pub mod noise;
 pub mod world;
 
 pub use camera::{CameraModel, DepthImage};
-pub use world::{Aabb, World};
+pub use world::{Aabb, Start, World};
 
 use nbv_core::Pose2;
 use nbv_octomap::{OcTree, RangeAwareMapper};
@@ -25,7 +26,7 @@ pub fn map_views(
     let mut tree = mapper.new_tree()?;
     for pose in views {
         let image = camera.render(world, pose);
-        let (origin, cloud) = camera.cloud(&image, pose, stride);
+        let (origin, cloud) = camera.cloud(&image.range_m, pose, stride);
         mapper.insert(&mut tree, origin, &cloud)?;
     }
     Ok(tree)

@@ -1,10 +1,35 @@
-//! Worlds: axis-aligned boxes standing on a flat ground at z = 0.
+//! Worlds: axis-aligned boxes standing on a flat ground at z = 0, with a
+//! goal and start poses, read from TOML (`config/worlds/*.toml`).
+//!
+//! ```toml
+//! name = "open"
+//! bounds = [-8.0, -8.0, 8.0, 8.0]   # x_min, y_min, x_max, y_max (m)
+//! goal = [1.0, 1.0]                  # goal centre (m)
+//! goal_radius = 0.5                  # optional (m)
+//! [[start]]
+//! group = "right"                    # row of the results table
+//! pose = [3.0, -6.0, 90.0]           # x, y (m), yaw (degrees)
+//! [[box]]                            # an obstacle, z up from the ground (m)
+//! min = [2.0, -1.0, 0.0]
+//! max = [5.0, -0.5, 1.0]
+//! ```
+//!
+//! Unknown keys, boxes with min > max, starts inside (or touching, with the
+//! robot's radius) obstacles, starts or goals off the world are errors that
+//! name the line.
 
 use nalgebra::{Point3, Vector3};
+use nbv_core::Pose2;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// The built-in worlds' files.
+pub const OPEN_TOML: &str = include_str!("../../../config/worlds/open.toml");
+pub const ROOM_TOML: &str = include_str!("../../../config/worlds/room.toml");
 
 /// An axis-aligned obstacle (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Aabb {
     pub min: [f64; 3],
     pub max: [f64; 3],
@@ -37,47 +62,287 @@ impl Aabb {
         (t0 > 0.0).then_some(t0)
     }
 
-    /// Whether the box covers the point (x, y) at some height.
-    pub fn covers_xy(&self, x: f64, y: f64) -> bool {
-        x >= self.min[0] && x <= self.max[0] && y >= self.min[1] && y <= self.max[1]
+    /// Distance in the plane from (x, y) to the box's footprint (0 inside).
+    pub fn distance_xy(&self, x: f64, y: f64) -> f64 {
+        let dx = (self.min[0] - x).max(0.0).max(x - self.max[0]);
+        let dy = (self.min[1] - y).max(0.0).max(y - self.max[1]);
+        dx.hypot(dy)
     }
 }
 
-/// A world: its boxes (the ground plane z = 0 is implicit).
+/// A start pose and the table row it belongs to.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Start {
+    pub group: String,
+    pub pose: Pose2,
+}
+
+/// A world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
     pub name: String,
+    /// `[x_min, y_min, x_max, y_max]` (m): the robot stays inside.
+    pub bounds: [f64; 4],
+    pub goal: (f64, f64),
+    pub goal_radius_m: f64,
+    pub starts: Vec<Start>,
     pub boxes: Vec<Aabb>,
 }
 
+/// A malformed world file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}:{line}: {message}")]
+pub struct WorldError {
+    pub source_name: String,
+    pub line: usize,
+    pub message: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    name: String,
+    bounds: toml::Spanned<[f64; 4]>,
+    goal: toml::Spanned<[f64; 2]>,
+    goal_radius: Option<f64>,
+    #[serde(default)]
+    start: Vec<toml::Spanned<StartEntry>>,
+    #[serde(default, rename = "box")]
+    boxes: Vec<toml::Spanned<Aabb>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartEntry {
+    group: String,
+    pose: [f64; 3],
+}
+
+/// Default radius of the goal region (m).
+pub const GOAL_RADIUS_M: f64 = 0.5;
+
 impl World {
-    /// The built-in Open world, from the 2-D layout of `nbv_core::scenes`
-    /// with 1 m tall boxes.
-    pub fn open() -> Self {
-        Self {
-            name: "open".into(),
-            boxes: nbv_core::scenes::OPEN_WORLD
+    /// Parses a world; `robot_radius_m` is the clearance a start needs.
+    pub fn from_toml(
+        text: &str,
+        source_name: &str,
+        robot_radius_m: f64,
+    ) -> Result<Self, WorldError> {
+        let line_of =
+            |span: Range<usize>| text[..span.start.min(text.len())].matches('\n').count() + 1;
+        let err = |line: usize, message: String| WorldError {
+            source_name: source_name.to_owned(),
+            line,
+            message,
+        };
+        let file: WorldFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(0, line_of);
+            err(line, e.message().to_owned())
+        })?;
+        let b = *file.bounds.get_ref();
+        if !b.iter().all(|v| v.is_finite()) || b[0] >= b[2] || b[1] >= b[3] {
+            return Err(err(
+                line_of(file.bounds.span()),
+                format!("bounds {b:?} are not x_min < x_max, y_min < y_max"),
+            ));
+        }
+        let inside = |x: f64, y: f64| x > b[0] && x < b[2] && y > b[1] && y < b[3];
+        let goal = *file.goal.get_ref();
+        if !inside(goal[0], goal[1]) {
+            return Err(err(
+                line_of(file.goal.span()),
+                format!("goal {goal:?} lies off the world {b:?}"),
+            ));
+        }
+        let goal_radius_m = file.goal_radius.unwrap_or(GOAL_RADIUS_M);
+        if !(goal_radius_m.is_finite() && goal_radius_m > 0.0) {
+            return Err(err(
+                0,
+                format!("goal_radius must be > 0, got {goal_radius_m}"),
+            ));
+        }
+        let mut boxes = Vec::new();
+        for sb in &file.boxes {
+            let bx = *sb.get_ref();
+            let ok = (0..3)
+                .all(|a| bx.min[a].is_finite() && bx.max[a].is_finite() && bx.min[a] <= bx.max[a]);
+            if !ok {
+                return Err(err(
+                    line_of(sb.span()),
+                    format!("box min {:?} is not below max {:?}", bx.min, bx.max),
+                ));
+            }
+            boxes.push(bx);
+        }
+        let mut starts = Vec::new();
+        for ss in &file.start {
+            let s = ss.get_ref();
+            let [x, y, yaw] = s.pose;
+            let line = line_of(ss.span());
+            if !(x.is_finite() && y.is_finite() && yaw.is_finite()) || !inside(x, y) {
+                return Err(err(line, format!("start {:?} lies off the world", s.pose)));
+            }
+            if let Some(bx) = boxes
                 .iter()
-                .map(|r| Aabb {
-                    min: [r[0], r[1], 0.0],
-                    max: [r[2], r[3], 1.0],
-                })
-                .collect(),
+                .find(|bx| bx.distance_xy(x, y) < robot_radius_m)
+            {
+                return Err(err(
+                    line,
+                    format!(
+                        "start {:?} lies inside or against the box {:?} – {:?}",
+                        s.pose, bx.min, bx.max
+                    ),
+                ));
+            }
+            starts.push(Start {
+                group: s.group.clone(),
+                pose: Pose2::new(x, y, yaw.to_radians()),
+            });
+        }
+        Ok(Self {
+            name: file.name,
+            bounds: b,
+            goal: (goal[0], goal[1]),
+            goal_radius_m,
+            starts,
+            boxes,
+        })
+    }
+
+    /// A built-in world by name (`open`, `room`), or a TOML file.
+    pub fn load(name_or_path: &str, robot_radius_m: f64) -> Result<Self, WorldError> {
+        match name_or_path {
+            "open" => Self::from_toml(OPEN_TOML, "config/worlds/open.toml", robot_radius_m),
+            "room" => Self::from_toml(ROOM_TOML, "config/worlds/room.toml", robot_radius_m),
+            path => {
+                let text = std::fs::read_to_string(path).map_err(|e| WorldError {
+                    source_name: path.to_owned(),
+                    line: 0,
+                    message: e.to_string(),
+                })?;
+                Self::from_toml(&text, path, robot_radius_m)
+            }
         }
     }
 
-    /// Distance along a ray to the first box or the ground, up to `t_max`.
-    pub fn ray_cast(&self, origin: &Point3<f64>, dir: &Vector3<f64>, t_max: f64) -> Option<f64> {
+    /// The built-in Open world.
+    pub fn open() -> Self {
+        Self::load("open", 0.0).expect("the built-in open world is valid")
+    }
+
+    /// A world with no obstacles.
+    pub fn empty(bounds: [f64; 4], goal: (f64, f64)) -> Self {
+        Self {
+            name: "empty".into(),
+            bounds,
+            goal,
+            goal_radius_m: GOAL_RADIUS_M,
+            starts: Vec::new(),
+            boxes: Vec::new(),
+        }
+    }
+
+    /// Distance along a ray to the first box or the ground, up to `t_max`,
+    /// and whether it was a box.
+    pub fn ray_cast_labelled(
+        &self,
+        origin: &Point3<f64>,
+        dir: &Vector3<f64>,
+        t_max: f64,
+    ) -> Option<(f64, bool)> {
         let mut best = if dir.z < -1e-12 {
-            Some(-origin.z / dir.z).filter(|t| *t > 0.0 && *t <= t_max)
+            Some(-origin.z / dir.z)
+                .filter(|t| *t > 0.0 && *t <= t_max)
+                .map(|t| (t, false))
         } else {
             None
         };
         for b in &self.boxes {
-            if let Some(t) = b.ray_hit(origin, dir, best.unwrap_or(t_max)) {
-                best = Some(t);
+            if let Some(t) = b.ray_hit(origin, dir, best.map_or(t_max, |b| b.0)) {
+                best = Some((t, true));
             }
         }
         best
+    }
+
+    /// Distance along a ray to the first box or the ground, up to `t_max`.
+    pub fn ray_cast(&self, origin: &Point3<f64>, dir: &Vector3<f64>, t_max: f64) -> Option<f64> {
+        self.ray_cast_labelled(origin, dir, t_max).map(|h| h.0)
+    }
+
+    /// Whether a disc of `radius` at (x, y) touches a box or leaves the bounds.
+    pub fn collides(&self, x: f64, y: f64, radius: f64) -> bool {
+        let b = self.bounds;
+        x - radius < b[0]
+            || x + radius > b[2]
+            || y - radius < b[1]
+            || y + radius > b[3]
+            || self.boxes.iter().any(|bx| bx.distance_xy(x, y) < radius)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn built_in_worlds_parse_with_the_papers_starts() {
+        let open = World::load("open", 0.3).unwrap();
+        assert_eq!(open.goal, (1.0, 1.0));
+        assert_eq!(open.starts.len(), 18);
+        assert_eq!(open.starts.iter().filter(|s| s.group == "right").count(), 6);
+        let room = World::load("room", 0.3).unwrap();
+        assert_eq!(room.goal, (2.2, 0.0));
+        assert_eq!(room.starts.len(), 14);
+        // The core's 2-D copy of the Open world (benchmarks, demo) matches the file.
+        let core: Vec<[f64; 4]> = nbv_core::scenes::OPEN_WORLD.to_vec();
+        let file: Vec<[f64; 4]> = open
+            .boxes
+            .iter()
+            .map(|b| [b.min[0], b.min[1], b.max[0], b.max[1]])
+            .collect();
+        assert_eq!(core, file);
+    }
+
+    #[test]
+    fn malformed_worlds_name_the_line() {
+        let base = "name = \"w\"\nbounds = [-5.0, -5.0, 5.0, 5.0]\ngoal = [1.0, 1.0]\n";
+        let e = World::from_toml(&format!("{base}colour = 3\n"), "w.toml", 0.3).unwrap_err();
+        assert_eq!(e.line, 4, "{e}");
+        assert!(e.message.contains("colour"), "{e}");
+        let e = World::from_toml(
+            &format!("{base}[[box]]\nmin = [1.0, 0.0, 0.0]\nmax = [0.0, 1.0, 1.0]\n"),
+            "w.toml",
+            0.3,
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 4, "the [[box]] line: {e}");
+        assert!(e.message.contains("not below"), "{e}");
+        let e = World::from_toml(&format!("{base}[[box]]\nmin = [2.0, 2.0, 0.0]\nmax = [3.0, 3.0, 1.0]\n[[start]]\ngroup = \"a\"\npose = [2.5, 2.5, 0.0]\n"), "w.toml", 0.3).unwrap_err();
+        assert_eq!(e.line, 7, "the [[start]] line: {e}");
+        assert!(e.message.contains("inside"), "{e}");
+        let e = World::from_toml(
+            "name = \"w\"\nbounds = [-5.0, -5.0, 5.0, 5.0]\ngoal = [9.0, 1.0]\n",
+            "w.toml",
+            0.3,
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 3, "{e}");
+        assert!(e.message.contains("off the world"), "{e}");
+        let e = World::from_toml(
+            &format!("{base}[[start]]\ngroup = \"a\"\npose = [20.0, 0.0, 0.0]\n"),
+            "w.toml",
+            0.3,
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 4, "{e}");
+        let e = World::from_toml(
+            &format!("{base}[[start]]\ngroup = \"a\"\npose = [2.0, 0.0]\n"),
+            "w.toml",
+            0.3,
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 6, "{e}");
+        assert!(e.to_string().starts_with("w.toml:"));
     }
 }

@@ -1,0 +1,269 @@
+//! The paper's depth-noise model (Sec. V-A), applied to a rendered range
+//! image.
+//!
+//! 1. Canny edges on the range image (normalised to 8 bits over
+//!    [0, background]), i.e. abrupt changes in depth.
+//! 2. Edges on the horizon — where no obstacle is involved, only ground
+//!    and background — are ignored; an edge pixel that fell on the
+//!    ground or background next to an obstacle is relocated onto the
+//!    adjacent obstacle pixel (the nearest one in its 3 × 3 neighbourhood).
+//! 3. For each edge pixel p_e beyond the perfect-sensing distance s, every
+//!    pixel p_w of the w × w window around it with pixel distance
+//!    d(p_e, p_w) ≤ w gets
+//!    i(p_w) ← max[i(p_w), ρ·i(p_w)·(w − d(p_e, p_w))·d(s, i(p_w))² + σ],
+//!    σ ~ N(a·d(s, i), b·d(s, i)²), with d(s, i) = max(0, i − s) (no noise
+//!    within s) and b·d² read as the variance. Every window reads the
+//!    original range; the maximum over overlapping windows is kept.
+//!
+//! Read literally, the update moves edge pixels *away*, by up to tens of
+//! metres at long range: their points land behind the obstacle, and their
+//! rays clear the obstacle's edge voxels. That is how the noise erodes far
+//! obstacles into uncertain cells.
+
+use crate::camera::{DepthImage, Hit};
+use image::GrayImage;
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+/// ρ, a, b, s and w of Sec. V-A, and the Canny thresholds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseModel {
+    pub rho: f64,
+    pub a: f64,
+    pub b: f64,
+    /// Perfect-sensing distance s (m).
+    pub perfect_m: f64,
+    /// Window size w (pixels).
+    pub window_px: u32,
+    /// Canny hysteresis thresholds on the 8-bit image's gradient.
+    pub canny_low: f32,
+    pub canny_high: f32,
+}
+
+impl Default for NoiseModel {
+    fn default() -> Self {
+        Self::high()
+    }
+}
+
+impl NoiseModel {
+    /// ρ = 0.01, a = 0.05, b = 0.002.
+    pub fn low() -> Self {
+        Self {
+            rho: 0.01,
+            a: 0.05,
+            b: 0.002,
+            perfect_m: 3.0,
+            window_px: 10,
+            canny_low: 20.0,
+            canny_high: 40.0,
+        }
+    }
+
+    /// ρ = 0.05, a = 0.125, b = 0.005.
+    pub fn high() -> Self {
+        Self {
+            rho: 0.05,
+            a: 0.125,
+            b: 0.005,
+            ..Self::low()
+        }
+    }
+
+    /// A preset by name: `low`, `high` or `none`.
+    pub fn preset(name: &str) -> Option<Option<Self>> {
+        match name {
+            "low" => Some(Some(Self::low())),
+            "high" => Some(Some(Self::high())),
+            "none" => Some(None),
+            _ => None,
+        }
+    }
+
+    /// The edge pixels the noise acts on (after the horizon rule and the
+    /// relocation onto obstacles), sorted and distinct.
+    pub fn edge_pixels(&self, image: &DepthImage, background_m: f64) -> Vec<usize> {
+        let (w, h) = (image.width, image.height);
+        let scale = 255.0 / background_m;
+        let gray = GrayImage::from_fn(w as u32, h as u32, |u, v| {
+            let r = f64::from(image.range_m[v as usize * w + u as usize]);
+            image::Luma([(r * scale).round().clamp(0.0, 255.0) as u8])
+        });
+        let edges = imageproc::edges::canny(&gray, self.canny_low, self.canny_high);
+        let mut out = Vec::new();
+        for v in 0..h {
+            for u in 0..w {
+                if edges.get_pixel(u as u32, v as u32)[0] == 0 {
+                    continue;
+                }
+                let i = v * w + u;
+                if image.hit[i] == Hit::Obstacle {
+                    out.push(i);
+                    continue;
+                }
+                // Relocate onto the nearest adjacent obstacle pixel, if any.
+                let mut best: Option<usize> = None;
+                for dv in -1i64..=1 {
+                    for du in -1i64..=1 {
+                        let (uu, vv) = (u as i64 + du, v as i64 + dv);
+                        if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
+                            continue;
+                        }
+                        let j = vv as usize * w + uu as usize;
+                        if image.hit[j] == Hit::Obstacle
+                            && best.is_none_or(|b| image.range_m[j] < image.range_m[b])
+                        {
+                            best = Some(j);
+                        }
+                    }
+                }
+                out.extend(best);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The noisy range image.
+    pub fn apply<R: Rng>(&self, image: &DepthImage, background_m: f64, rng: &mut R) -> Vec<f32> {
+        let (w, h) = (image.width as i64, image.height as i64);
+        let win = i64::from(self.window_px);
+        let wf = f64::from(self.window_px);
+        let s = self.perfect_m;
+        let mut out = image.range_m.clone();
+        for e in self.edge_pixels(image, background_m) {
+            if f64::from(image.range_m[e]) <= s {
+                continue;
+            }
+            let (eu, ev) = ((e as i64) % w, (e as i64) / w);
+            for dv in -win..=win {
+                for du in -win..=win {
+                    let d = ((du * du + dv * dv) as f64).sqrt();
+                    if d > wf {
+                        continue;
+                    }
+                    let (u, v) = (eu + du, ev + dv);
+                    if u < 0 || v < 0 || u >= w || v >= h {
+                        continue;
+                    }
+                    let j = (v * w + u) as usize;
+                    let i = f64::from(image.range_m[j]);
+                    let ds = (i - s).max(0.0);
+                    if ds == 0.0 {
+                        continue;
+                    }
+                    let sigma = self.a * ds + (self.b.sqrt() * ds) * standard_normal(rng);
+                    let candidate = self.rho * i * (wf - d) * ds * ds + sigma;
+                    if candidate > f64::from(out[j]) {
+                        out[j] = candidate as f32;
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A standard normal draw (Box–Muller).
+pub fn standard_normal<R: Rng>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::CameraModel;
+    use crate::world::{Aabb, World};
+    use nbv_core::Pose2;
+
+    fn scene(distance: f64) -> (CameraModel, DepthImage) {
+        let cam = CameraModel::default();
+        let mut world = World::empty([-30.0, -30.0, 30.0, 30.0], (0.0, 0.0));
+        world.boxes.push(Aabb {
+            min: [distance, -0.5, 0.0],
+            max: [distance + 0.5, 0.5, 1.0],
+        });
+        let img = cam.render(&world, &Pose2::new(0.0, 0.0, 0.0));
+        (cam, img)
+    }
+
+    fn changed(cam: &CameraModel, img: &DepthImage, model: &NoiseModel, seed: u64) -> (usize, f64) {
+        let mut rng = nbv_core::rrt::rng_for(seed, 0);
+        let noisy = model.apply(img, cam.background_m, &mut rng);
+        let n = noisy
+            .iter()
+            .zip(&img.range_m)
+            .filter(|(a, b)| a != b)
+            .count();
+        // Largest change on the obstacle itself (background pixels beyond
+        // the range move too, but nobody maps them).
+        let max = noisy
+            .iter()
+            .zip(&img.range_m)
+            .zip(&img.hit)
+            .filter(|(_, h)| **h == Hit::Obstacle)
+            .map(|((a, b), _)| f64::from(a - b))
+            .fold(0.0, f64::max);
+        (n, max)
+    }
+
+    #[test]
+    fn edges_lie_on_the_obstacle_not_on_the_horizon() {
+        let (cam, img) = scene(5.0);
+        let edges = NoiseModel::high().edge_pixels(&img, cam.background_m);
+        assert!(!edges.is_empty());
+        assert!(edges.iter().all(|&e| img.hit[e] == Hit::Obstacle));
+        // An empty world has a horizon but no obstacle: no edges at all.
+        let empty = cam.render(
+            &World::empty([-30.0, -30.0, 30.0, 30.0], (0.0, 0.0)),
+            &Pose2::new(0.0, 0.0, 0.0),
+        );
+        assert!(NoiseModel::high()
+            .edge_pixels(&empty, cam.background_m)
+            .is_empty());
+    }
+
+    #[test]
+    fn no_noise_within_s_or_away_from_edges_and_more_with_distance() {
+        let high = NoiseModel::high();
+        // The obstacle at 2 m lies within s = 3 m: nothing changes.
+        let (cam, img) = scene(2.0);
+        assert_eq!(changed(&cam, &img, &high, 1).0, 0);
+        // At 5 m and 8 m: changes, only near the edges, larger farther away.
+        let (cam, img5) = scene(5.0);
+        let (n5, max5) = changed(&cam, &img5, &high, 1);
+        let (_, img8) = scene(8.0);
+        let (n8, max8) = changed(&cam, &img8, &high, 1);
+        assert!(n5 > 0 && n8 > 0);
+        assert!(max8 > max5, "{max8} vs {max5}");
+        let edges = high.edge_pixels(&img5, cam.background_m);
+        let mut rng = nbv_core::rrt::rng_for(1, 0);
+        let noisy = high.apply(&img5, cam.background_m, &mut rng);
+        let w = img5.width as i64;
+        for (j, (a, b)) in noisy.iter().zip(&img5.range_m).enumerate() {
+            if a != b {
+                let (u, v) = (j as i64 % w, j as i64 / w);
+                let near = edges.iter().any(|&e| {
+                    let (eu, ev) = (e as i64 % w, e as i64 / w);
+                    ((eu - u).pow(2) + (ev - v).pow(2)) as f64 <= 100.0
+                });
+                assert!(near, "pixel {j} changed far from every edge");
+                assert!(a > b, "noise only pushes ranges out");
+            }
+        }
+        // Low noise changes less than high noise.
+        let (n_low, _) = changed(&cam, &img8, &NoiseModel::low(), 1);
+        assert!(n_low < n8, "{n_low} vs {n8}");
+        // Seeded: the same seed, the same image.
+        let mut r1 = nbv_core::rrt::rng_for(9, 0);
+        let mut r2 = nbv_core::rrt::rng_for(9, 0);
+        assert_eq!(
+            high.apply(&img8, cam.background_m, &mut r1),
+            high.apply(&img8, cam.background_m, &mut r2)
+        );
+    }
+}
