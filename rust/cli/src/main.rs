@@ -1,6 +1,7 @@
 //! `nbv`: the project's command-line tool.
 
 mod maps;
+mod sim;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -38,6 +39,10 @@ enum Command {
     /// the decision as JSON. Exit status: 0 with a plan, 3 when the goal is
     /// unreachable (or blocked), 2 on invalid input (message on stderr).
     Plan(maps::PlanArgs),
+    /// Simulate one run: the robot maps the world with a noisy depth camera
+    /// at 2 Hz, plans at 1 Hz and follows the plan until S, U or F; writes
+    /// episode.json and episode.png.
+    Episode(sim::EpisodeArgs),
     /// Map noise-free camera views of a built-in world into a full OctoMap
     /// and save it (.ot, or .bt with --binary).
     Map(maps::MapArgs),
@@ -92,6 +97,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => maps::inspect(&a).map(|()| ExitCode::SUCCESS),
         Command::Plan(a) => maps::plan(&a),
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
+        Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -81,7 +81,7 @@ pub struct PlanArgs {
 
 #[derive(Args, Debug)]
 pub struct MapArgs {
-    /// A built-in world: `open`, or `empty` (flat ground, no obstacles).
+    /// `open`, `room`, `empty` (flat ground, no obstacles) or a world TOML file.
     #[arg(long, default_value = "open")]
     world: String,
     /// A camera view X,Y,YAW_DEG (repeat for several).
@@ -130,7 +130,7 @@ fn parse_pair(s: &str) -> Result<(f64, f64), String> {
     }
 }
 
-fn parse_pose(s: &str) -> Result<Pose2, String> {
+pub(crate) fn parse_pose(s: &str) -> Result<Pose2, String> {
     match numbers(s)?.as_slice() {
         [x, y, yaw] => Ok(Pose2::new(*x, *y, yaw.to_radians())),
         _ => Err("expected X,Y,YAW_DEG".into()),
@@ -282,11 +282,8 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
 pub fn map(a: &MapArgs) -> Result<()> {
     let world = match a.world.as_str() {
         "open" => World::open(),
-        "empty" => World {
-            name: "empty".into(),
-            boxes: Vec::new(),
-        },
-        other => bail!("unknown world `{other}` (built in: open, empty)"),
+        "empty" => World::empty([-20.0, -20.0, 20.0, 20.0], (0.0, 0.0)),
+        other => crate::sim::load_world(other, 0.0)?,
     };
     let mapper = RangeAwareMapper {
         max_range_m: a.range,

@@ -175,7 +175,7 @@ fn bad_maps_and_requests_fail_cleanly() {
 
 #[test]
 fn an_unreachable_goal_exits_3() {
-    // The 1 m box at (−1, −2.5) seen from its four sides: its faces are
+    // The 1 m box at (−0.5, −1.5) seen from its four sides: its faces are
     // obstacles all round, so a goal inside it cannot be reached even with
     // unknown space free.
     let ot = tmp("unreach.ot");
@@ -186,7 +186,7 @@ fn an_unreachable_goal_exits_3() {
         &[],
     );
     for planner in ["nbv", "baseline"] {
-        let (code, j, err) = plan(&ot, "-1,-4.5,90", "-1,-2.5", &["--planner", planner]);
+        let (code, j, err) = plan(&ot, "-0.5,-3.5,90", "-0.5,-1.5", &["--planner", planner]);
         assert_eq!(code, 3, "{planner}: {err} {j}");
         assert_eq!(j["status"], "unreachable");
         assert!(j["plan"].as_array().unwrap().is_empty());

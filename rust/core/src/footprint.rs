@@ -1,8 +1,11 @@
 //! The footprint c(p) of a pose (Sec. III) and the collision rules built on it.
 //!
-//! c(p) is the set of cells whose centres lie within the robot's
-//! circumscribed radius of the pose's position (READING-THE-PAPER.md,
-//! point 2); the cell containing the position always belongs to it.
+//! c(p) is the set of cells that the disc of the robot's circumscribed
+//! radius around the pose's position touches (READING-THE-PAPER.md, point
+//! 2): "the neighborhood shape and size are chosen in order to fully
+//! contain the robot's footprint" (Sec. III). Counting only cells whose
+//! *centres* lie in the disc would let a pose sit a quarter cell from an
+//! obstacle cell's corner — closer than the robot's own radius.
 //!
 //! Three rules read the classes of c(p):
 //! * **A\* validity** (Sec. IV-A): no O cell, at most C_N N cells; U is free.
@@ -55,12 +58,10 @@ impl Footprint {
     pub fn new(radius_m: f64, resolution: f64) -> Self {
         let reach = (radius_m / resolution).floor() as i32 + 1;
         let mut offsets = Vec::new();
-        let r2 = radius_m * radius_m + 1e-9;
         for dy in -reach..=reach {
             for dx in -reach..=reach {
-                let d2 =
-                    (f64::from(dx) * resolution).powi(2) + (f64::from(dy) * resolution).powi(2);
-                if d2 <= r2 {
+                let gap = |d: i32| (f64::from(d.abs()) * resolution - 0.5 * resolution).max(0.0);
+                if touches(gap(dx), gap(dy), radius_m) {
                     offsets.push((dx, dy));
                 }
             }
@@ -113,18 +114,14 @@ impl Footprint {
     }
 
     /// Calls `f` with every cell of the footprint of a pose at an arbitrary
-    /// position: cells whose centres lie within the radius, plus the cell
-    /// containing the position.
+    /// position: the cells whose squares the disc touches.
     pub fn for_each_at(&self, g: &GridGeometry, x: f64, y: f64, mut f: impl FnMut(Option<usize>)) {
-        let (cx, cy) = g.cell_of_signed(x, y);
-        let r2 = self.radius_m * self.radius_m + 1e-9;
-        let reach = i64::from(self.reach) + 1;
-        for iy in cy - reach..=cy + reach {
-            for ix in cx - reach..=cx + reach {
-                let centre_x = g.origin_x + (ix as f64 + 0.5) * self.resolution;
-                let centre_y = g.origin_y + (iy as f64 + 0.5) * self.resolution;
-                let inside = (centre_x - x).powi(2) + (centre_y - y).powi(2) <= r2;
-                if !(inside || (ix == cx && iy == cy)) {
+        let r = self.radius_m;
+        let (lx, ly) = g.cell_of_signed(x - r, y - r);
+        let (hx, hy) = g.cell_of_signed(x + r, y + r);
+        for iy in ly..=hy {
+            for ix in lx..=hx {
+                if !self.cell_touched(g, ix, iy, x, y) {
                     continue;
                 }
                 if ix >= 0 && iy >= 0 && (ix as usize) < g.width && (iy as usize) < g.height {
@@ -142,27 +139,19 @@ impl Footprint {
     /// over the disc's bounding box only.
     pub fn safe_at(&self, grid: &ClassGrid, x: f64, y: f64, c_n: u32) -> bool {
         let g = grid.geometry();
-        let (cx, cy) = g.cell_of_signed(x, y);
         let r = self.radius_m;
-        let r2 = r * r + 1e-9;
         let (lx, ly) = g.cell_of_signed(x - r, y - r);
         let (hx, hy) = g.cell_of_signed(x + r, y + r);
-        if lx.min(cx) < 0
-            || ly.min(cy) < 0
-            || hx.max(cx) >= g.width as i64
-            || hy.max(cy) >= g.height as i64
-        {
+        if lx < 0 || ly < 0 || hx >= g.width as i64 || hy >= g.height as i64 {
             // Some footprint cell may lie off the grid: take the general path.
             return self.counts_at(grid, x, y).safe(c_n);
         }
         let classes = grid.classes();
         let mut uncertain = 0;
         for iy in ly..=hy {
-            let dy = g.origin_y + (iy as f64 + 0.5) * g.resolution - y;
             let row = iy as usize * g.width;
             for ix in lx..=hx {
-                let dx = g.origin_x + (ix as f64 + 0.5) * g.resolution - x;
-                if dx * dx + dy * dy > r2 && !(ix == cx && iy == cy) {
+                if !self.cell_touched(g, ix, iy, x, y) {
                     continue;
                 }
                 match classes[row + ix as usize] {
@@ -173,6 +162,19 @@ impl Footprint {
             }
         }
         uncertain <= c_n
+    }
+
+    /// Whether the disc around (x, y) touches the square of cell (ix, iy).
+    #[inline]
+    fn cell_touched(&self, g: &GridGeometry, ix: i64, iy: i64, x: f64, y: f64) -> bool {
+        let half = 0.5 * g.resolution;
+        let cx = g.origin_x + (ix as f64 + 0.5) * g.resolution;
+        let cy = g.origin_y + (iy as f64 + 0.5) * g.resolution;
+        touches(
+            ((cx - x).abs() - half).max(0.0),
+            ((cy - y).abs() - half).max(0.0),
+            self.radius_m,
+        )
     }
 
     /// Class counts of the footprint of a pose at an arbitrary position.
@@ -202,6 +204,14 @@ impl Footprint {
         });
         c
     }
+}
+
+/// Whether a disc of `radius` reaches a square whose nearest point lies
+/// `gap_x`, `gap_y` away along the axes. A disc of radius 0 still touches
+/// the square it stands in.
+#[inline]
+fn touches(gap_x: f64, gap_y: f64, radius: f64) -> bool {
+    gap_x * gap_x + gap_y * gap_y <= radius * radius + 1e-9
 }
 
 /// For every cell, how many O and N cells the footprint of a pose at its
@@ -277,14 +287,17 @@ mod tests {
     }
 
     #[test]
-    fn jackal_footprint_is_a_plus_of_nine_cells_at_quarter_metre() {
-        // 0.34 m radius at 0.25 m: centre, 4 neighbours at 0.25 m, 4 diagonals at 0.354 m
-        // fall just outside — the disc holds 5 cells, or 9 with the diagonals at 0.36 m.
+    fn jackal_footprint_covers_the_cells_its_disc_touches() {
+        // 0.34 m radius at 0.25 m: the 8 neighbours' nearest points lie 0.125 m
+        // (sides) and 0.177 m (corners) away; the next ring 0.375 m: 9 cells.
         let f = Footprint::new(0.34, 0.25);
-        assert_eq!(f.offsets().len(), 5);
-        let f = Footprint::new(0.36, 0.25);
         assert_eq!(f.offsets().len(), 9);
-        assert_eq!(Footprint::new(0.1, 0.25).offsets(), &[(0, 0)]);
+        // 0.38 m reaches the next ring's four straight neighbours (0.375 m)
+        // but not the others ((0.375² + 0.125²)^½ = 0.395 m).
+        assert_eq!(Footprint::new(0.38, 0.25).offsets().len(), 13);
+        assert_eq!(Footprint::new(0.13, 0.25).offsets().len(), 5);
+        assert_eq!(Footprint::new(0.1, 0.25).offsets().len(), 1);
+        assert_eq!(Footprint::new(0.0, 0.25).offsets(), &[(0, 0)]);
     }
 
     #[test]

@@ -89,37 +89,41 @@ fn the_mask_spares_cells_near_start_and_goal() {
 
 #[test]
 fn uncertain_cells_are_tolerated_up_to_c_n() {
-    // A single line of uncertain cells (far-clamped obstacles): the plus-shaped
-    // footprint crossing it holds at most 2 of them, within C_N = 2...
-    let line = "
-        .........
-        .........
-        ....G....
-        .........
-        ooooooooo
-        .........
-        ....S....
-        .........
+    // Sec. IV-A: a pose is not colliding if its footprint holds at most C_N
+    // N cells. A sparse line of uncertain cells (far-clamped obstacles)
+    // puts at most 2 of them in the 3 × 3 footprint: passable with C_N = 2.
+    let art = "
+        #.......#
+        #.......#
+        #...G...#
+        #.......#
+        #o.o.o.o#
+        #.......#
+        #...S...#
+        #.......#
         ";
-    let m = ascii(line);
+    let sparse = ascii(art);
+    // A solid line puts 3 in every footprint that crosses it: a wall for C_N = 2.
+    let solid = ascii(&art.replace("#o.o.o.o#", "#ooooooo#"));
     let params = Params::default();
-    let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
     use nbv_core::GlobalPlanner;
-    assert!(p.plan(&m.grid, &request(&m, 0)).is_ok());
-    // ...but not with C_N = 1: the line is then a wall.
+    let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
+    assert!(p.plan(&sparse.grid, &request(&sparse, 0)).is_ok());
+    let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
+    assert!(p
+        .plan(&solid.grid, &request(&solid, 0))
+        .unwrap_err()
+        .is_unreachable());
     let mut p = nbv_core::NbvPlanner::new(Params {
-        c_n: 1,
+        c_n: 3,
         ..params.clone()
     })
     .unwrap();
-    assert!(p
-        .plan(&m.grid, &request(&m, 0))
-        .unwrap_err()
-        .is_unreachable());
+    assert!(p.plan(&solid.grid, &request(&solid, 0)).is_ok());
     // The baseline treats 0.7 ≥ 0.3 as an obstacle whatever C_N.
     let mut b = nbv_core::ThresholdPlanner::new(params).unwrap();
     assert!(b
-        .plan(&m.grid, &request(&m, 0))
+        .plan(&sparse.grid, &request(&sparse, 0))
         .unwrap_err()
         .is_unreachable());
 }

@@ -309,3 +309,76 @@ pub fn report_picture(
     c.legend(colors::GOAL, "goal");
     Some(c)
 }
+
+/// A picture of an episode: the final map's classified cells, the true
+/// obstacles outlined, the trajectory, the hypotheses and NBV poses the
+/// planner chose, start and goal.
+pub fn episode_picture(
+    world: &crate::world::World,
+    result: &crate::episode::EpisodeResult,
+    trace: &crate::episode::EpisodeTrace,
+    thresholds: nbv_core::Thresholds,
+) -> Canvas {
+    let b = world.bounds;
+    let mut c = Canvas::new(b, 900.0 / (b[2] - b[0]).max(b[3] - b[1]));
+    c.fill_rect((b[0], b[1]), (b[2], b[3]), colors::UNKNOWN);
+    c.legend(colors::UNKNOWN, "unknown (U)");
+    if let Some(map) = &trace.final_map {
+        if let Ok(classes) = nbv_core::ClassGrid::classify(map, thresholds) {
+            let report = CellsReport {
+                geometry: *classes.geometry(),
+                classes: classes.classes().to_vec(),
+            };
+            c.cells(&report);
+        }
+    }
+    c.legend(colors::FREE, "free (F)");
+    c.legend(colors::OBSTACLE, "obstacle (O)");
+    c.legend(colors::UNCERTAIN, "uncertain (N)");
+    for bx in &world.boxes {
+        c.outline_rect(
+            (bx.min[0], bx.min[1]),
+            (bx.max[0], bx.max[1]),
+            colors::TRUTH,
+            2,
+        );
+    }
+    c.legend(colors::TRUTH, "true obstacles");
+    for hyps in &trace.hypotheses {
+        for h in hyps {
+            let pts: Vec<(f64, f64)> = h.iter().map(|p| (p.x, p.y)).collect();
+            c.polyline(&pts, colors::HYPOTHESIS, 2);
+        }
+    }
+    if !trace.hypotheses.is_empty() {
+        c.legend(colors::HYPOTHESIS, "hypotheses at Stage 1");
+    }
+    let pts: Vec<(f64, f64)> = trace.trajectory.iter().map(|p| (p.x, p.y)).collect();
+    c.polyline(&pts, colors::TRAJECTORY, 3);
+    c.legend(
+        colors::TRAJECTORY,
+        format!("trajectory ({:.1} m)", result.distance_m),
+    );
+    for p in &trace.nbv_poses {
+        c.pose(p, 0.6, colors::NBV, 11);
+    }
+    if !trace.nbv_poses.is_empty() {
+        c.legend(colors::NBV, "NBV pose");
+    }
+    if let Some(s) = trace.trajectory.first() {
+        c.pose(s, 0.6, colors::START, 11);
+    }
+    c.legend(colors::START, "start");
+    c.ring(world.goal, world.goal_radius_m, colors::GOAL, 3);
+    c.legend(colors::GOAL, "goal");
+    let title = format!(
+        "{} | {} | noise {} | {:?}: {}",
+        result.world,
+        result.planner.label(),
+        result.noise,
+        result.outcome,
+        result.reason.chars().take(60).collect::<String>()
+    );
+    c.text(Point::new(6, 6), &title, colors::TEXT);
+    c
+}

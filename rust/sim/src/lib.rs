@@ -5,7 +5,9 @@
 
 pub mod camera;
 pub mod draw;
+pub mod episode;
 pub mod noise;
+pub mod robot;
 pub mod world;
 
 pub use camera::{CameraModel, DepthImage};

@@ -1,0 +1,435 @@
+//! One simulated run (Sec. V): a robot with a depth camera maps the world
+//! into OctoMap at 2 Hz, a planner plans at 1 Hz of simulated time on the
+//! planning grid extracted from the map, and a local controller tracks the
+//! plan at 20 Hz, until the goal region is reached ("S"), the planner
+//! declares the goal unreachable ("U"), or the robot makes no progress for
+//! a bounded time or runs out of time ("F").
+//!
+//! Planners: `nbv` (the paper's, mapping range 7 m), `b7` (the threshold
+//! baseline with 7 m) and `b3.5` (the baseline with 3.5 m). The planner is
+//! the same stateful object the ROS plugin wraps.
+
+use crate::camera::CameraModel;
+use crate::noise::NoiseModel;
+use crate::robot::{ControllerParams, Robot, RobotModel};
+use crate::world::World;
+use nbv_core::{
+    GlobalPlanner, Goal, NbvPlanner, Params, PlanError, PlanRequest, Pose2, ThresholdPlanner,
+};
+use nbv_octomap::grid::extract;
+use nbv_octomap::{GridExtraction, OcTree, PlanningGrid, RangeAwareMapper};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The three planners of the paper's evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum PlannerKind {
+    #[serde(rename = "nbv")]
+    Nbv,
+    #[serde(rename = "b3.5")]
+    B35,
+    #[serde(rename = "b7")]
+    B7,
+}
+
+impl PlannerKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Nbv => "nbv",
+            PlannerKind::B35 => "b3.5",
+            PlannerKind::B7 => "b7",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "nbv" => Some(PlannerKind::Nbv),
+            "b3.5" | "b35" => Some(PlannerKind::B35),
+            "b7" => Some(PlannerKind::B7),
+            _ => None,
+        }
+    }
+
+    /// Mapping range (m): the baselines differ only in it (Sec. V-C).
+    pub fn mapping_range_m(self) -> f64 {
+        match self {
+            PlannerKind::B35 => 3.5,
+            _ => 7.0,
+        }
+    }
+
+    /// A table label as in the paper.
+    pub fn label(self) -> &'static str {
+        match self {
+            PlannerKind::Nbv => "NBV",
+            PlannerKind::B35 => "B3.5",
+            PlannerKind::B7 => "B7",
+        }
+    }
+}
+
+/// Everything an episode needs.
+#[derive(Debug, Clone)]
+pub struct EpisodeConfig {
+    pub world: World,
+    pub planner: PlannerKind,
+    /// The noise preset's name (`low`, `high`, `none`) and model.
+    pub noise_name: String,
+    pub noise: Option<NoiseModel>,
+    pub start: Pose2,
+    pub seed: u64,
+    pub params: Params,
+    pub camera: CameraModel,
+    pub robot: RobotModel,
+    pub controller: ControllerParams,
+    pub extraction: GridExtraction,
+    pub timeout_s: f64,
+    /// "F" when the robot moved less than `stuck_progress_m` in this long.
+    pub stuck_window_s: f64,
+    pub stuck_progress_m: f64,
+    /// Consecutive planning failures (goal unreachable or blocked) that
+    /// make the episode "U" — move_base aborts after its planner patience.
+    pub unreachable_patience: u32,
+    /// Mapping before the first planning call (s): the robot receives its
+    /// goal after the map has integrated a few frames.
+    pub warmup_s: f64,
+    /// Use every k-th pixel of the noisy image for the cloud (the cloud is
+    /// voxel-downsampled at 0.25 m right after).
+    pub cloud_stride: usize,
+    pub dt_s: f64,
+    pub map_period_s: f64,
+    pub plan_period_s: f64,
+}
+
+impl EpisodeConfig {
+    /// The paper's set-up for one planner, noise preset and start.
+    pub fn new(
+        world: World,
+        planner: PlannerKind,
+        noise_name: &str,
+        start: Pose2,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let noise = NoiseModel::preset(noise_name)
+            .ok_or_else(|| format!("unknown noise `{noise_name}` (low, high, none)"))?;
+        Ok(Self {
+            world,
+            planner,
+            noise_name: noise_name.to_owned(),
+            noise,
+            start,
+            seed,
+            params: Params::default(),
+            camera: CameraModel::default(),
+            robot: RobotModel::default(),
+            controller: ControllerParams::default(),
+            extraction: GridExtraction::default(),
+            timeout_s: 120.0,
+            stuck_window_s: 15.0,
+            stuck_progress_m: 0.3,
+            unreachable_patience: 3,
+            warmup_s: 1.0,
+            cloud_stride: 2,
+            dt_s: 0.05,
+            map_period_s: 0.5,
+            plan_period_s: 1.0,
+        })
+    }
+}
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Outcome {
+    /// The goal region was reached.
+    S,
+    /// The planner declared the goal unreachable.
+    U,
+    /// The robot got stuck or ran out of time.
+    F,
+}
+
+/// Wall-clock seconds spent in each part of the simulation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Breakdown {
+    pub render_s: f64,
+    pub noise_s: f64,
+    pub mapping_s: f64,
+    pub extract_s: f64,
+    pub planning_s: f64,
+    pub control_s: f64,
+    pub total_s: f64,
+}
+
+/// Planner timing over the episode (ms).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlannerTimings {
+    pub mean_ms: f64,
+    pub max_ms: f64,
+    /// Mean of the calls that ran Stage 1's NBV search.
+    pub stage1_mean_ms: f64,
+}
+
+/// The summary of an episode (`episode.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    pub world: String,
+    pub planner: PlannerKind,
+    pub noise: String,
+    pub start: [f64; 3],
+    pub seed: u64,
+    pub outcome: Outcome,
+    pub reason: String,
+    pub distance_m: f64,
+    pub time_s: f64,
+    pub planning_calls: u32,
+    pub stages_visited: Vec<u8>,
+    pub planner_timings: PlannerTimings,
+    pub wall: Breakdown,
+    /// One line per planning call: what the planner decided.
+    pub calls: Vec<CallLog>,
+}
+
+/// One planning call as logged in `episode.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CallLog {
+    pub t_s: f64,
+    pub pose: [f64; 3],
+    pub stage: u8,
+    pub plan_poses: usize,
+    pub plan_length_m: f64,
+    pub reason: String,
+}
+
+/// What the picture of an episode needs.
+#[derive(Debug)]
+pub struct EpisodeTrace {
+    pub trajectory: Vec<Pose2>,
+    /// The hypotheses of each Stage 1 that produced an NBV pose.
+    pub hypotheses: Vec<Vec<Vec<Pose2>>>,
+    pub nbv_poses: Vec<Pose2>,
+    pub final_map: Option<PlanningGrid>,
+    pub tree: OcTree,
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// Runs one episode.
+pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String> {
+    cfg.params.validate().map_err(|e| e.to_string())?;
+    cfg.camera.validate()?;
+    let t_total = Instant::now();
+    let mut wall = Breakdown::default();
+    let params = Params {
+        seed: nbv_core::rrt::rng_for(cfg.seed, 0xA11CE).next_u64_value(),
+        ..cfg.params.clone()
+    };
+    let mut planner: Box<dyn GlobalPlanner> = match cfg.planner {
+        PlannerKind::Nbv => Box::new(NbvPlanner::new(params).map_err(|e| e.to_string())?),
+        _ => Box::new(ThresholdPlanner::new(params).map_err(|e| e.to_string())?),
+    };
+    let mapper = RangeAwareMapper {
+        max_range_m: cfg.planner.mapping_range_m(),
+        ..RangeAwareMapper::default()
+    };
+    let mut tree = mapper.new_tree().map_err(|e| e.to_string())?;
+    let mut noise_rng = nbv_core::rrt::rng_for(cfg.seed, 0x5EED);
+    let goal = Goal {
+        x: cfg.world.goal.0,
+        y: cfg.world.goal.1,
+        yaw: None,
+    };
+
+    let mut robot = Robot::new(cfg.start);
+    let mut trace = EpisodeTrace {
+        trajectory: vec![cfg.start],
+        hypotheses: Vec::new(),
+        nbv_poses: Vec::new(),
+        final_map: None,
+        tree: mapper.new_tree().map_err(|e| e.to_string())?,
+    };
+    let mut plan: Vec<Pose2> = Vec::new();
+    let (mut distance, mut calls, mut frames, mut failures) = (0.0, 0u32, 0u64, 0u32);
+    let mut stages: Vec<u8> = Vec::new();
+    let mut call_ms: Vec<f64> = Vec::new();
+    let mut calls_log: Vec<CallLog> = Vec::new();
+    let mut stage1_ms: Vec<f64> = Vec::new();
+    let mut progress: Vec<(f64, Pose2)> = vec![(0.0, cfg.start)];
+    let steps = (cfg.timeout_s / cfg.dt_s).round() as u64;
+    let map_every = (cfg.map_period_s / cfg.dt_s).round().max(1.0) as u64;
+    let plan_every = (cfg.plan_period_s / cfg.dt_s).round().max(1.0) as u64;
+    let warmup = (cfg.warmup_s / cfg.dt_s).round() as u64;
+    let mut outcome = (Outcome::F, format!("timeout after {} s", cfg.timeout_s));
+
+    for step in 0..=steps + warmup {
+        let t = step as f64 * cfg.dt_s;
+        // Mapping at 2 Hz.
+        if step % map_every == 0 {
+            let t0 = Instant::now();
+            let image = cfg.camera.render(&cfg.world, &robot.pose);
+            wall.render_s += ms(t0);
+            let t0 = Instant::now();
+            let range = match &cfg.noise {
+                Some(n) => n.apply(&image, cfg.camera.background_m, &mut noise_rng),
+                None => image.range_m.clone(),
+            };
+            wall.noise_s += ms(t0);
+            let t0 = Instant::now();
+            let (origin, cloud) = cfg.camera.cloud(&range, &robot.pose, cfg.cloud_stride);
+            mapper
+                .insert(&mut tree, origin, &cloud)
+                .map_err(|e| e.to_string())?;
+            frames += 1;
+            wall.mapping_s += ms(t0);
+        }
+        if step < warmup {
+            continue;
+        }
+        let t_run = t - warmup as f64 * cfg.dt_s;
+        if robot.pose.distance_to(goal.x, goal.y) <= cfg.world.goal_radius_m {
+            outcome = (Outcome::S, "goal region reached".into());
+            break;
+        }
+        // Planning at 1 Hz.
+        if (step - warmup) % plan_every == 0 {
+            let t0 = Instant::now();
+            let window = cfg
+                .extraction
+                .window_around(&[(robot.pose.x, robot.pose.y), (goal.x, goal.y)])
+                .map_err(|e| e.to_string())?;
+            let grid = extract(&tree, window, &cfg.extraction).map_err(|e| e.to_string())?;
+            wall.extract_s += ms(t0);
+            let t0 = Instant::now();
+            let req = PlanRequest {
+                start: robot.pose,
+                goal,
+                map_stamp: frames,
+            };
+            let result = planner.plan(&grid, &req);
+            wall.planning_s += ms(t0);
+            calls += 1;
+            if let Some(r) = planner.last_report() {
+                call_ms.push(r.timings.total_ms);
+                let stage = r.stage.number();
+                if !stages.contains(&stage) {
+                    stages.push(stage);
+                }
+                if r.timings.rrt_ms > 0.0 {
+                    stage1_ms.push(r.timings.total_ms);
+                    if let Some(nbv) = &r.nbv {
+                        trace.nbv_poses.push(nbv.pose);
+                        trace
+                            .hypotheses
+                            .push(r.hypotheses.iter().map(|h| h.poses.clone()).collect());
+                    }
+                }
+            }
+            trace.final_map = Some(grid);
+            calls_log.push(CallLog {
+                t_s: t_run,
+                pose: [robot.pose.x, robot.pose.y, robot.pose.yaw],
+                stage: planner.last_report().map_or(0, |r| r.stage.number()),
+                plan_poses: result.as_ref().map_or(0, |p| p.plan.len()),
+                plan_length_m: result
+                    .as_ref()
+                    .map_or(0.0, |p| nbv_core::geometry::path_length(&p.plan)),
+                reason: match &result {
+                    Ok(_) => planner
+                        .last_report()
+                        .map(|r| r.reason.clone())
+                        .unwrap_or_default(),
+                    Err(e) => e.to_string(),
+                },
+            });
+            match result {
+                Ok(p) => {
+                    plan = p.plan;
+                    failures = 0;
+                }
+                Err(e @ (PlanError::Unreachable(_) | PlanError::GoalBlocked(_))) => {
+                    failures += 1;
+                    plan.clear();
+                    if failures >= cfg.unreachable_patience {
+                        outcome = (Outcome::U, e.to_string());
+                        break;
+                    }
+                }
+                Err(e) => {
+                    outcome = (Outcome::F, format!("planner error: {e}"));
+                    break;
+                }
+            }
+        }
+        // Control at 20 Hz.
+        let t0 = Instant::now();
+        let before = robot.pose;
+        let cmd = robot.command(&plan, &cfg.robot, &cfg.controller);
+        robot.step(cmd, cfg.dt_s, &cfg.robot, &cfg.world);
+        distance += before.distance(&robot.pose);
+        if step % map_every == 0 {
+            trace.trajectory.push(robot.pose);
+        }
+        wall.control_s += ms(t0);
+        // Stuck: no progress within the window.
+        progress.push((t_run, robot.pose));
+        while progress.len() > 1 && progress[0].0 < t_run - cfg.stuck_window_s {
+            progress.remove(0);
+        }
+        if t_run >= cfg.stuck_window_s
+            && progress
+                .iter()
+                .all(|(_, p)| p.distance(&robot.pose) < cfg.stuck_progress_m)
+        {
+            outcome = (
+                Outcome::F,
+                format!("no progress for {} s", cfg.stuck_window_s),
+            );
+            break;
+        }
+    }
+    trace.trajectory.push(robot.pose);
+    let time_s = (progress.last().map_or(0.0, |p| p.0)).max(0.0);
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    wall.total_s = ms(t_total);
+    let result = EpisodeResult {
+        world: cfg.world.name.clone(),
+        planner: cfg.planner,
+        noise: cfg.noise_name.clone(),
+        start: [cfg.start.x, cfg.start.y, cfg.start.yaw.to_degrees()],
+        seed: cfg.seed,
+        outcome: outcome.0,
+        reason: outcome.1,
+        distance_m: distance,
+        time_s,
+        planning_calls: calls,
+        stages_visited: stages,
+        planner_timings: PlannerTimings {
+            mean_ms: mean(&call_ms),
+            max_ms: call_ms.iter().copied().fold(0.0, f64::max),
+            stage1_mean_ms: mean(&stage1_ms),
+        },
+        wall,
+        calls: calls_log,
+    };
+    trace.tree = tree;
+    Ok((result, trace))
+}
+
+/// A u64 from a generator, for deriving seeds.
+trait NextU64 {
+    fn next_u64_value(self) -> u64;
+}
+
+impl NextU64 for rand_pcg::Pcg64Mcg {
+    fn next_u64_value(mut self) -> u64 {
+        use rand::Rng;
+        self.next_u64()
+    }
+}

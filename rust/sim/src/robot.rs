@@ -1,0 +1,186 @@
+//! The robot: unicycle kinematics with Jackal-like limits, and a local
+//! controller that tracks the global plan (pure pursuit, turning in place
+//! when the plan points far off its heading, and turning to the plan's
+//! final heading at its end — as move_base's local planner does).
+
+use crate::world::World;
+use nbv_core::geometry::{angle_diff, wrap_angle};
+use nbv_core::Pose2;
+use serde::{Deserialize, Serialize};
+
+/// Kinematic limits and size.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotModel {
+    /// Radius of the collision disc against the true world (m): a Jackal's
+    /// body is 0.51 × 0.43 m.
+    pub radius_m: f64,
+    pub max_speed_mps: f64,
+    pub max_turn_rps: f64,
+    pub max_accel_mps2: f64,
+    pub max_turn_accel_rps2: f64,
+}
+
+impl Default for RobotModel {
+    fn default() -> Self {
+        Self {
+            radius_m: 0.25,
+            max_speed_mps: 0.8,
+            max_turn_rps: 1.5,
+            max_accel_mps2: 1.5,
+            max_turn_accel_rps2: 4.0,
+        }
+    }
+}
+
+/// Controller gains.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    pub lookahead_m: f64,
+    /// Turn in place when the target is more than this far off the heading (rad).
+    pub rotate_in_place_rad: f64,
+    /// Within this of the plan's end, turn to its final heading (m).
+    pub end_tolerance_m: f64,
+    pub end_yaw_tolerance_rad: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            lookahead_m: 0.6,
+            rotate_in_place_rad: 1.0,
+            end_tolerance_m: 0.12,
+            end_yaw_tolerance_rad: 0.1,
+        }
+    }
+}
+
+/// The robot's state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Robot {
+    pub pose: Pose2,
+    pub v: f64,
+    pub w: f64,
+}
+
+impl Robot {
+    pub fn new(pose: Pose2) -> Self {
+        Self {
+            pose,
+            v: 0.0,
+            w: 0.0,
+        }
+    }
+
+    /// The velocity command towards the plan (pure pursuit).
+    pub fn command(&self, plan: &[Pose2], model: &RobotModel, c: &ControllerParams) -> (f64, f64) {
+        let Some(last) = plan.last() else {
+            return (0.0, 0.0);
+        };
+        let p = self.pose;
+        if p.distance(last) <= c.end_tolerance_m {
+            let err = wrap_angle(last.yaw - p.yaw);
+            if err.abs() <= c.end_yaw_tolerance_rad {
+                return (0.0, 0.0);
+            }
+            return (
+                0.0,
+                (2.0 * err).clamp(-model.max_turn_rps, model.max_turn_rps),
+            );
+        }
+        // Closest plan pose, then the first pose a lookahead further on.
+        let closest = plan
+            .iter()
+            .enumerate()
+            .min_by(|a, b| p.distance(a.1).total_cmp(&p.distance(b.1)))
+            .map_or(0, |(i, _)| i);
+        let target = plan[closest..]
+            .iter()
+            .find(|q| p.distance(q) >= c.lookahead_m)
+            .unwrap_or(last);
+        let bearing = (target.y - p.y).atan2(target.x - p.x);
+        let alpha = wrap_angle(bearing - p.yaw);
+        if alpha.abs() > c.rotate_in_place_rad {
+            return (0.0, model.max_turn_rps * alpha.signum());
+        }
+        let l = p.distance(target).max(1e-3);
+        let kappa = 2.0 * alpha.sin() / l;
+        let to_end = p.distance(last);
+        let v = (model.max_speed_mps * (1.0 - 0.5 * alpha.abs() / c.rotate_in_place_rad))
+            .min(0.2 + to_end)
+            .min(model.max_speed_mps);
+        let w = (kappa * v).clamp(-model.max_turn_rps, model.max_turn_rps);
+        (v, w)
+    }
+
+    /// Integrates one step under the limits. A step that would touch a box
+    /// (or leave the world) is not taken; returns whether the robot moved.
+    pub fn step(&mut self, cmd: (f64, f64), dt: f64, model: &RobotModel, world: &World) -> bool {
+        let dv = (cmd.0 - self.v).clamp(-model.max_accel_mps2 * dt, model.max_accel_mps2 * dt);
+        let dw = (cmd.1 - self.w).clamp(
+            -model.max_turn_accel_rps2 * dt,
+            model.max_turn_accel_rps2 * dt,
+        );
+        self.v = (self.v + dv).clamp(-model.max_speed_mps, model.max_speed_mps);
+        self.w = (self.w + dw).clamp(-model.max_turn_rps, model.max_turn_rps);
+        let yaw = self.pose.yaw + 0.5 * self.w * dt;
+        let next = Pose2::new(
+            self.pose.x + self.v * dt * yaw.cos(),
+            self.pose.y + self.v * dt * yaw.sin(),
+            wrap_angle(self.pose.yaw + self.w * dt),
+        );
+        if world.collides(next.x, next.y, model.radius_m) {
+            // Blocked: turning on the spot is still allowed.
+            self.v = 0.0;
+            let turned = Pose2::new(self.pose.x, self.pose.y, next.yaw);
+            let moved = angle_diff(turned.yaw, self.pose.yaw) > 0.0;
+            self.pose = turned;
+            return moved;
+        }
+        self.pose = next;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn follows_a_straight_plan_and_turns_to_its_end_heading() {
+        let world = World::empty([-10.0, -10.0, 10.0, 10.0], (0.0, 0.0));
+        let plan: Vec<Pose2> = (0..=30)
+            .map(|k| Pose2::new(0.1 * f64::from(k), 0.0, 0.0))
+            .chain([Pose2::new(3.0, 0.0, 1.5)])
+            .collect();
+        let mut r = Robot::new(Pose2::new(0.0, 0.3, 0.0));
+        let (m, c) = (RobotModel::default(), ControllerParams::default());
+        for _ in 0..400 {
+            let cmd = r.command(&plan, &m, &c);
+            r.step(cmd, 0.05, &m, &world);
+        }
+        assert!(r.pose.distance_to(3.0, 0.0) < 0.15, "{:?}", r.pose);
+        assert!(angle_diff(r.pose.yaw, 1.5) < 0.15, "{:?}", r.pose);
+    }
+
+    #[test]
+    fn a_box_stops_the_robot() {
+        let mut world = World::empty([-10.0, -10.0, 10.0, 10.0], (0.0, 0.0));
+        world.boxes.push(crate::world::Aabb {
+            min: [1.0, -1.0, 0.0],
+            max: [1.5, 1.0, 1.0],
+        });
+        let plan: Vec<Pose2> = (0..=30)
+            .map(|k| Pose2::new(0.1 * f64::from(k), 0.0, 0.0))
+            .collect();
+        let mut r = Robot::new(Pose2::new(0.0, 0.0, 0.0));
+        let (m, c) = (RobotModel::default(), ControllerParams::default());
+        for _ in 0..200 {
+            let cmd = r.command(&plan, &m, &c);
+            r.step(cmd, 0.05, &m, &world);
+        }
+        assert!(r.pose.x < 1.0 - m.radius_m + 1e-9);
+        assert!(!world.collides(r.pose.x, r.pose.y, m.radius_m));
+    }
+}
