@@ -22,7 +22,6 @@ use crate::map::GridGeometry;
 #[derive(Debug, Clone)]
 pub struct Footprint {
     radius_m: f64,
-    resolution: f64,
     offsets: Vec<(i32, i32)>,
     reach: i32,
 }
@@ -73,7 +72,6 @@ impl Footprint {
             .unwrap_or(0);
         Self {
             radius_m,
-            resolution,
             offsets,
             reach,
         }

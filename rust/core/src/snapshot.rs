@@ -28,22 +28,20 @@ impl Snapshot {
         let mut classes = ClassGrid::classify(map, thresholds)?;
         let g = *classes.geometry();
         let footprint = Footprint::new(footprint_radius_m, g.resolution);
-        // The robot's own footprint is free space: the robot stands there.
-        // Without this rule the unknown cells behind a robot that has just
-        // started (its camera looks ahead) would make every path "cross
-        // unknown space" and the RRT unable to leave its root.
+        // The robot's own footprint holds no unknown or uncertain space: the
+        // robot stands there. Without this rule the unknown cells behind a
+        // robot that has just started (its camera looks ahead) would make
+        // every path "cross unknown space" and the RRT unable to leave its
+        // root. Obstacle cells stay: with footprints that cover every cell
+        // the robot's disc touches, a wall face one cell away is real.
         if let Some((x, y)) = robot {
             footprint.for_each_at(&g, x, y, |c| {
                 if let Some(i) = c {
-                    classes.set_class(i, CellClass::Free);
+                    if matches!(classes.class(i), CellClass::Unknown | CellClass::Uncertain) {
+                        classes.set_class(i, CellClass::Free);
+                    }
                 }
             });
-        }
-        if !crate::astar::fits(&g) {
-            return Err(format!(
-                "map too large for the planner ({} × {} cells)",
-                g.width, g.height
-            ));
         }
         let stats = FootprintStats::compute(&classes, &footprint);
         let passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));

@@ -364,7 +364,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         // Control at 20 Hz.
         let t0 = Instant::now();
         let before = robot.pose;
-        let cmd = robot.command(&plan, &cfg.robot, &cfg.controller);
+        let cmd = robot.command(&plan, &cfg.robot, &cfg.controller, &cfg.world);
         robot.step(cmd, cfg.dt_s, &cfg.robot, &cfg.world);
         distance += before.distance(&robot.pose);
         if step % map_every == 0 {

@@ -73,8 +73,60 @@ impl Robot {
         }
     }
 
-    /// The velocity command towards the plan (pure pursuit).
-    pub fn command(&self, plan: &[Pose2], model: &RobotModel, c: &ControllerParams) -> (f64, f64) {
+    /// The velocity command towards the plan: pure pursuit, checked against
+    /// the obstacles around the robot as a local planner checks its local
+    /// costmap (near obstacles are seen without noise). When the command
+    /// would hit something within the horizon, shorter lookaheads (tracking
+    /// the plan more tightly round a corner) and then turning in place are
+    /// tried.
+    pub fn command(
+        &self,
+        plan: &[Pose2],
+        model: &RobotModel,
+        c: &ControllerParams,
+        world: &World,
+    ) -> (f64, f64) {
+        const HORIZON_S: f64 = 0.6;
+        let mut fallback = (0.0, 0.0);
+        for scale in [1.0, 0.5, 0.25] {
+            let cmd = self.pursuit(
+                plan,
+                model,
+                &ControllerParams {
+                    lookahead_m: c.lookahead_m * scale,
+                    ..*c
+                },
+            );
+            if cmd.0 == 0.0 || !self.predicts_collision(cmd, HORIZON_S, model, world) {
+                return cmd; // turning in place is always safe
+            }
+            fallback = (0.0, cmd.1.signum() * model.max_turn_rps * 0.5);
+        }
+        fallback
+    }
+
+    fn predicts_collision(
+        &self,
+        cmd: (f64, f64),
+        horizon_s: f64,
+        model: &RobotModel,
+        world: &World,
+    ) -> bool {
+        let mut p = self.pose;
+        let dt = 0.05;
+        let steps = (horizon_s / dt).ceil() as usize;
+        (0..steps).any(|_| {
+            p = Pose2::new(
+                p.x + cmd.0 * dt * p.yaw.cos(),
+                p.y + cmd.0 * dt * p.yaw.sin(),
+                p.yaw + cmd.1 * dt,
+            );
+            world.collides(p.x, p.y, model.radius_m)
+        })
+    }
+
+    /// Pure pursuit towards the plan.
+    fn pursuit(&self, plan: &[Pose2], model: &RobotModel, c: &ControllerParams) -> (f64, f64) {
         let Some(last) = plan.last() else {
             return (0.0, 0.0);
         };
@@ -157,7 +209,7 @@ mod tests {
         let mut r = Robot::new(Pose2::new(0.0, 0.3, 0.0));
         let (m, c) = (RobotModel::default(), ControllerParams::default());
         for _ in 0..400 {
-            let cmd = r.command(&plan, &m, &c);
+            let cmd = r.command(&plan, &m, &c, &world);
             r.step(cmd, 0.05, &m, &world);
         }
         assert!(r.pose.distance_to(3.0, 0.0) < 0.15, "{:?}", r.pose);
@@ -177,7 +229,7 @@ mod tests {
         let mut r = Robot::new(Pose2::new(0.0, 0.0, 0.0));
         let (m, c) = (RobotModel::default(), ControllerParams::default());
         for _ in 0..200 {
-            let cmd = r.command(&plan, &m, &c);
+            let cmd = r.command(&plan, &m, &c, &world);
             r.step(cmd, 0.05, &m, &world);
         }
         assert!(r.pose.x < 1.0 - m.radius_m + 1e-9);
