@@ -238,9 +238,16 @@ int nbv_octree_compute_update(nbv_octree* t, const double* o, const float* xyz, 
   });
 }
 
-int nbv_octree_update_keys(nbv_octree* t, const uint16_t* keys, size_t n, int occupied) {
+int nbv_octree_update_keys(nbv_octree* t, const uint16_t* keys, size_t n, int occupied, int lazy) {
   return guarded("update_keys", [&] {
-    for (size_t i = 0; i < n; ++i) t->tree.updateNode(to_key(keys + 3 * i), occupied != 0);
+    for (size_t i = 0; i < n; ++i) t->tree.updateNode(to_key(keys + 3 * i), occupied != 0, lazy != 0);
+    return NBV_OK;
+  });
+}
+
+int nbv_octree_update_inner(nbv_octree* t) {
+  return guarded("update_inner", [&] {
+    t->tree.updateInnerOccupancy();
     return NBV_OK;
   });
 }

@@ -71,8 +71,14 @@ int nbv_octree_compute_update(nbv_octree* tree, const double* origin3, const flo
                               double max_range, const uint16_t** free_keys, size_t* n_free,
                               const uint16_t** occupied_keys, size_t* n_occupied);
 
-/* updateNode(key, occupied) for each key (hit/miss update with clamping). */
-int nbv_octree_update_keys(nbv_octree* tree, const uint16_t* keys, size_t n, int occupied);
+/*
+ * updateNode(key, occupied) for each key (hit/miss update with clamping).
+ * With `lazy` the inner nodes are not refreshed (as octomap_server does);
+ * call nbv_octree_update_inner() after the batch.
+ */
+int nbv_octree_update_keys(nbv_octree* tree, const uint16_t* keys, size_t n, int occupied, int lazy);
+/* updateInnerOccupancy(): refresh inner nodes after lazy updates. */
+int nbv_octree_update_inner(nbv_octree* tree);
 /* setNodeValue(key, log_odds[i]) for each key (clamped to the thresholds). */
 int nbv_octree_set_keys(nbv_octree* tree, const uint16_t* keys, const float* log_odds, size_t n);
 

@@ -169,8 +169,9 @@ impl RangeAwareMapper {
             })
             .map(|k| (*k, tree.search_key(k)))
             .collect();
-        tree.update_keys(&update.free, false)?;
-        tree.update_keys(&update.occupied, true)?;
+        tree.update_keys_lazy(&update.free, false)?;
+        tree.update_keys_lazy(&update.occupied, true)?;
+        tree.update_inner()?;
         let cap_far = log_odds(self.far_clamp);
         let (mut keys, mut values) = (Vec::new(), Vec::new());
         for (k, prior) in &far {

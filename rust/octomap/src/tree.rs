@@ -317,8 +317,16 @@ impl OcTree {
         })
     }
 
-    /// Hit (`occupied`) or miss update of each key, clamped.
+    /// Hit (`occupied`) or miss update of each key, clamped; inner nodes
+    /// are refreshed at the end of the batch.
     pub fn update_keys(&mut self, keys: &[Key], occupied: bool) -> Result<()> {
+        self.update_keys_lazy(keys, occupied)?;
+        self.update_inner()
+    }
+
+    /// Like [`OcTree::update_keys`] without refreshing inner nodes (several
+    /// batches, then one [`OcTree::update_inner`]: octomap_server's way).
+    pub fn update_keys_lazy(&mut self, keys: &[Key], occupied: bool) -> Result<()> {
         // SAFETY: contiguous keys.
         check(unsafe {
             sys::nbv_octree_update_keys(
@@ -326,8 +334,16 @@ impl OcTree {
                 keys.as_ptr().cast(),
                 keys.len(),
                 i32::from(occupied),
+                1,
             )
         })?;
+        Ok(())
+    }
+
+    /// Refreshes inner nodes after lazy updates.
+    pub fn update_inner(&mut self) -> Result<()> {
+        // SAFETY: valid tree.
+        check(unsafe { sys::nbv_octree_update_inner(self.ptr_mut()) })?;
         Ok(())
     }
 

@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
 
     let pose = Pose2::new(-2.0, -4.0, 1.2);
     let image = camera.render(&world, &pose);
-    let (origin, cloud) = camera.cloud(&image.range_m, &pose, 2);
+    let (origin, cloud) = camera.renderer().cloud(&image.range_m, &pose, 2);
     println!(
         "frame: {} points, {} after downsampling",
         cloud.len(),

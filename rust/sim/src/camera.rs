@@ -111,16 +111,47 @@ impl CameraModel {
 
     /// Renders the range of every pixel (at pixel centres).
     pub fn render(&self, world: &World, pose: &Pose2) -> DepthImage {
+        self.renderer().render(world, pose)
+    }
+
+    /// A renderer with this camera's pixel rays computed once.
+    pub fn renderer(&self) -> Renderer {
         let (w, h) = (self.width_px as usize, self.height_px as usize);
-        let world_from_camera = self.world_from_camera(pose);
+        let rays = (0..w * h)
+            .map(|i| self.ray((i % w) as f64 + 0.5, (i / w) as f64 + 0.5))
+            .collect();
+        Renderer { model: *self, rays }
+    }
+}
+
+/// Renders frames of one camera model; holds the camera-frame ray of every
+/// pixel, so a frame costs one rotation per pixel instead of a projection.
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    pub model: CameraModel,
+    rays: Vec<Vector3<f64>>,
+}
+
+impl Renderer {
+    fn world_rays(&self, pose: &Pose2) -> Vec<Vector3<f64>> {
+        let (sin, cos) = pose.yaw.sin_cos();
+        self.rays
+            .iter()
+            .map(|r| Vector3::new(cos * r.x - sin * r.y, sin * r.x + cos * r.y, r.z))
+            .collect()
+    }
+
+    /// Renders the range of every pixel (at pixel centres).
+    pub fn render(&self, world: &World, pose: &Pose2) -> DepthImage {
+        let m = &self.model;
+        let (w, h) = (m.width_px as usize, m.height_px as usize);
+        let world_from_camera = m.world_from_camera(pose);
         let camera_from_world = world_from_camera.inverse();
         let origin = world_from_camera * Point3::origin();
-        let bg = self.background_m;
+        let bg = m.background_m;
         let mut range_m = vec![bg as f32; w * h];
         let mut hit = vec![Hit::Background; w * h];
-        let rays: Vec<Vector3<f64>> = (0..w * h)
-            .map(|i| world_from_camera * self.ray((i % w) as f64 + 0.5, (i / w) as f64 + 0.5))
-            .collect();
+        let rays = self.world_rays(pose);
         // The ground.
         for (i, d) in rays.iter().enumerate() {
             if d.z < -1e-12 {
@@ -146,7 +177,7 @@ impl CameraModel {
             }
             let (mut u0, mut u1, mut v0, mut v1) = (0.0, w as f64, 0.0, h as f64);
             if cam.iter().all(|c| c.x > 1e-6) {
-                let px: Vec<(f64, f64)> = cam.iter().filter_map(|c| self.project(c)).collect();
+                let px: Vec<(f64, f64)> = cam.iter().filter_map(|c| m.project(c)).collect();
                 u0 = px
                     .iter()
                     .map(|p| p.0)
@@ -193,15 +224,18 @@ impl CameraModel {
     /// The points of a range image in the world frame, every `stride`-th
     /// pixel in both directions, and the camera's optical centre.
     pub fn cloud(&self, range_m: &[f32], pose: &Pose2, stride: usize) -> ([f64; 3], Vec<[f32; 3]>) {
-        let (w, h) = (self.width_px as usize, self.height_px as usize);
+        let m = &self.model;
+        let (w, h) = (m.width_px as usize, m.height_px as usize);
         let stride = stride.max(1);
-        let world_from_camera = self.world_from_camera(pose);
-        let origin = world_from_camera * Point3::origin();
+        let origin = m.world_from_camera(pose) * Point3::origin();
+        let (sin, cos) = pose.yaw.sin_cos();
         let mut pts = Vec::with_capacity(w * h / (stride * stride) + 1);
         for v in (0..h).step_by(stride) {
             for u in (0..w).step_by(stride) {
-                let r = f64::from(range_m[v * w + u]);
-                let p = origin + (world_from_camera * self.ray(u as f64 + 0.5, v as f64 + 0.5)) * r;
+                let i = v * w + u;
+                let (r, d) = (f64::from(range_m[i]), &self.rays[i]);
+                let dir = Vector3::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y, d.z);
+                let p = origin + dir * r;
                 pts.push([p.x as f32, p.y as f32, p.z as f32]);
             }
         }

@@ -241,6 +241,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         yaw: None,
     };
 
+    let renderer = cfg.camera.renderer();
     let mut robot = Robot::new(cfg.start);
     let mut trace = EpisodeTrace {
         trajectory: vec![cfg.start],
@@ -267,7 +268,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         // Mapping at 2 Hz.
         if step % map_every == 0 {
             let t0 = Instant::now();
-            let image = cfg.camera.render(&cfg.world, &robot.pose);
+            let image = renderer.render(&cfg.world, &robot.pose);
             wall.render_s += ms(t0);
             let t0 = Instant::now();
             let range = match &cfg.noise {
@@ -276,7 +277,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             };
             wall.noise_s += ms(t0);
             let t0 = Instant::now();
-            let (origin, cloud) = cfg.camera.cloud(&range, &robot.pose, cfg.cloud_stride);
+            let (origin, cloud) = renderer.cloud(&range, &robot.pose, cfg.cloud_stride);
             mapper
                 .insert(&mut tree, origin, &cloud)
                 .map_err(|e| e.to_string())?;

@@ -10,7 +10,7 @@ pub mod noise;
 pub mod robot;
 pub mod world;
 
-pub use camera::{CameraModel, DepthImage};
+pub use camera::{CameraModel, DepthImage, Renderer};
 pub use world::{Aabb, Start, World};
 
 use nbv_core::Pose2;
@@ -26,9 +26,10 @@ pub fn map_views(
     stride: usize,
 ) -> nbv_octomap::Result<OcTree> {
     let mut tree = mapper.new_tree()?;
+    let renderer = camera.renderer();
     for pose in views {
-        let image = camera.render(world, pose);
-        let (origin, cloud) = camera.cloud(&image.range_m, pose, stride);
+        let image = renderer.render(world, pose);
+        let (origin, cloud) = renderer.cloud(&image.range_m, pose, stride);
         mapper.insert(&mut tree, origin, &cloud)?;
     }
     Ok(tree)

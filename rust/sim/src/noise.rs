@@ -22,7 +22,7 @@
 
 use crate::camera::{DepthImage, Hit};
 use image::GrayImage;
-use rand::{Rng, RngExt};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// ρ, a, b, s and w of Sec. V-A, and the Canny thresholds.
@@ -85,16 +85,36 @@ impl NoiseModel {
     /// relocation onto obstacles), sorted and distinct.
     pub fn edge_pixels(&self, image: &DepthImage, background_m: f64) -> Vec<usize> {
         let (w, h) = (image.width, image.height);
+        // Only edges on obstacle pixels beyond s can carry noise, and a kept
+        // edge lies on or next to one. Canny runs on their bounding box with
+        // a margin wider than its smoothing and gradient support, which
+        // gives the same edges there at a fraction of the cost.
+        const MARGIN: usize = 8;
+        let (mut u0, mut u1, mut v0, mut v1) = (usize::MAX, 0, usize::MAX, 0);
+        for (i, (&r, &hit)) in image.range_m.iter().zip(&image.hit).enumerate() {
+            if hit == Hit::Obstacle && f64::from(r) > self.perfect_m {
+                let (u, v) = (i % w, i / w);
+                u0 = u0.min(u);
+                u1 = u1.max(u);
+                v0 = v0.min(v);
+                v1 = v1.max(v);
+            }
+        }
+        if u0 == usize::MAX {
+            return Vec::new();
+        }
+        let (u0, v0) = (u0.saturating_sub(MARGIN), v0.saturating_sub(MARGIN));
+        let (u1, v1) = ((u1 + MARGIN).min(w - 1), (v1 + MARGIN).min(h - 1));
         let scale = 255.0 / background_m;
-        let gray = GrayImage::from_fn(w as u32, h as u32, |u, v| {
-            let r = f64::from(image.range_m[v as usize * w + u as usize]);
+        let gray = GrayImage::from_fn((u1 - u0 + 1) as u32, (v1 - v0 + 1) as u32, |u, v| {
+            let r = f64::from(image.range_m[(v as usize + v0) * w + u as usize + u0]);
             image::Luma([(r * scale).round().clamp(0.0, 255.0) as u8])
         });
         let edges = imageproc::edges::canny(&gray, self.canny_low, self.canny_high);
         let mut out = Vec::new();
-        for v in 0..h {
-            for u in 0..w {
-                if edges.get_pixel(u as u32, v as u32)[0] == 0 {
+        for v in v0..=v1 {
+            for u in u0..=u1 {
+                if edges.get_pixel((u - u0) as u32, (v - v0) as u32)[0] == 0 {
                     continue;
                 }
                 let i = v * w + u;
@@ -166,11 +186,11 @@ impl NoiseModel {
     }
 }
 
-/// A standard normal draw (Box–Muller).
+/// A standard normal draw (rand_distr's ziggurat: the noise model draws
+/// one per pixel of every edge window, hundreds of thousands a frame).
 pub fn standard_normal<R: Rng>(rng: &mut R) -> f64 {
-    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
-    let u2: f64 = rng.random_range(0.0..1.0);
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    use rand_distr::Distribution;
+    rand_distr::StandardNormal.sample(rng)
 }
 
 #[cfg(test)]
