@@ -43,6 +43,10 @@ enum Command {
     /// at 2 Hz, plans at 1 Hz and follows the plan until S, U or F; writes
     /// episode.json and episode.png.
     Episode(sim::EpisodeArgs),
+    /// Run the paper's protocol: one episode per start × run × planner ×
+    /// noise, in parallel; writes the table (Markdown, CSV, JSON), a chart
+    /// and pictures of the first run of each group.
+    Experiment(sim::ExperimentArgs),
     /// Map noise-free camera views of a built-in world into a full OctoMap
     /// and save it (.ot, or .bt with --binary).
     Map(maps::MapArgs),
@@ -98,6 +102,7 @@ fn main() -> ExitCode {
         Command::Plan(a) => maps::plan(&a),
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
+        Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -43,6 +43,8 @@ pub struct Canvas {
     map_width_px: u32,
     map_height_px: u32,
     legend: Vec<(Rgb888, String)>,
+    /// Draw a metre scale under the map (off for charts).
+    pub scale_bar: bool,
 }
 
 impl OriginDimensions for Canvas {
@@ -92,6 +94,7 @@ impl Canvas {
             map_width_px,
             map_height_px,
             legend: Vec::new(),
+            scale_bar: true,
         }
     }
 
@@ -202,7 +205,20 @@ impl Canvas {
                 .draw(self);
             self.text(Point::new(x0 + 18, y + 1), label, colors::TEXT);
         }
-        // Scale bar: the largest of 1, 2, 5 m that fits a quarter of the width.
+        if self.scale_bar {
+            self.draw_scale_bar();
+        }
+        // Frame of the map area.
+        let _ = Rectangle::new(
+            Point::zero(),
+            Size::new(self.map_width_px, self.map_height_px),
+        )
+        .into_styled(PrimitiveStyle::with_stroke(colors::TEXT, 1))
+        .draw(self);
+    }
+
+    fn draw_scale_bar(&mut self) {
+        // Scale bar: the largest of 10, 5, 2, 1, 0.5 m that fits a quarter of the width.
         let width_m = self.map_width_px as f64 / self.px_per_m;
         let bar_m = [10.0, 5.0, 2.0, 1.0, 0.5]
             .into_iter()
@@ -380,5 +396,116 @@ pub fn episode_picture(
         result.reason.chars().take(60).collect::<String>()
     );
     c.text(Point::new(6, 6), &title, colors::TEXT);
+    c
+}
+
+/// A bar chart of an experiment: mean distance over successes with its
+/// 95 % CI per group and planner, S / U / F under each bar, one panel per
+/// noise level.
+pub fn experiment_chart(results: &crate::experiment::Results) -> Canvas {
+    use crate::episode::PlannerKind;
+    let noises: Vec<String> = results.rows.iter().fold(Vec::new(), |mut v, r| {
+        if !v.contains(&r.noise) {
+            v.push(r.noise.clone());
+        }
+        v
+    });
+    let groups: Vec<String> = results.rows.iter().fold(Vec::new(), |mut v, r| {
+        if !v.contains(&r.group) {
+            v.push(r.group.clone());
+        }
+        v
+    });
+    let planners: Vec<PlannerKind> = results.rows.iter().fold(Vec::new(), |mut v, r| {
+        if !v.contains(&r.planner) {
+            v.push(r.planner);
+        }
+        v
+    });
+    let ymax = results
+        .rows
+        .iter()
+        .filter_map(|r| Some(r.distance_mean_m? + r.distance_ci95_m.unwrap_or(0.0)))
+        .fold(1.0, f64::max)
+        * 1.15;
+    let per_group = planners.len() as f64 + 1.0;
+    let per_noise = groups.len() as f64 * per_group + 1.0;
+    let width = noises.len() as f64 * per_noise;
+    // Canvas units: x in bars, y in metres scaled so the plot is twice as
+    // wide as it is tall.
+    let k = 0.5 * width / ymax;
+    let height = ymax * k;
+    let mut c = Canvas::new(
+        [0.0, -0.12 * height, width, height],
+        (900.0 / width).clamp(20.0, 120.0),
+    );
+    c.scale_bar = false;
+    let y = |m: f64| m * k;
+    let colour = |p: PlannerKind| match p {
+        PlannerKind::Nbv => colors::NBV,
+        PlannerKind::B35 => colors::HYPOTHESIS,
+        PlannerKind::B7 => colors::RRT,
+    };
+    // Horizontal grid lines every 5 m.
+    let mut m = 0.0;
+    while m <= ymax {
+        c.line((0.0, y(m)), (width, y(m)), Rgb888::new(225, 225, 225), 1);
+        let at = c.px(0.0, y(m)) + Point::new(2, -11);
+        c.text(at, &format!("{m:.0} m"), colors::TEXT);
+        m += 5.0;
+    }
+    for (ni, noise) in noises.iter().enumerate() {
+        let x0 = ni as f64 * per_noise + 0.5;
+        let at = c.px(x0, y(ymax)) + Point::new(0, 2);
+        c.text(at, &format!("{noise} noise"), colors::TEXT);
+        for (gi, group) in groups.iter().enumerate() {
+            let gx = x0 + gi as f64 * per_group;
+            let at = c.px(gx, 0.0) + Point::new(0, 26);
+            c.text(at, group, colors::TEXT);
+            for (pi, planner) in planners.iter().enumerate() {
+                let Some(r) = results
+                    .rows
+                    .iter()
+                    .find(|r| &r.noise == noise && &r.group == group && r.planner == *planner)
+                else {
+                    continue;
+                };
+                let bx = gx + pi as f64;
+                if let Some(mean) = r.distance_mean_m {
+                    c.fill_rect((bx + 0.1, 0.0), (bx + 0.9, y(mean)), colour(*planner));
+                    if let Some(ci) = r.distance_ci95_m {
+                        c.line(
+                            (bx + 0.5, y(mean - ci)),
+                            (bx + 0.5, y(mean + ci)),
+                            colors::TEXT,
+                            2,
+                        );
+                        c.line(
+                            (bx + 0.35, y(mean + ci)),
+                            (bx + 0.65, y(mean + ci)),
+                            colors::TEXT,
+                            2,
+                        );
+                        c.line(
+                            (bx + 0.35, y(mean - ci)),
+                            (bx + 0.65, y(mean - ci)),
+                            colors::TEXT,
+                            2,
+                        );
+                    }
+                }
+                let at = c.px(bx + 0.05, 0.0) + Point::new(0, 4);
+                c.text(
+                    at,
+                    &format!("{}/{}/{}", r.success, r.unreachable, r.failure),
+                    colors::TEXT,
+                );
+            }
+        }
+    }
+    for p in &planners {
+        c.legend(colour(*p), format!("{} distance", p.label()));
+    }
+    c.legend(colors::TEXT, "95 % CI; S/U/F below");
     c
 }

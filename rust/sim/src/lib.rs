@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod draw;
 pub mod episode;
+pub mod experiment;
 pub mod noise;
 pub mod robot;
 pub mod world;

@@ -179,7 +179,7 @@ impl World {
             let s = ss.get_ref();
             let [x, y, yaw] = s.pose;
             let line = line_of(ss.span());
-            if !(x.is_finite() && y.is_finite() && yaw.is_finite()) || !inside(x, y) {
+            if !(x.is_finite() && y.is_finite() && yaw.is_finite() && inside(x, y)) {
                 return Err(err(line, format!("start {:?} lies off the world", s.pose)));
             }
             if let Some(bx) = boxes
