@@ -1,5 +1,5 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build bench
+.PHONY: demo test deps build bench protocol
 
 deps:
 	scripts/install-deps.sh
@@ -7,14 +7,22 @@ deps:
 build: deps
 	cargo build --release --locked -p nbv-cli
 
-# The main job.
+# The main job: a small simulated comparison of the three planners on the
+# built-in Open world (right starts, high noise, 5 runs per start).
 demo: build
-	target/release/nbv demo
+	target/release/nbv experiment --world open --groups right --noise high --runs 5 --seed 1 --out out/demo
 
 # The whole test suite (formatting, lints, Rust tests, catkin build and tests).
 test:
 	scripts/test.sh
 
-# Criterion benchmarks of the planner core (not part of the tests).
+# Criterion benchmarks of the planner core and the OctoMap bridge (not part of the tests).
 bench:
 	cargo bench -p nbv-core --bench planner
+	cargo bench -p nbv-sim --bench mapping
+
+# The full protocol of the paper (both worlds, both noise levels, 20 runs):
+# the tables of docs/RESULTS.md.
+protocol: build
+	target/release/nbv experiment --world open --noise both --runs 20 --seed 1 --out out/protocol/open
+	target/release/nbv experiment --world room --noise both --runs 20 --seed 1 --out out/protocol/room

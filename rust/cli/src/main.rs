@@ -47,6 +47,8 @@ enum Command {
     /// noise, in parallel; writes the table (Markdown, CSV, JSON), a chart
     /// and pictures of the first run of each group.
     Experiment(sim::ExperimentArgs),
+    /// Check a world file and draw it (boxes, starts, goal).
+    World(sim::WorldArgs),
     /// Map noise-free camera views of a built-in world into a full OctoMap
     /// and save it (.ot, or .bt with --binary).
     Map(maps::MapArgs),
@@ -103,6 +105,7 @@ fn main() -> ExitCode {
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
         Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
+        Command::World(a) => sim::world(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -270,3 +270,31 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
     );
     Ok(())
 }
+
+#[derive(Args, Debug)]
+pub struct WorldArgs {
+    /// `open`, `room`, or a world TOML file.
+    #[arg(long, default_value = "open")]
+    world: String,
+    /// Where to draw it.
+    #[arg(long)]
+    png: PathBuf,
+}
+
+pub fn world(a: &WorldArgs) -> Result<()> {
+    let world = load_world(&a.world, nbv_sim::robot::RobotModel::default().radius_m)?;
+    nbv_sim::draw::world_picture(&world)
+        .save(&a.png)
+        .map_err(anyhow::Error::msg)?;
+    println!(
+        "{}: {} boxes, {} starts, goal ({}, {}) r = {} m; drawn to {}",
+        world.name,
+        world.boxes.len(),
+        world.starts.len(),
+        world.goal.0,
+        world.goal.1,
+        world.goal_radius_m,
+        a.png.display()
+    );
+    Ok(())
+}

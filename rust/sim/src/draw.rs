@@ -509,3 +509,54 @@ pub fn experiment_chart(results: &crate::experiment::Results) -> Canvas {
     c.legend(colors::TEXT, "95 % CI; S/U/F below");
     c
 }
+
+/// A picture of a world: its boxes, start poses (by group) and goal region.
+pub fn world_picture(world: &crate::world::World) -> Canvas {
+    let b = world.bounds;
+    let mut c = Canvas::new(b, 600.0 / (b[2] - b[0]).max(b[3] - b[1]));
+    // 1 m grid, as in the paper's figure of the environments.
+    let mut x = b[0].ceil();
+    while x <= b[2] {
+        c.line((x, b[1]), (x, b[3]), Rgb888::new(230, 230, 230), 1);
+        x += 1.0;
+    }
+    let mut y = b[1].ceil();
+    while y <= b[3] {
+        c.line((b[0], y), (b[2], y), Rgb888::new(230, 230, 230), 1);
+        y += 1.0;
+    }
+    for bx in &world.boxes {
+        c.fill_rect(
+            (bx.min[0], bx.min[1]),
+            (bx.max[0], bx.max[1]),
+            colors::OBSTACLE,
+        );
+    }
+    c.legend(colors::OBSTACLE, "obstacles (1 m tall)");
+    let palette = [
+        colors::HYPOTHESIS,
+        colors::CANDIDATE,
+        colors::START,
+        colors::RRT,
+    ];
+    let groups = crate::experiment::group_order(world);
+    for (gi, g) in groups.iter().enumerate() {
+        let color = palette[gi % palette.len()];
+        for s in world.starts.iter().filter(|s| &s.group == g) {
+            c.pose(&s.pose, 0.4, color, 9);
+        }
+        c.legend(color, format!("starts: {g}"));
+    }
+    c.ring(world.goal, world.goal_radius_m, colors::GOAL, 3);
+    c.disc(world.goal, 7, colors::GOAL);
+    c.legend(
+        colors::GOAL,
+        format!("goal ({}, {})", world.goal.0, world.goal.1),
+    );
+    c.text(
+        Point::new(6, 6),
+        &format!("{} world", world.name),
+        colors::TEXT,
+    );
+    c
+}
