@@ -277,6 +277,13 @@ impl NbvPlanner {
                 "Stage 1: no candidate NBV pose relinks to both hypotheses, Stage 3 on the shortest".to_owned(),
             ),
         };
+        let mut plan = plan;
+        if matches!(state, State::Replanning(_)) {
+            // Heading to the goal: the plan ends with the goal's yaw, if any.
+            if let (Some(last), Some(yaw)) = (plan.last_mut(), req.goal.yaw) {
+                last.yaw = yaw;
+            }
+        }
         report.reason = reason;
         self.state = state;
         Ok(plan)

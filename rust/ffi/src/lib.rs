@@ -1,0 +1,867 @@
+//! The C ABI of the planner, for the C++ `move_base` plugin.
+//!
+//! Thin by design: each function checks its arguments, converts, calls the
+//! core or the OctoMap bridge inside `catch_unwind`, and returns a status.
+//! No planning logic lives here.
+//!
+//! # Threads
+//!
+//! A handle may be used from several threads at once: map callbacks arrive
+//! on ROS spinner threads while move_base calls `makePlan` on its planner
+//! thread. [`nbv_planner_set_map`] parses and validates the new map without
+//! holding any lock and then swaps it in under the map lock;
+//! [`nbv_planner_plan`] holds the map lock only while it extracts the
+//! planning grid, then plans under the planner lock. The read-back functions
+//! take the planner lock and return what the last [`nbv_planner_plan`]
+//! produced. The string of [`nbv_planner_reason`] stays valid until the next
+//! plan call on the handle. [`nbv_last_error`] is per thread: read it on the
+//! thread whose call failed. [`nbv_planner_free`] must not race with any
+//! other call on the same handle.
+
+use nbv_core::cells::CellClass;
+use nbv_core::{
+    GlobalPlanner, Goal, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
+    ThresholdPlanner,
+};
+use nbv_octomap::grid::extract;
+use nbv_octomap::{GridExtraction, OcTree, OctomapError};
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+
+/// Status of a call.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NbvStatus {
+    Ok = 0,
+    /// A null pointer, a NaN, a wrong size; see nbv_last_error().
+    InvalidArgument = 1,
+    /// The map data is truncated, corrupt, or of an unsupported tree type.
+    InvalidMap = 2,
+    /// A binary map where a full one (octomap_full) is needed.
+    BinaryMap = 3,
+    /// No map has been set yet.
+    NoMap = 4,
+    /// No collision-free pose in the goal region.
+    GoalBlocked = 5,
+    /// No path to the goal even with unknown space free.
+    Unreachable = 6,
+    /// A bug: a panic was caught. The handle stays usable.
+    Internal = 7,
+}
+
+/// Which planner a handle runs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NbvPlannerKind {
+    /// The paper's next-best-view planner.
+    Nbv = 0,
+    /// The paper's baseline: one occupancy threshold, unknown space free.
+    Threshold = 1,
+}
+
+/// The class of a grid cell, for nbv_planner_cells().
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NbvCellClass {
+    Unknown = 0,
+    Obstacle = 1,
+    Free = 2,
+    Uncertain = 3,
+}
+
+/// A planar pose in the map frame: metres and radians.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvPose {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+}
+
+/// A scored candidate NBV pose.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvCandidate {
+    pub pose: NbvPose,
+    pub j: f64,
+    pub j_h: f64,
+    pub j_d: f64,
+}
+
+/// A segment of an RRT.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvEdge {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+}
+
+/// A point in the map frame.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvPoint {
+    pub x: f64,
+    pub y: f64,
+}
+
+struct MapState {
+    tree: OcTree,
+    stamp: u64,
+}
+
+struct Inner {
+    planner: Box<dyn GlobalPlanner>,
+    extraction: GridExtraction,
+    plan: Vec<Pose2>,
+    report: Option<Report>,
+    reason: CString,
+}
+
+/// An opaque planner handle.
+pub struct NbvPlannerHandle {
+    map: Mutex<Option<MapState>>,
+    inner: Mutex<Inner>,
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_error(msg: impl Into<String>) {
+    let s = msg.into().replace('\0', " ");
+    LAST_ERROR.with(|e| *e.borrow_mut() = CString::new(s).unwrap_or_default());
+}
+
+/// Runs `f` behind a panic barrier; a panic becomes `Internal`.
+fn guarded(f: impl FnOnce() -> NbvStatus) -> NbvStatus {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(s) => s,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            set_error(format!("internal error (caught panic): {what}"));
+            NbvStatus::Internal
+        }
+    }
+}
+
+fn fail(status: NbvStatus, msg: impl Into<String>) -> NbvStatus {
+    set_error(msg);
+    status
+}
+
+/// # Safety
+/// `s` must be null or a NUL-terminated string.
+unsafe fn opt_str<'a>(s: *const c_char) -> Result<Option<&'a str>, NbvStatus> {
+    if s.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: the caller passes a NUL-terminated string.
+    unsafe { CStr::from_ptr(s) }
+        .to_str()
+        .map(Some)
+        .map_err(|_| fail(NbvStatus::InvalidArgument, "string is not UTF-8"))
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panic inside a guarded call may poison the lock; the state it
+    // protects is replaced wholesale by every call, so carry on.
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The message of the last failed call on this thread ("" if none). Valid
+/// until the next failing call on this thread.
+#[no_mangle]
+pub extern "C" fn nbv_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// A new planner. `params_toml` may be NULL (the paper's parameters) or a
+/// TOML document with any subset of them. NULL on failure, with the
+/// offending parameter named in nbv_last_error().
+///
+/// # Safety
+/// `params_toml` must be NULL or a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_new(
+    kind: NbvPlannerKind,
+    params_toml: *const c_char,
+) -> *mut NbvPlannerHandle {
+    let mut out: *mut NbvPlannerHandle = std::ptr::null_mut();
+    let status = guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let toml = match unsafe { opt_str(params_toml) } {
+            Ok(t) => t,
+            Err(s) => return s,
+        };
+        let params = match toml
+            .map(Params::from_toml)
+            .unwrap_or_else(|| Ok(Params::default()))
+        {
+            Ok(p) => p,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let planner: Box<dyn GlobalPlanner> = match kind {
+            NbvPlannerKind::Nbv => match NbvPlanner::new(params) {
+                Ok(p) => Box::new(p),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            },
+            NbvPlannerKind::Threshold => match ThresholdPlanner::new(params) {
+                Ok(p) => Box::new(p),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            },
+        };
+        let inner = Inner {
+            planner,
+            extraction: GridExtraction::default(),
+            plan: Vec::new(),
+            report: None,
+            reason: CString::default(),
+        };
+        out = Box::into_raw(Box::new(NbvPlannerHandle {
+            map: Mutex::new(None),
+            inner: Mutex::new(inner),
+        }));
+        NbvStatus::Ok
+    });
+    if status == NbvStatus::Ok {
+        out
+    } else {
+        std::ptr::null_mut()
+    }
+}
+
+/// Destroys a planner (NULL is ignored).
+///
+/// # Safety
+/// `h` must be NULL or a handle from nbv_planner_new(), not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_free(h: *mut NbvPlannerHandle) {
+    if !h.is_null() {
+        // SAFETY: the caller owns the handle and gives it up.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(h) })));
+    }
+}
+
+/// # Safety
+/// `h` must be NULL or a live handle.
+unsafe fn handle<'a>(h: *const NbvPlannerHandle) -> Result<&'a NbvPlannerHandle, NbvStatus> {
+    // SAFETY: the caller passes a live handle or NULL.
+    unsafe { h.as_ref() }.ok_or_else(|| fail(NbvStatus::InvalidArgument, "null planner handle"))
+}
+
+/// How the 2-D planning grid is read off the OctoMap: ground height, the
+/// obstacle band above it, and the margin of the planning window around
+/// robot and goal (metres).
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_grid(
+    h: *mut NbvPlannerHandle,
+    ground_z_m: f64,
+    band_min_z_m: f64,
+    band_max_z_m: f64,
+    window_margin_m: f64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        let cfg = GridExtraction {
+            ground_z_m,
+            band_min_z_m,
+            band_max_z_m,
+            window_margin_m,
+            ..GridExtraction::default()
+        };
+        if let Err(e) = cfg.validate() {
+            return fail(NbvStatus::InvalidArgument, e.to_string());
+        }
+        lock(&h.inner).extraction = cfg;
+        NbvStatus::Ok
+    })
+}
+
+/// Replaces the map with an `octomap_msgs/Octomap` message's fields: `id`,
+/// `resolution`, `binary` and the `len` bytes of `data`. `stamp` must grow
+/// with every new map (e.g. the message's sequence number): the NBV planner
+/// waits for a map taken at the NBV pose. On error the old map stays.
+///
+/// # Safety
+/// `h` must be a live handle, `id` a NUL-terminated string, `data` NULL
+/// (with `len` 0) or `len` readable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_map(
+    h: *mut NbvPlannerHandle,
+    id: *const c_char,
+    resolution: f64,
+    binary: bool,
+    data: *const u8,
+    len: usize,
+    stamp: u64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: forwarded from the caller.
+        let id = match unsafe { opt_str(id) } {
+            Ok(Some(id)) => id,
+            Ok(None) => return fail(NbvStatus::InvalidArgument, "null map id"),
+            Err(s) => return s,
+        };
+        let bytes: &[u8] = if len == 0 {
+            &[]
+        } else if data.is_null() {
+            return fail(
+                NbvStatus::InvalidArgument,
+                "null map data with a non-zero length",
+            );
+        } else {
+            // SAFETY: the caller passes `len` readable bytes.
+            unsafe { std::slice::from_raw_parts(data, len) }
+        };
+        let tree = match OcTree::from_message(id, resolution, binary, bytes, None) {
+            Ok(t) => t,
+            Err(e @ OctomapError::BinaryMap) => return fail(NbvStatus::BinaryMap, e.to_string()),
+            Err(e) => return fail(NbvStatus::InvalidMap, e.to_string()),
+        };
+        *lock(&h.map) = Some(MapState { tree, stamp });
+        NbvStatus::Ok
+    })
+}
+
+fn to_pose(p: &Pose2) -> NbvPose {
+    NbvPose {
+        x: p.x,
+        y: p.y,
+        yaw: p.yaw,
+    }
+}
+
+/// Plans from `start` to `goal` (its yaw is used when `use_goal_yaw`) on the
+/// current map. Read the result back with the functions below.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_plan(
+    h: *mut NbvPlannerHandle,
+    start: NbvPose,
+    goal: NbvPose,
+    use_goal_yaw: bool,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        let start = Pose2::new(start.x, start.y, start.yaw);
+        let goal = Goal {
+            x: goal.x,
+            y: goal.y,
+            yaw: use_goal_yaw.then_some(goal.yaw),
+        };
+        if !start.is_finite()
+            || !goal.x.is_finite()
+            || !goal.y.is_finite()
+            || !goal.yaw.is_none_or(f64::is_finite)
+        {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("start {start:?} or goal {goal:?} is not finite"),
+            );
+        }
+        let mut inner = lock(&h.inner);
+        let window = match inner
+            .extraction
+            .window_around(&[(start.x, start.y), (goal.x, goal.y)])
+        {
+            Ok(w) => w,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let (grid, stamp) = {
+            let map = lock(&h.map);
+            let Some(map) = map.as_ref() else {
+                return fail(NbvStatus::NoMap, "no map received yet");
+            };
+            match extract(&map.tree, window, &inner.extraction) {
+                Ok(g) => (g, map.stamp),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            }
+        };
+        let result = inner.planner.plan(
+            &grid,
+            &PlanRequest {
+                start,
+                goal,
+                map_stamp: stamp,
+            },
+        );
+        inner.report = inner.planner.last_report().cloned();
+        let reason = inner
+            .report
+            .as_ref()
+            .map(|r| r.reason.clone())
+            .unwrap_or_default();
+        inner.reason = CString::new(reason.replace('\0', " ")).unwrap_or_default();
+        match result {
+            Ok(p) => {
+                inner.plan = p.plan;
+                NbvStatus::Ok
+            }
+            Err(e) => {
+                inner.plan.clear();
+                let status = match &e {
+                    PlanError::InvalidInput(_) => NbvStatus::InvalidArgument,
+                    PlanError::InvalidMap(_) => NbvStatus::InvalidMap,
+                    PlanError::GoalBlocked(_) => NbvStatus::GoalBlocked,
+                    PlanError::Unreachable(_) => NbvStatus::Unreachable,
+                };
+                fail(status, e.to_string())
+            }
+        }
+    })
+}
+
+/// Forgets the current goal and its stage.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_reset(h: *mut NbvPlannerHandle) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        match unsafe { handle(h) } {
+            Ok(h) => {
+                let mut inner = lock(&h.inner);
+                inner.planner.reset();
+                inner.plan.clear();
+                inner.report = None;
+                NbvStatus::Ok
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+/// Copies up to `capacity` items into `out` (may be NULL when `capacity`
+/// is 0) and returns how many there are.
+fn copy_out<T: Copy>(items: &[T], out: *mut T, capacity: usize) -> usize {
+    if !out.is_null() {
+        for (k, item) in items.iter().take(capacity).enumerate() {
+            // SAFETY: the caller provides `capacity` writable slots.
+            unsafe { out.add(k).write(*item) };
+        }
+    }
+    items.len()
+}
+
+/// Reads the last call's products under the planner lock; 0 / nothing on
+/// a null handle or a caught panic.
+fn read<R: Default>(h: *const NbvPlannerHandle, f: impl FnOnce(&Inner) -> R) -> R {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller passes a live handle or NULL.
+        match unsafe { h.as_ref() } {
+            Some(h) => f(&lock(&h.inner)),
+            None => R::default(),
+        }
+    }))
+    .unwrap_or_default()
+}
+
+/// The last plan: poses from the robot on. Returns the pose count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_plan_poses(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        copy_out(
+            &i.plan.iter().map(to_pose).collect::<Vec<_>>(),
+            out,
+            capacity,
+        )
+    })
+}
+
+/// The stage after the last call: 1, 2 or 3 (0 before any call).
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_stage(h: *const NbvPlannerHandle) -> u8 {
+    read(h, |i| i.report.as_ref().map_or(0, |r| r.stage.number()))
+}
+
+/// One line saying what the last call decided and why.
+///
+/// # Safety
+/// `h` a live handle. The string lives until the next plan call.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_reason(h: *const NbvPlannerHandle) -> *const c_char {
+    static EMPTY: &CStr = c"";
+    read(h, |i| Some(i.reason.as_ptr())).unwrap_or(EMPTY.as_ptr())
+}
+
+/// Wall-clock time of the last planning call (ms), grid extraction excluded.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_time_ms(h: *const NbvPlannerHandle) -> f64 {
+    read(h, |i| i.report.as_ref().map_or(0.0, |r| r.timings.total_ms))
+}
+
+/// Number of current hypotheses (in Stage 3: the path followed).
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_hypothesis_count(h: *const NbvPlannerHandle) -> usize {
+    read(h, |i| i.report.as_ref().map_or(0, |r| r.hypotheses.len()))
+}
+
+/// The poses of hypothesis `k` (shortest first). Returns the pose count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_hypothesis(
+    h: *const NbvPlannerHandle,
+    k: usize,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let poses: Vec<NbvPose> = i
+            .report
+            .as_ref()
+            .and_then(|r| r.hypotheses.get(k))
+            .map(|hy| hy.poses.iter().map(to_pose).collect())
+            .unwrap_or_default();
+        copy_out(&poses, out, capacity)
+    })
+}
+
+/// The scored candidate NBV poses, best first. Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable candidates.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_candidates(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvCandidate,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let c: Vec<NbvCandidate> = i
+            .report
+            .as_ref()
+            .map(|r| {
+                r.candidates
+                    .iter()
+                    .map(|c| NbvCandidate {
+                        pose: to_pose(&c.pose),
+                        j: c.j,
+                        j_h: c.j_h,
+                        j_d: c.j_d,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        copy_out(&c, out, capacity)
+    })
+}
+
+/// The chosen NBV pose and its score; false when there is none.
+///
+/// # Safety
+/// `h` a live handle; `pose` and `score` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_nbv(
+    h: *const NbvPlannerHandle,
+    pose: *mut NbvPose,
+    score: *mut f64,
+) -> bool {
+    read(h, |i| {
+        match i.report.as_ref().and_then(|r| r.nbv.as_ref()) {
+            Some(n) => {
+                // SAFETY: the caller passes writable pointers or NULL.
+                unsafe {
+                    if let Some(p) = pose.as_mut() {
+                        *p = to_pose(&n.pose);
+                    }
+                    if let Some(s) = score.as_mut() {
+                        *s = n.score.j;
+                    }
+                }
+                true
+            }
+            None => false,
+        }
+    })
+}
+
+/// Edges of the candidate RRT (`relink` false) or of the relinking RRT
+/// (`relink` true). Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable edges.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_rrt_edges(
+    h: *const NbvPlannerHandle,
+    relink: bool,
+    out: *mut NbvEdge,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let e: Vec<NbvEdge> = i
+            .report
+            .as_ref()
+            .map(|r| {
+                if relink {
+                    &r.relink_edges
+                } else {
+                    &r.rrt_edges
+                }
+                .iter()
+                .map(|e| NbvEdge {
+                    x0: e[0],
+                    y0: e[1],
+                    x1: e[2],
+                    y1: e[3],
+                })
+                .collect()
+            })
+            .unwrap_or_default();
+        copy_out(&e, out, capacity)
+    })
+}
+
+/// Centres of the planning grid's cells of one class, and the grid's
+/// resolution in `resolution` (if not NULL). Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable points;
+/// `resolution` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_cells(
+    h: *const NbvPlannerHandle,
+    class: NbvCellClass,
+    out: *mut NbvPoint,
+    capacity: usize,
+    resolution: *mut f64,
+) -> usize {
+    read(h, |i| {
+        let Some(cells) = i.report.as_ref().and_then(|r| r.cells.as_ref()) else {
+            return 0;
+        };
+        let want = match class {
+            NbvCellClass::Unknown => CellClass::Unknown,
+            NbvCellClass::Obstacle => CellClass::Obstacle,
+            NbvCellClass::Free => CellClass::Free,
+            NbvCellClass::Uncertain => CellClass::Uncertain,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        if let Some(r) = unsafe { resolution.as_mut() } {
+            *r = cells.geometry.resolution;
+        }
+        let pts: Vec<NbvPoint> = cells
+            .classes
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c == want)
+            .map(|(k, _)| {
+                let (x, y) = cells.geometry.center_of_index(k);
+                NbvPoint { x, y }
+            })
+            .collect();
+        copy_out(&pts, out, capacity)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err() -> String {
+        // SAFETY: nbv_last_error returns a valid NUL-terminated string.
+        unsafe { CStr::from_ptr(nbv_last_error()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    #[test]
+    fn bad_arguments_are_statuses_not_crashes() {
+        unsafe {
+            let bad = c"alpha = 7.0";
+            assert!(nbv_planner_new(NbvPlannerKind::Nbv, bad.as_ptr()).is_null());
+            assert!(err().contains("alpha"), "{}", err());
+            let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
+            assert!(!h.is_null());
+            let p = NbvPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            };
+            assert_eq!(
+                nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+                NbvStatus::NoMap
+            );
+            assert_eq!(
+                nbv_planner_plan(h, NbvPose { x: f64::NAN, ..p }, p, false),
+                NbvStatus::InvalidArgument
+            );
+            assert_eq!(
+                nbv_planner_set_map(h, c"OcTree".as_ptr(), 0.25, true, std::ptr::null(), 0, 1),
+                NbvStatus::BinaryMap
+            );
+            assert!(err().contains("octomap_full"));
+            assert_eq!(
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    false,
+                    [1u8, 2, 3].as_ptr(),
+                    3,
+                    1
+                ),
+                NbvStatus::InvalidMap
+            );
+            assert_eq!(
+                nbv_planner_set_map(
+                    h,
+                    c"ColorOcTree".as_ptr(),
+                    0.25,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    1
+                ),
+                NbvStatus::InvalidMap
+            );
+            assert_eq!(
+                nbv_planner_set_map(h, std::ptr::null(), 0.25, false, std::ptr::null(), 0, 1),
+                NbvStatus::InvalidArgument
+            );
+            assert_eq!(
+                nbv_planner_set_map(h, c"OcTree".as_ptr(), 0.25, false, std::ptr::null(), 4, 1),
+                NbvStatus::InvalidArgument
+            );
+            assert_eq!(
+                nbv_planner_plan(std::ptr::null_mut(), p, p, false),
+                NbvStatus::InvalidArgument
+            );
+            assert_eq!(
+                nbv_planner_plan_poses(std::ptr::null(), std::ptr::null_mut(), 0),
+                0
+            );
+            assert_eq!(nbv_planner_stage(h), 0);
+            nbv_planner_free(h);
+            nbv_planner_free(std::ptr::null_mut());
+        }
+    }
+
+    #[test]
+    fn plans_on_a_full_octomap_message() {
+        // A map of one free view of an empty world: straight to Stage 3.
+        let mapper = nbv_octomap::RangeAwareMapper::default();
+        let mut tree = mapper.new_tree().unwrap();
+        let mut cloud = Vec::new();
+        for i in 0..60 {
+            for k in 0..8 {
+                let a = -0.9 + 1.8 * f64::from(i) / 59.0;
+                let z = -0.35 + 0.05 * f64::from(k);
+                cloud.push([
+                    (6.0 * a.cos()) as f32,
+                    (6.0 * a.sin()) as f32,
+                    (0.4 + z * 6.0).max(0.0) as f32,
+                ]);
+            }
+        }
+        for _ in 0..3 {
+            mapper.insert(&mut tree, [0.0, 0.0, 0.4], &cloud).unwrap();
+        }
+        let data = tree.full_data().unwrap();
+        unsafe {
+            let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
+            assert_eq!(
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    false,
+                    data.as_ptr(),
+                    data.len(),
+                    1
+                ),
+                NbvStatus::Ok
+            );
+            let start = NbvPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            };
+            let goal = NbvPose {
+                x: 3.0,
+                y: 0.0,
+                yaw: 0.5,
+            };
+            assert_eq!(
+                nbv_planner_plan(h, start, goal, true),
+                NbvStatus::Ok,
+                "{}",
+                err()
+            );
+            let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
+            assert!(n > 5);
+            let mut poses = vec![NbvPose::default(); n];
+            assert_eq!(nbv_planner_plan_poses(h, poses.as_mut_ptr(), n), n);
+            assert_eq!((poses[0].x, poses[0].y), (0.0, 0.0));
+            let mut nbv = NbvPose::default();
+            match nbv_planner_stage(h) {
+                // Stage 2: the plan is the common segment to the NBV pose.
+                2 => {
+                    assert!(nbv_planner_nbv(h, &mut nbv, std::ptr::null_mut()));
+                    assert_eq!(poses[n - 1], nbv);
+                    assert_eq!(nbv_planner_hypothesis_count(h), 2);
+                    assert!(nbv_planner_candidates(h, std::ptr::null_mut(), 0) > 0);
+                    assert!(nbv_planner_rrt_edges(h, false, std::ptr::null_mut(), 0) > 0);
+                }
+                // Stage 3: to the goal, with its heading.
+                3 => assert!((poses[n - 1].x - 3.0).abs() < 0.5 && poses[n - 1].yaw == 0.5),
+                s => panic!("stage {s}"),
+            }
+            assert!(!CStr::from_ptr(nbv_planner_reason(h)).to_bytes().is_empty());
+            assert!(
+                nbv_planner_cells(
+                    h,
+                    NbvCellClass::Free,
+                    std::ptr::null_mut(),
+                    0,
+                    std::ptr::null_mut()
+                ) > 10
+            );
+            nbv_planner_free(h);
+        }
+    }
+}
