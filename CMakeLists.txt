@@ -3,10 +3,31 @@ project(nbv_planner)
 
 # The planning core is a Cargo workspace (rust/). CMake drives cargo with a
 # custom target (Corrosion is not packaged in Debian), so that `catkin_make`
-# in a workspace holding this repository builds everything.
+# in a workspace holding this repository builds everything: the `nbv` tool,
+# the C ABI staticlib with its cbindgen header, and the move_base plugins.
 
-find_package(catkin REQUIRED)
-catkin_package()
+set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs std_msgs visualization_msgs topic_tools)
+find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
+find_package(octomap REQUIRED)
+
+# nav_core where a navigation stack is installed; otherwise our
+# interface-identical declaration (Debian ships no nav_core).
+find_package(nav_core QUIET)
+if(nav_core_FOUND)
+  message(STATUS "nbv_planner: building against nav_core from ${nav_core_DIR}")
+  set(NAV_CORE_INCLUDE ${nav_core_INCLUDE_DIRS})
+else()
+  message(STATUS "nbv_planner: nav_core not found; using cpp_plugin/fallback/include")
+  set(NAV_CORE_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/cpp_plugin/fallback/include)
+endif()
+
+set(NBV_HEADER_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+file(MAKE_DIRECTORY ${NBV_HEADER_DIR}/nbv_planner)
+
+catkin_package(
+  INCLUDE_DIRS cpp_plugin/include
+  LIBRARIES nbv_planner_plugins
+  CATKIN_DEPENDS ${ROS_DEPS})
 
 find_program(CARGO_EXECUTABLE cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 if(DEFINED ENV{CARGO_TARGET_DIR})
@@ -15,18 +36,46 @@ else()
   set(NBV_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo")
 endif()
 set(NBV_RUST_OUT "${NBV_CARGO_TARGET_DIR}/release")
+set(NBV_FFI_LIB "${NBV_RUST_OUT}/libnbv_planner_ffi.a")
+set(NBV_FFI_HEADER "${NBV_HEADER_DIR}/nbv_planner/nbv_planner_ffi.h")
 
 # Always run cargo: it knows best whether anything changed.
 add_custom_target(nbv_rust ALL
-  COMMAND "${CARGO_EXECUTABLE}" build --release --locked
+  COMMAND ${CMAKE_COMMAND} -E env NBV_FFI_HEADER_DIR=${NBV_HEADER_DIR}/nbv_planner
+          "${CARGO_EXECUTABLE}" build --release --locked
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
-          --target-dir "${NBV_CARGO_TARGET_DIR}" -p nbv-cli
+          --target-dir "${NBV_CARGO_TARGET_DIR}" -p nbv-cli -p nbv-ffi
   COMMAND "${CMAKE_COMMAND}" -E make_directory "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}"
   COMMAND "${CMAKE_COMMAND}" -E copy "${NBV_RUST_OUT}/nbv" "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/nbv"
+  BYPRODUCTS ${NBV_FFI_LIB} ${NBV_FFI_HEADER}
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  COMMENT "Building the Rust planner core and the nbv tool with cargo"
+  COMMENT "Building the Rust planner core, its C ABI and the nbv tool with cargo"
   USES_TERMINAL)
 
-# `rosrun nbv_planner nbv ...`
+# The Rust staticlib and what it needs at link time (its C++ OctoMap wrapper
+# and Rust's std: `cargo rustc --print native-static-libs`).
+add_library(nbv_planner_ffi STATIC IMPORTED GLOBAL)
+set_target_properties(nbv_planner_ffi PROPERTIES
+  IMPORTED_LOCATION ${NBV_FFI_LIB}
+  INTERFACE_LINK_LIBRARIES "${OCTOMAP_LIBRARIES};stdc++;pthread;dl;m;rt;util")
+add_dependencies(nbv_planner_ffi nbv_rust)
+
+add_library(nbv_planner_plugins cpp_plugin/src/planner_shim.cpp)
+target_include_directories(nbv_planner_plugins PUBLIC cpp_plugin/include ${NBV_HEADER_DIR})
+target_include_directories(nbv_planner_plugins SYSTEM PUBLIC ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS})
+target_compile_options(nbv_planner_plugins PRIVATE -Wall -Wextra)
+target_compile_features(nbv_planner_plugins PRIVATE cxx_std_14)
+target_link_libraries(nbv_planner_plugins nbv_planner_ffi ${catkin_LIBRARIES})
+# Keep the Rust symbols out of the plugin's dynamic symbol table.
+target_link_options(nbv_planner_plugins PRIVATE -Wl,--exclude-libs,ALL)
+add_dependencies(nbv_planner_plugins nbv_rust)
+
+install(TARGETS nbv_planner_plugins
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(FILES ${NBV_FFI_HEADER} DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/nbv_planner)
+install(DIRECTORY cpp_plugin/include/nbv_planner DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(FILES nbv_planner_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS "${NBV_RUST_OUT}/nbv" DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION} OPTIONAL)
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

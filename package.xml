@@ -12,4 +12,20 @@
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>roscpp</depend>
+  <depend>pluginlib</depend>
+  <depend>nav_core</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>tf2_geometry_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>std_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>topic_tools</depend>
+  <test_depend>rostest</test_depend>
+
+  <export>
+    <nav_core plugin="${prefix}/nbv_planner_plugins.xml"/>
+  </export>
 </package>

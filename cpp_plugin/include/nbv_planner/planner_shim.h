@@ -1,0 +1,70 @@
+// The move_base global-planner plugins: nbv_planner::NBVPlanner (the
+// paper's next-best-view planner) and nbv_planner::ThresholdPlanner (its
+// single-threshold baseline). A thin shim: it converts ROS messages, calls
+// the Rust core through its C ABI (nbv_planner_ffi.h) and publishes what the
+// core decided for rviz. No planning logic lives here.
+#ifndef NBV_PLANNER_PLANNER_SHIM_H
+#define NBV_PLANNER_PLANNER_SHIM_H
+
+#include <nav_core/base_global_planner.h>
+#include <nbv_planner/nbv_planner_ffi.h>
+#include <ros/ros.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <topic_tools/shape_shifter.h>
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace nbv_planner {
+
+class PlannerShim : public nav_core::BaseGlobalPlanner {
+ public:
+  ~PlannerShim() override;
+  void initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) override;
+  bool makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                std::vector<geometry_msgs::PoseStamped>& plan) override;
+
+ protected:
+  PlannerShim(NbvPlannerKind kind, const char* class_name);
+
+ private:
+  void onMap(const topic_tools::ShapeShifter::ConstPtr& msg);
+  std::string readParams(const ros::NodeHandle& nh);
+  bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
+  void publish(const std::string& frame, const ros::Time& stamp, bool ok);
+
+  const NbvPlannerKind kind_;
+  const std::string class_name_;
+  NbvPlannerHandle* handle_ = nullptr;
+  bool initialized_ = false;
+  double time_budget_ms_ = 100.0;
+
+  // Written by the map callback (spinner thread), read by makePlan.
+  std::mutex frame_mutex_;
+  std::string map_frame_;
+  std::atomic<uint64_t> map_count_{0};
+
+  std::unique_ptr<tf2_ros::Buffer> tf_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  ros::Subscriber map_sub_;
+  ros::Publisher plan_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
+      params_pub_;
+};
+
+class NBVPlanner : public PlannerShim {
+ public:
+  NBVPlanner();
+};
+
+class ThresholdPlanner : public PlannerShim {
+ public:
+  ThresholdPlanner();
+};
+
+}  // namespace nbv_planner
+
+#endif  // NBV_PLANNER_PLANNER_SHIM_H

@@ -1,0 +1,449 @@
+// See planner_shim.h. Conversions and ROS plumbing only.
+#include <nbv_planner/planner_shim.h>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Path.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <std_msgs/String.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+PLUGINLIB_EXPORT_CLASS(nbv_planner::NBVPlanner, nav_core::BaseGlobalPlanner)
+PLUGINLIB_EXPORT_CLASS(nbv_planner::ThresholdPlanner, nav_core::BaseGlobalPlanner)
+
+namespace nbv_planner {
+
+namespace {
+
+// The core's parameters, by their names in params.rs, TOML files and on the
+// parameter server; `integer` fields take whole numbers.
+struct ParamSpec {
+  const char* name;
+  bool integer;
+};
+const ParamSpec kParams[] = {
+    {"p_l", false}, {"p_h", false}, {"c_n", true}, {"d_hyp", true}, {"mask_protect_radius_m", false},
+    {"num_candidates", true}, {"r_rrt_m", false}, {"rrt_tries_per_node", true}, {"n_rel", true},
+    {"relink_max_nodes", true}, {"relink_tolerance_m", false}, {"alpha", false}, {"beta", false},
+    {"gamma", false}, {"footprint_radius_m", false}, {"goal_tolerance_m", false},
+    {"nbv_position_tolerance_m", false}, {"nbv_yaw_tolerance_deg", false}, {"nbv_max_calls", true},
+    {"baseline_threshold", false}, {"seed", true},
+    {"camera/hfov_deg", false}, {"camera/width_px", true}, {"camera/height_px", true},
+    {"camera/height_m", false}, {"camera/range_m", false},
+    {"primitives/length_m", false}, {"primitives/turn_radius_m", false}, {"primitives/turn_in_place_deg", false},
+};
+
+std::string tomlValue(const XmlRpc::XmlRpcValue& v, bool integer, bool* ok) {
+  std::ostringstream os;
+  *ok = true;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
+    int i = static_cast<int>(const_cast<XmlRpc::XmlRpcValue&>(v));
+    if (integer) {
+      os << i;
+    } else {
+      os << i << ".0";
+    }
+  } else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble && !integer) {
+    double d = static_cast<double>(const_cast<XmlRpc::XmlRpcValue&>(v));
+    if (!std::isfinite(d)) {
+      *ok = false;
+      return "";
+    }
+    os.precision(17);
+    os << d;
+    if (os.str().find_first_of(".eE") == std::string::npos) os << ".0";
+  } else {
+    *ok = false;
+  }
+  return os.str();
+}
+
+// The TOML of a set of (table, key, value) entries.
+std::string toml(const std::vector<std::pair<std::string, std::string>>& entries) {
+  std::ostringstream top, camera, primitives;
+  for (const auto& e : entries) {
+    const std::string& key = e.first;
+    auto slash = key.find('/');
+    if (slash == std::string::npos) {
+      top << key << " = " << e.second << "\n";
+    } else if (key.compare(0, slash, "camera") == 0) {
+      camera << key.substr(slash + 1) << " = " << e.second << "\n";
+    } else {
+      primitives << key.substr(slash + 1) << " = " << e.second << "\n";
+    }
+  }
+  return top.str() + "[camera]\n" + camera.str() + "[primitives]\n" + primitives.str();
+}
+
+const char* lastError() { return nbv_last_error(); }
+
+geometry_msgs::PoseStamped toMsg(const NbvPose& p, const std::string& frame, const ros::Time& stamp) {
+  geometry_msgs::PoseStamped out;
+  out.header.frame_id = frame;
+  out.header.stamp = stamp;
+  out.pose.position.x = p.x;
+  out.pose.position.y = p.y;
+  tf2::Quaternion q;
+  q.setRPY(0, 0, p.yaw);
+  out.pose.orientation = tf2::toMsg(q);
+  return out;
+}
+
+bool finitePose(const geometry_msgs::PoseStamped& p) {
+  const auto& a = p.pose.position;
+  const auto& q = p.pose.orientation;
+  return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z) && std::isfinite(q.x) && std::isfinite(q.y) &&
+         std::isfinite(q.z) && std::isfinite(q.w) && (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) > 1e-9;
+}
+
+// Reads a little-endian value from a serialised message.
+template <class T>
+bool take(const std::vector<uint8_t>& b, size_t& pos, T& out) {
+  if (pos + sizeof(T) > b.size()) return false;
+  std::memcpy(&out, b.data() + pos, sizeof(T));
+  pos += sizeof(T);
+  return true;
+}
+
+bool takeString(const std::vector<uint8_t>& b, size_t& pos, std::string& out) {
+  uint32_t n = 0;
+  if (!take(b, pos, n) || pos + n > b.size()) return false;
+  out.assign(reinterpret_cast<const char*>(b.data() + pos), n);
+  pos += n;
+  return true;
+}
+
+}  // namespace
+
+PlannerShim::PlannerShim(NbvPlannerKind kind, const char* class_name) : kind_(kind), class_name_(class_name) {}
+
+PlannerShim::~PlannerShim() {
+  map_sub_.shutdown();  // no callback may run once the handle is gone
+  nbv_planner_free(handle_);
+}
+
+NBVPlanner::NBVPlanner() : PlannerShim(NBV_PLANNER_KIND_NBV, "NBVPlanner") {}
+ThresholdPlanner::ThresholdPlanner() : PlannerShim(NBV_PLANNER_KIND_THRESHOLD, "ThresholdPlanner") {}
+
+std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
+  // Each parameter is checked alone, so that one bad value is reported by
+  // name and falls back to its default without discarding the others.
+  std::vector<std::pair<std::string, std::string>> good;
+  for (const auto& spec : kParams) {
+    XmlRpc::XmlRpcValue v;
+    if (!nh.getParam(spec.name, v)) continue;
+    bool ok = false;
+    std::string value = tomlValue(v, spec.integer, &ok);
+    if (!ok) {
+      ROS_ERROR("%s: parameter %s/%s has the wrong type (%s expected); using the default", class_name_.c_str(),
+                nh.getNamespace().c_str(), spec.name, spec.integer ? "an integer" : "a number");
+      continue;
+    }
+    std::vector<std::pair<std::string, std::string>> one{{spec.name, value}};
+    NbvPlannerHandle* probe = nbv_planner_new(kind_, toml(one).c_str());
+    if (!probe) {
+      ROS_ERROR("%s: parameter %s/%s = %s rejected (%s); using the default", class_name_.c_str(),
+                nh.getNamespace().c_str(), spec.name, value.c_str(), lastError());
+      continue;
+    }
+    nbv_planner_free(probe);
+    good.emplace_back(spec.name, value);
+  }
+  return toml(good);
+}
+
+void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costmap_ros*/) {
+  if (initialized_) {
+    ROS_WARN("%s: initialize called twice; ignored", class_name_.c_str());
+    return;
+  }
+  ros::NodeHandle pnh("~/" + name);
+  std::string params = readParams(pnh);
+  handle_ = nbv_planner_new(kind_, params.c_str());
+  if (!handle_) {
+    // Individually valid parameters can still clash (p_l >= p_h): fall back to defaults.
+    ROS_ERROR("%s: parameters rejected together (%s); using the paper's defaults", class_name_.c_str(), lastError());
+    params.clear();
+    handle_ = nbv_planner_new(kind_, nullptr);
+  }
+  double ground_z = 0.0, band_min = 0.2, band_max = 0.8, margin = 6.0;
+  pnh.param("ground_z_m", ground_z, ground_z);
+  pnh.param("band_min_z_m", band_min, band_min);
+  pnh.param("band_max_z_m", band_max, band_max);
+  pnh.param("window_margin_m", margin, margin);
+  if (nbv_planner_set_grid(handle_, ground_z, band_min, band_max, margin) != NBV_STATUS_OK) {
+    ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
+  }
+  pnh.param("time_budget_ms", time_budget_ms_, time_budget_ms_);
+  std::string map_topic = "octomap_full";
+  pnh.param("map_topic", map_topic, map_topic);
+
+  tf_.reset(new tf2_ros::Buffer());
+  tf_listener_.reset(new tf2_ros::TransformListener(*tf_));
+  ros::NodeHandle nh;
+  map_sub_ = nh.subscribe<topic_tools::ShapeShifter>(map_topic, 1, &PlannerShim::onMap, this);
+  plan_pub_ = pnh.advertise<nav_msgs::Path>("plan", 1, true);
+  hypotheses_pub_[0] = pnh.advertise<nav_msgs::Path>("hypothesis_1", 1, true);
+  hypotheses_pub_[1] = pnh.advertise<nav_msgs::Path>("hypothesis_2", 1, true);
+  candidates_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("candidates", 1, true);
+  nbv_pub_ = pnh.advertise<geometry_msgs::PoseStamped>("nbv_pose", 1, true);
+  rrt_pub_ = pnh.advertise<visualization_msgs::Marker>("rrt", 1, true);
+  cells_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("cells", 1, true);
+  stage_pub_ = pnh.advertise<std_msgs::String>("stage", 1, true);
+  params_pub_ = pnh.advertise<std_msgs::String>("effective_params", 1, true);
+  std_msgs::String p;
+  p.data = params;
+  params_pub_.publish(p);
+  initialized_ = true;
+  ROS_INFO("%s: initialised; waiting for a full OctoMap on %s", class_name_.c_str(), map_sub_.getTopic().c_str());
+}
+
+void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
+  if (msg->getDataType() != "octomap_msgs/Octomap") {
+    ROS_ERROR_THROTTLE(10.0, "%s: %s carries %s, not octomap_msgs/Octomap", class_name_.c_str(),
+                       map_sub_.getTopic().c_str(), msg->getDataType().c_str());
+    return;
+  }
+  std::vector<uint8_t> bytes(msg->size());
+  ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
+  msg->write(stream);
+  // octomap_msgs/Octomap: Header (seq, stamp, frame_id), bool binary,
+  // string id, float64 resolution, int8[] data.
+  size_t pos = 0;
+  uint32_t seq = 0, sec = 0, nsec = 0, n = 0;
+  std::string frame, id;
+  uint8_t binary = 0;
+  double resolution = 0;
+  if (!take(bytes, pos, seq) || !take(bytes, pos, sec) || !take(bytes, pos, nsec) || !takeString(bytes, pos, frame) ||
+      !take(bytes, pos, binary) || !takeString(bytes, pos, id) || !take(bytes, pos, resolution) ||
+      !take(bytes, pos, n) || pos + n != bytes.size()) {
+    ROS_ERROR_THROTTLE(10.0, "%s: malformed octomap_msgs/Octomap message", class_name_.c_str());
+    return;
+  }
+  uint64_t stamp = map_count_.load() + 1;
+  NbvStatus s = nbv_planner_set_map(handle_, id.c_str(), resolution, binary != 0, bytes.data() + pos, n, stamp);
+  if (s != NBV_STATUS_OK) {
+    // One clear message, repeated at most every 10 s: a misconfigured topic
+    // would otherwise flood the log at the map's rate.
+    ROS_ERROR_THROTTLE(10.0, "%s: map refused: %s", class_name_.c_str(), lastError());
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(frame_mutex_);
+    map_frame_ = frame;
+  }
+  map_count_.store(stamp);
+}
+
+bool PlannerShim::toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const {
+  std::string frame;
+  {
+    std::lock_guard<std::mutex> lock(const_cast<std::mutex&>(frame_mutex_));
+    frame = map_frame_;
+  }
+  if (in.header.frame_id.empty() || in.header.frame_id == frame) {
+    out = in;
+    out.header.frame_id = frame;
+    return true;
+  }
+  try {
+    auto t = tf_->lookupTransform(frame, in.header.frame_id, ros::Time(0), ros::Duration(0.05));
+    tf2::doTransform(in, out, t);
+    return true;
+  } catch (const tf2::TransformException& e) {
+    ROS_ERROR("%s: cannot transform a pose from %s to the map frame %s: %s", class_name_.c_str(),
+              in.header.frame_id.c_str(), frame.c_str(), e.what());
+    return false;
+  }
+}
+
+bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                           std::vector<geometry_msgs::PoseStamped>& plan) {
+  plan.clear();
+  if (!initialized_ || !handle_) {
+    ROS_ERROR("%s: makePlan before initialize", class_name_.c_str());
+    return false;
+  }
+  if (!finitePose(start) || !finitePose(goal)) {
+    ROS_ERROR("%s: start or goal pose is not finite", class_name_.c_str());
+    return false;
+  }
+  if (map_count_.load() == 0) {
+    ROS_ERROR_THROTTLE(5.0, "%s: no full OctoMap received yet on %s", class_name_.c_str(), map_sub_.getTopic().c_str());
+    return false;
+  }
+  geometry_msgs::PoseStamped s, g;
+  if (!toMapFrame(start, s) || !toMapFrame(goal, g)) return false;
+  NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
+  NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
+  auto t0 = std::chrono::steady_clock::now();
+  NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
+  double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (ms > time_budget_ms_) {
+    ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms,
+             time_budget_ms_, nbv_planner_stage(handle_), nbv_planner_reason(handle_));
+  }
+  bool ok = st == NBV_STATUS_OK;
+  if (!ok) {
+    ROS_ERROR("%s: %s", class_name_.c_str(), lastError());
+  } else {
+    size_t n = nbv_planner_plan_poses(handle_, nullptr, 0);
+    std::vector<NbvPose> poses(n);
+    nbv_planner_plan_poses(handle_, poses.data(), n);
+    // The plan comes back in the map frame; hand it over in the start's.
+    const std::string& map_frame = s.header.frame_id;
+    geometry_msgs::TransformStamped to_start;
+    bool transform = !start.header.frame_id.empty() && start.header.frame_id != map_frame;
+    if (transform) {
+      try {
+        to_start = tf_->lookupTransform(start.header.frame_id, map_frame, ros::Time(0), ros::Duration(0.05));
+      } catch (const tf2::TransformException& e) {
+        ROS_ERROR("%s: cannot transform the plan into %s: %s", class_name_.c_str(), start.header.frame_id.c_str(), e.what());
+        return false;
+      }
+    }
+    for (const auto& p : poses) {
+      geometry_msgs::PoseStamped m = toMsg(p, map_frame, start.header.stamp);
+      if (transform) {
+        geometry_msgs::PoseStamped t;
+        tf2::doTransform(m, t, to_start);
+        m = t;
+      }
+      plan.push_back(m);
+    }
+  }
+  publish(s.header.frame_id, start.header.stamp, ok);
+  return ok && !plan.empty();
+}
+
+void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool ok) {
+  auto path = [&](const std::vector<NbvPose>& poses) {
+    nav_msgs::Path p;
+    p.header.frame_id = frame;
+    p.header.stamp = stamp;
+    for (const auto& q : poses) p.poses.push_back(toMsg(q, frame, stamp));
+    return p;
+  };
+  std::vector<NbvPose> poses(nbv_planner_plan_poses(handle_, nullptr, 0));
+  nbv_planner_plan_poses(handle_, poses.data(), poses.size());
+  plan_pub_.publish(path(poses));
+  // Hypotheses: blue in the paper's figure 1; an empty path clears rviz.
+  size_t count = nbv_planner_hypothesis_count(handle_);
+  for (size_t k = 0; k < 2; ++k) {
+    std::vector<NbvPose> h(k < count ? nbv_planner_hypothesis(handle_, k, nullptr, 0) : 0);
+    if (!h.empty()) nbv_planner_hypothesis(handle_, k, h.data(), h.size());
+    hypotheses_pub_[k].publish(path(h));
+  }
+  // Candidates coloured by J: purple, brighter for higher J.
+  visualization_msgs::MarkerArray cands;
+  visualization_msgs::Marker clear;
+  clear.action = visualization_msgs::Marker::DELETEALL;
+  cands.markers.push_back(clear);
+  std::vector<NbvCandidate> c(nbv_planner_candidates(handle_, nullptr, 0));
+  nbv_planner_candidates(handle_, c.data(), c.size());
+  visualization_msgs::Marker spheres;
+  spheres.header.frame_id = frame;
+  spheres.header.stamp = stamp;
+  spheres.ns = "candidates";
+  spheres.type = visualization_msgs::Marker::SPHERE_LIST;
+  spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
+  spheres.pose.orientation.w = 1.0;
+  for (const auto& k : c) {
+    geometry_msgs::Point pt;
+    pt.x = k.pose.x;
+    pt.y = k.pose.y;
+    pt.z = 0.05;
+    spheres.points.push_back(pt);
+    std_msgs::ColorRGBA col;
+    col.r = static_cast<float>(0.35 + 0.6 * k.j);
+    col.g = 0.15f;
+    col.b = static_cast<float>(0.55 + 0.4 * k.j);
+    col.a = 1.0f;
+    spheres.colors.push_back(col);
+  }
+  if (!c.empty()) cands.markers.push_back(spheres);
+  candidates_pub_.publish(cands);
+  // The NBV pose (red in figure 1); an empty frame when there is none.
+  NbvPose nbv{};
+  double score = 0;
+  geometry_msgs::PoseStamped nbv_msg = toMsg(nbv, frame, stamp);
+  if (!nbv_planner_nbv(handle_, &nbv, &score)) nbv_msg.header.frame_id.clear();
+  else nbv_msg = toMsg(nbv, frame, stamp);
+  nbv_pub_.publish(nbv_msg);
+  // The candidate RRT (green) as a line list.
+  visualization_msgs::Marker rrt;
+  rrt.header.frame_id = frame;
+  rrt.header.stamp = stamp;
+  rrt.ns = "rrt";
+  rrt.type = visualization_msgs::Marker::LINE_LIST;
+  rrt.scale.x = 0.02;
+  rrt.color.g = 0.7f;
+  rrt.color.r = 0.15f;
+  rrt.color.b = 0.25f;
+  rrt.color.a = 1.0f;
+  rrt.pose.orientation.w = 1.0;
+  std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle_, false, nullptr, 0));
+  nbv_planner_rrt_edges(handle_, false, e.data(), e.size());
+  for (const auto& k : e) {
+    geometry_msgs::Point a, b;
+    a.x = k.x0;
+    a.y = k.y0;
+    b.x = k.x1;
+    b.y = k.y1;
+    rrt.points.push_back(a);
+    rrt.points.push_back(b);
+  }
+  if (e.empty()) rrt.action = visualization_msgs::Marker::DELETE;
+  rrt_pub_.publish(rrt);
+  // Uncertain (blue) and unknown (pink) cells of the planning grid.
+  visualization_msgs::MarkerArray cells;
+  cells.markers.push_back(clear);
+  const struct {
+    NbvCellClass cls;
+    const char* ns;
+    float r, g, b;
+  } kinds[] = {{NBV_CELL_CLASS_UNCERTAIN, "uncertain", 0.43f, 0.67f, 1.0f},
+               {NBV_CELL_CLASS_UNKNOWN, "unknown", 1.0f, 0.78f, 0.86f}};
+  int id = 0;
+  for (const auto& k : kinds) {
+    double res = 0.25;
+    std::vector<NbvPoint> pts(nbv_planner_cells(handle_, k.cls, nullptr, 0, &res));
+    nbv_planner_cells(handle_, k.cls, pts.data(), pts.size(), &res);
+    visualization_msgs::Marker m;
+    m.header.frame_id = frame;
+    m.header.stamp = stamp;
+    m.ns = k.ns;
+    m.id = id++;
+    m.type = visualization_msgs::Marker::CUBE_LIST;
+    m.scale.x = m.scale.y = res;
+    m.scale.z = 0.02;
+    m.pose.orientation.w = 1.0;
+    m.color.r = k.r;
+    m.color.g = k.g;
+    m.color.b = k.b;
+    m.color.a = 0.6f;
+    for (const auto& p : pts) {
+      geometry_msgs::Point q;
+      q.x = p.x;
+      q.y = p.y;
+      m.points.push_back(q);
+    }
+    if (!pts.empty()) cells.markers.push_back(m);
+  }
+  cells_pub_.publish(cells);
+  std_msgs::String st;
+  std::ostringstream os;
+  os << "stage " << static_cast<int>(nbv_planner_stage(handle_)) << (ok ? "" : " (failed)") << ": "
+     << nbv_planner_reason(handle_);
+  st.data = os.str();
+  stage_pub_.publish(st);
+}
+
+}  // namespace nbv_planner
