@@ -79,3 +79,12 @@ install(DIRECTORY cpp_plugin/include/nbv_planner DESTINATION ${CATKIN_GLOBAL_INC
 install(FILES nbv_planner_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS "${NBV_RUST_OUT}/nbv" DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(nbv_plugin_test tests/plugin.test tests/plugin_test.cpp)
+  target_include_directories(nbv_plugin_test SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+  target_compile_options(nbv_plugin_test PRIVATE -Wall -Wextra)
+  target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
+  add_dependencies(nbv_plugin_test nbv_planner_plugins)
+endif()

@@ -56,9 +56,17 @@ std::string tomlValue(const XmlRpc::XmlRpcValue& v, bool integer, bool* ok) {
       *ok = false;
       return "";
     }
-    os.precision(17);
-    os << d;
-    if (os.str().find_first_of(".eE") == std::string::npos) os << ".0";
+    // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
+    std::string text;
+    for (int precision = 1; precision <= 17; ++precision) {
+      std::ostringstream t;
+      t.precision(precision);
+      t << d;
+      text = t.str();
+      if (std::stod(text) == d) break;
+    }
+    if (text.find_first_of(".eE") == std::string::npos) text += ".0";
+    os << text;
   } else {
     *ok = false;
   }

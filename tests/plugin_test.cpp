@@ -1,0 +1,210 @@
+// rostest of the move_base plugins, loaded the way move_base loads them:
+// through pluginlib, by name, as nav_core::BaseGlobalPlanner.
+#include <geometry_msgs/PoseStamped.h>
+#include <gtest/gtest.h>
+#include <nav_core/base_global_planner.h>
+#include <nav_msgs/Path.h>
+#include <octomap/OcTree.h>
+#include <pluginlib/class_loader.hpp>
+#include <ros/ros.h>
+#include <ros/topic.h>
+#include <std_msgs/String.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <topic_tools/shape_shifter.h>
+#include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <boost/shared_ptr.hpp>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace {
+
+pluginlib::ClassLoader<nav_core::BaseGlobalPlanner>& loader() {
+  // Outlives every plugin instance, as in move_base.
+  static pluginlib::ClassLoader<nav_core::BaseGlobalPlanner> l("nav_core", "nav_core::BaseGlobalPlanner");
+  return l;
+}
+
+geometry_msgs::PoseStamped pose(double x, double y, double yaw, const std::string& frame = "map") {
+  geometry_msgs::PoseStamped p;
+  p.header.frame_id = frame;
+  p.header.stamp = ros::Time::now();
+  p.pose.position.x = x;
+  p.pose.position.y = y;
+  tf2::Quaternion q;
+  q.setRPY(0, 0, yaw);
+  p.pose.orientation.x = q.x();
+  p.pose.orientation.y = q.y();
+  p.pose.orientation.z = q.z();
+  p.pose.orientation.w = q.w();
+  return p;
+}
+
+// A scene seen from the origin, facing +x: free space, and a 2 m wide wall
+// 3 m ahead (seen from close by: occupied), with unknown space behind it.
+std::string sceneData() {
+  octomap::OcTree tree(0.25);
+  tree.setProbHit(0.7);
+  tree.setProbMiss(0.2);
+  tree.setClampingThresMax(0.85);
+  octomap::Pointcloud cloud;
+  for (double a = -0.9; a <= 0.9; a += 0.01) {
+    for (double z = 0.25; z <= 0.75; z += 0.1) {
+      double range = std::fabs(std::tan(a) * 3.1) <= 1.0 ? 3.1 / std::cos(a) : 6.5;
+      cloud.push_back(static_cast<float>(range * std::cos(a)), static_cast<float>(range * std::sin(a)), static_cast<float>(z));
+    }
+  }
+  for (int k = 0; k < 3; ++k) tree.insertPointCloud(cloud, octomap::point3d(0, 0, 0.4));
+  std::ostringstream os;
+  tree.writeData(os);
+  return os.str();
+}
+
+// An octomap_msgs/Octomap message, serialised by hand (Debian ships no
+// octomap_msgs) and published through a ShapeShifter.
+topic_tools::ShapeShifter octomapMessage(const std::string& data, bool binary, const std::string& id = "OcTree") {
+  std::vector<uint8_t> b;
+  auto put = [&b](const void* p, size_t n) { b.insert(b.end(), static_cast<const uint8_t*>(p), static_cast<const uint8_t*>(p) + n); };
+  auto put_string = [&](const std::string& s) {
+    uint32_t n = static_cast<uint32_t>(s.size());
+    put(&n, 4);
+    put(s.data(), s.size());
+  };
+  uint32_t seq = 1, sec = 1, nsec = 0;
+  put(&seq, 4);
+  put(&sec, 4);
+  put(&nsec, 4);
+  put_string("map");
+  uint8_t bin = binary ? 1 : 0;
+  put(&bin, 1);
+  put_string(id);
+  double res = 0.25;
+  put(&res, 8);
+  put_string(data);
+  topic_tools::ShapeShifter s;
+  s.morph("9a45536b45c5e409cd49f04bb2d9999f", "octomap_msgs/Octomap",
+          "Header header\nbool binary\nstring id\nfloat64 resolution\nint8[] data\n", "");
+  ros::serialization::IStream stream(b.data(), static_cast<uint32_t>(b.size()));
+  s.read(stream);
+  return s;
+}
+
+boost::shared_ptr<nav_core::BaseGlobalPlanner> make(const std::string& cls, const std::string& name) {
+  auto p = loader().createInstance(cls);
+  p->initialize(name, nullptr);
+  return p;
+}
+
+// Plans until the planner has a map (it arrives asynchronously).
+bool planWhenReady(nav_core::BaseGlobalPlanner& p, const geometry_msgs::PoseStamped& s,
+                   const geometry_msgs::PoseStamped& g, std::vector<geometry_msgs::PoseStamped>& plan) {
+  for (int k = 0; k < 50; ++k) {
+    if (p.makePlan(s, g, plan)) return true;
+    ros::Duration(0.1).sleep();
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST(Plugin, LoadsByNameAndReadsParameters) {
+  auto declared = loader().getDeclaredClasses();
+  EXPECT_NE(std::find(declared.begin(), declared.end(), "nbv_planner/NBVPlanner"), declared.end());
+  EXPECT_NE(std::find(declared.begin(), declared.end(), "nbv_planner/ThresholdPlanner"), declared.end());
+  ros::NodeHandle pnh("~");
+  pnh.setParam("NBVPlanner/alpha", 0.7);
+  pnh.setParam("NBVPlanner/beta", std::string("two"));  // wrong type: reported, default kept
+  pnh.setParam("NBVPlanner/c_n", 3);
+  auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner");
+  auto params = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlanner/effective_params",
+                                                             ros::Duration(5.0));
+  ASSERT_TRUE(params);
+  EXPECT_NE(params->data.find("alpha = 0.7"), std::string::npos) << params->data;
+  EXPECT_NE(params->data.find("c_n = 3"), std::string::npos) << params->data;
+  EXPECT_EQ(params->data.find("beta"), std::string::npos) << params->data;
+  auto base = make("nbv_planner/ThresholdPlanner", "ThresholdPlanner");
+  EXPECT_TRUE(base != nullptr);
+}
+
+TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
+  ros::NodeHandle nh;
+  ros::Publisher map_pub = octomapMessage(sceneData(), false).advertise(nh, "octomap_full", 1, true);
+  map_pub.publish(octomapMessage(sceneData(), false));
+  auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner2");
+  std::vector<geometry_msgs::PoseStamped> plan;
+  ASSERT_TRUE(planWhenReady(*nbv, pose(0, 0, 0), pose(5, 0, 0), plan));
+  ASSERT_GT(plan.size(), 2u);
+  for (const auto& p : plan) {
+    EXPECT_EQ(p.header.frame_id, "map");
+    // Collision-free: no pose within the robot's radius of the wall at x ≈ 3.1, |y| ≤ 1.
+    double dx = std::max(0.0, std::fabs(p.pose.position.x - 3.25) - 0.25);
+    double dy = std::max(0.0, std::fabs(p.pose.position.y) - 1.0);
+    EXPECT_GT(std::hypot(dx, dy), 0.3) << p.pose.position.x << ", " << p.pose.position.y;
+  }
+  EXPECT_NEAR(plan.front().pose.position.x, 0.0, 1e-6);
+  // Every rviz topic carries data.
+  const std::string ns = ros::this_node::getName() + "/NBVPlanner2/";
+  auto wait = ros::Duration(5.0);
+  auto path = ros::topic::waitForMessage<nav_msgs::Path>(ns + "plan", wait);
+  ASSERT_TRUE(path);
+  EXPECT_EQ(path->poses.size(), plan.size());
+  auto h1 = ros::topic::waitForMessage<nav_msgs::Path>(ns + "hypothesis_1", wait);
+  ASSERT_TRUE(h1);
+  EXPECT_FALSE(h1->poses.empty());
+  auto h2 = ros::topic::waitForMessage<nav_msgs::Path>(ns + "hypothesis_2", wait);
+  ASSERT_TRUE(h2);
+  EXPECT_FALSE(h2->poses.empty()) << "a wall with unknown space behind gives two hypotheses";
+  auto cands = ros::topic::waitForMessage<visualization_msgs::MarkerArray>(ns + "candidates", wait);
+  ASSERT_TRUE(cands);
+  ASSERT_GE(cands->markers.size(), 2u);
+  EXPECT_GT(cands->markers[1].points.size(), 10u);
+  auto nbv_pose = ros::topic::waitForMessage<geometry_msgs::PoseStamped>(ns + "nbv_pose", wait);
+  ASSERT_TRUE(nbv_pose);
+  EXPECT_EQ(nbv_pose->header.frame_id, "map");
+  auto rrt = ros::topic::waitForMessage<visualization_msgs::Marker>(ns + "rrt", wait);
+  ASSERT_TRUE(rrt);
+  EXPECT_GT(rrt->points.size(), 10u);
+  auto cells = ros::topic::waitForMessage<visualization_msgs::MarkerArray>(ns + "cells", wait);
+  ASSERT_TRUE(cells);
+  EXPECT_GE(cells->markers.size(), 2u);
+  auto stage = ros::topic::waitForMessage<std_msgs::String>(ns + "stage", wait);
+  ASSERT_TRUE(stage);
+  EXPECT_EQ(stage->data.rfind("stage 2", 0), 0u) << stage->data;
+}
+
+TEST(Plugin, BadInputFailsCleanly) {
+  ros::NodeHandle nh;
+  auto base = make("nbv_planner/ThresholdPlanner", "ThresholdPlanner3");
+  std::vector<geometry_msgs::PoseStamped> plan;
+  // No map yet.
+  EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
+  // A binary map is refused.
+  ros::Publisher pub = octomapMessage("", true).advertise(nh, "octomap_full", 1, true);
+  pub.publish(octomapMessage(sceneData(), true));
+  ros::Duration(0.5).sleep();
+  EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
+  // Then a good map: plans.
+  pub.publish(octomapMessage(sceneData(), false));
+  ASSERT_TRUE(planWhenReady(*base, pose(0, 0, 0), pose(2, 0, 0), plan));
+  // A NaN pose, a goal off the map, a goal inside the wall, a frame without a transform.
+  double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(base->makePlan(pose(nan, 0, 0), pose(2, 0, 0), plan));
+  EXPECT_TRUE(plan.empty());
+  EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(500, 0, 0), plan));
+  EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(3.2, 0, 0), plan));
+  EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0, "odom"), plan));
+  // Still alive and planning.
+  EXPECT_TRUE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "nbv_plugin_test");
+  ros::AsyncSpinner spinner(2);  // map callbacks on spinner threads, as in move_base
+  spinner.start();
+  int rc = RUN_ALL_TESTS();
+  spinner.stop();
+  return rc;
+}
