@@ -6,7 +6,7 @@ project(nbv_planner)
 # in a workspace holding this repository builds everything: the `nbv` tool,
 # the C ABI staticlib with its cbindgen header, and the move_base plugins.
 
-set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs std_msgs visualization_msgs topic_tools)
+set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs sensor_msgs std_msgs visualization_msgs topic_tools)
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
 find_package(octomap REQUIRED)
 
@@ -70,19 +70,29 @@ target_link_libraries(nbv_planner_plugins nbv_planner_ffi ${catkin_LIBRARIES})
 target_link_options(nbv_planner_plugins PRIVATE -Wl,--exclude-libs,ALL)
 add_dependencies(nbv_planner_plugins nbv_rust)
 
-install(TARGETS nbv_planner_plugins
+# The mapping node: octomap_full with the paper's range-aware clamping.
+add_executable(nbv_mapper cpp_plugin/src/mapper_node.cpp)
+target_include_directories(nbv_mapper PRIVATE cpp_plugin/include ${NBV_HEADER_DIR})
+target_include_directories(nbv_mapper SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_compile_options(nbv_mapper PRIVATE -Wall -Wextra)
+target_compile_features(nbv_mapper PRIVATE cxx_std_14)
+target_link_libraries(nbv_mapper nbv_planner_ffi ${catkin_LIBRARIES})
+add_dependencies(nbv_mapper nbv_rust)
+
+install(TARGETS nbv_planner_plugins nbv_mapper
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES ${NBV_FFI_HEADER} DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/nbv_planner)
 install(DIRECTORY cpp_plugin/include/nbv_planner DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
 install(FILES nbv_planner_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS "${NBV_RUST_OUT}/nbv" DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest_gtest(nbv_plugin_test tests/plugin.test tests/plugin_test.cpp)
+  target_include_directories(nbv_plugin_test PRIVATE cpp_plugin/include)
   target_include_directories(nbv_plugin_test SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
   target_compile_options(nbv_plugin_test PRIVATE -Wall -Wextra)
   target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nav_core/base_global_planner.h>
 #include <nav_msgs/Path.h>
+#include <nbv_planner/octomap_message.h>
 #include <octomap/OcTree.h>
 #include <pluginlib/class_loader.hpp>
 #include <ros/ros.h>
@@ -62,33 +63,10 @@ std::string sceneData() {
   return os.str();
 }
 
-// An octomap_msgs/Octomap message, serialised by hand (Debian ships no
-// octomap_msgs) and published through a ShapeShifter.
+// An octomap_msgs/Octomap message (see octomap_message.h).
 topic_tools::ShapeShifter octomapMessage(const std::string& data, bool binary, const std::string& id = "OcTree") {
-  std::vector<uint8_t> b;
-  auto put = [&b](const void* p, size_t n) { b.insert(b.end(), static_cast<const uint8_t*>(p), static_cast<const uint8_t*>(p) + n); };
-  auto put_string = [&](const std::string& s) {
-    uint32_t n = static_cast<uint32_t>(s.size());
-    put(&n, 4);
-    put(s.data(), s.size());
-  };
-  uint32_t seq = 1, sec = 1, nsec = 0;
-  put(&seq, 4);
-  put(&sec, 4);
-  put(&nsec, 4);
-  put_string("map");
-  uint8_t bin = binary ? 1 : 0;
-  put(&bin, 1);
-  put_string(id);
-  double res = 0.25;
-  put(&res, 8);
-  put_string(data);
-  topic_tools::ShapeShifter s;
-  s.morph("9a45536b45c5e409cd49f04bb2d9999f", "octomap_msgs/Octomap",
-          "Header header\nbool binary\nstring id\nfloat64 resolution\nint8[] data\n", "");
-  ros::serialization::IStream stream(b.data(), static_cast<uint32_t>(b.size()));
-  s.read(stream);
-  return s;
+  return nbv_planner::encodeOctomap("map", 1, ros::Time(1, 0), binary, id, 0.25,
+                                    reinterpret_cast<const uint8_t*>(data.data()), data.size());
 }
 
 boost::shared_ptr<nav_core::BaseGlobalPlanner> make(const std::string& cls, const std::string& name) {

@@ -1,4 +1,5 @@
 // See planner_shim.h. Conversions and ROS plumbing only.
+#include <nbv_planner/octomap_message.h>
 #include <nbv_planner/planner_shim.h>
 
 #include <geometry_msgs/PoseStamped.h>
@@ -111,23 +112,6 @@ bool finitePose(const geometry_msgs::PoseStamped& p) {
          std::isfinite(q.z) && std::isfinite(q.w) && (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) > 1e-9;
 }
 
-// Reads a little-endian value from a serialised message.
-template <class T>
-bool take(const std::vector<uint8_t>& b, size_t& pos, T& out) {
-  if (pos + sizeof(T) > b.size()) return false;
-  std::memcpy(&out, b.data() + pos, sizeof(T));
-  pos += sizeof(T);
-  return true;
-}
-
-bool takeString(const std::vector<uint8_t>& b, size_t& pos, std::string& out) {
-  uint32_t n = 0;
-  if (!take(b, pos, n) || pos + n > b.size()) return false;
-  out.assign(reinterpret_cast<const char*>(b.data() + pos), n);
-  pos += n;
-  return true;
-}
-
 }  // namespace
 
 PlannerShim::PlannerShim(NbvPlannerKind kind, const char* class_name) : kind_(kind), class_name_(class_name) {}
@@ -214,29 +198,15 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costm
 }
 
 void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
-  if (msg->getDataType() != "octomap_msgs/Octomap") {
-    ROS_ERROR_THROTTLE(10.0, "%s: %s carries %s, not octomap_msgs/Octomap", class_name_.c_str(),
-                       map_sub_.getTopic().c_str(), msg->getDataType().c_str());
-    return;
-  }
-  std::vector<uint8_t> bytes(msg->size());
-  ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
-  msg->write(stream);
-  // octomap_msgs/Octomap: Header (seq, stamp, frame_id), bool binary,
-  // string id, float64 resolution, int8[] data.
-  size_t pos = 0;
-  uint32_t seq = 0, sec = 0, nsec = 0, n = 0;
-  std::string frame, id;
-  uint8_t binary = 0;
-  double resolution = 0;
-  if (!take(bytes, pos, seq) || !take(bytes, pos, sec) || !take(bytes, pos, nsec) || !takeString(bytes, pos, frame) ||
-      !take(bytes, pos, binary) || !takeString(bytes, pos, id) || !take(bytes, pos, resolution) ||
-      !take(bytes, pos, n) || pos + n != bytes.size()) {
-    ROS_ERROR_THROTTLE(10.0, "%s: malformed octomap_msgs/Octomap message", class_name_.c_str());
+  std::vector<uint8_t> buffer;
+  OctomapFields m;
+  if (!decodeOctomap(*msg, buffer, m)) {
+    ROS_ERROR_THROTTLE(10.0, "%s: %s carries %s; an octomap_msgs/Octomap is expected (or the message is malformed)",
+                       class_name_.c_str(), map_sub_.getTopic().c_str(), msg->getDataType().c_str());
     return;
   }
   uint64_t stamp = map_count_.load() + 1;
-  NbvStatus s = nbv_planner_set_map(handle_, id.c_str(), resolution, binary != 0, bytes.data() + pos, n, stamp);
+  NbvStatus s = nbv_planner_set_map(handle_, m.id.c_str(), m.resolution, m.binary, m.data, m.size, stamp);
   if (s != NBV_STATUS_OK) {
     // One clear message, repeated at most every 10 s: a misconfigured topic
     // would otherwise flood the log at the map's rate.
@@ -245,7 +215,7 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
   }
   {
     std::lock_guard<std::mutex> lock(frame_mutex_);
-    map_frame_ = frame;
+    map_frame_ = m.frame_id;
   }
   map_count_.store(stamp);
 }
