@@ -97,4 +97,13 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(nbv_plugin_test PRIVATE -Wall -Wextra)
   target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
   add_dependencies(nbv_plugin_test nbv_planner_plugins)
+
+  # rviz with config/nbv.rviz under Xvfb, fed by a stand-in for move_base.
+  add_executable(nbv_demo_planner tests/demo_planner_node.cpp)
+  target_include_directories(nbv_demo_planner PRIVATE cpp_plugin/include)
+  target_include_directories(nbv_demo_planner SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+  target_compile_options(nbv_demo_planner PRIVATE -Wall -Wextra)
+  target_link_libraries(nbv_demo_planner ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
+  add_dependencies(nbv_demo_planner nbv_planner_plugins)
+  add_rostest(tests/rviz.test DEPENDENCIES nbv_demo_planner)
 endif()

@@ -47,5 +47,13 @@ fi
 catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release
 export ROSCONSOLE_STDOUT_LINE_BUFFERED=1
 export ROS_HOME="$WS/ros_home"
+# rviz renders on a virtual screen (llvmpipe); the screenshot goes with the test logs.
+export NBV_SCREENSHOT="${NBV_TEST_LOG_DIR:-$ROOT/target/test-logs}/rviz.png"
+DISPLAY_NUM=$((90 + RANDOM % 100))
+Xvfb ":$DISPLAY_NUM" -screen 0 1280x800x24 -nolisten tcp >/dev/null 2>&1 &
+XVFB_PID=$!
+trap 'kill $XVFB_PID 2>/dev/null; rm -rf "$WS"' EXIT
+export DISPLAY=":$DISPLAY_NUM"
+export LIBGL_ALWAYS_SOFTWARE=1
 catkin_make run_tests -DPYTHON_EXECUTABLE=/usr/bin/python3
 catkin_test_results --verbose build/test_results

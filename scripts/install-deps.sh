@@ -4,12 +4,14 @@
 set -euo pipefail
 
 # ROS 1 from Debian (catkin, roscpp, pluginlib, rostest, tf2, messages),
-# OctoMap, libclang for bindgen, and the C++ toolchain.
+# OctoMap, libclang for bindgen, the C++ toolchain, and rviz under Xvfb with
+# imagemagick for the screenshot test.
 PACKAGES=(
   ros-core-dev catkin ros-message-generation libroscpp-dev pluginlib-dev
   librostest-dev python3-rostest libtf2-ros-dev libtf2-geometry-msgs-dev
   libnav-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libsensor-msgs-dev
-  liboctomap-dev libclang-dev cmake g++ pkg-config libgtest-dev
+  libtopic-tools-dev liboctomap-dev libclang-dev cmake g++ pkg-config libgtest-dev
+  rviz xvfb xauth imagemagick
 )
 
 missing=()

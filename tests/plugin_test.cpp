@@ -149,7 +149,7 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   EXPECT_GE(cells->markers.size(), 2u);
   auto stage = ros::topic::waitForMessage<std_msgs::String>(ns + "stage", wait);
   ASSERT_TRUE(stage);
-  EXPECT_EQ(stage->data.rfind("stage 2", 0), 0u) << stage->data;
+  EXPECT_EQ(stage->data.rfind("Stage 1: two hypotheses", 0), 0u) << stage->data;
 }
 
 TEST(Plugin, BadInputFailsCleanly) {

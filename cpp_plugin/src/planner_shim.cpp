@@ -189,6 +189,7 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costm
   rrt_pub_ = pnh.advertise<visualization_msgs::Marker>("rrt", 1, true);
   cells_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("cells", 1, true);
   stage_pub_ = pnh.advertise<std_msgs::String>("stage", 1, true);
+  stage_marker_pub_ = pnh.advertise<visualization_msgs::Marker>("stage_marker", 1, true);
   params_pub_ = pnh.advertise<std_msgs::String>("effective_params", 1, true);
   std_msgs::String p;
   p.data = params;
@@ -418,10 +419,26 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   cells_pub_.publish(cells);
   std_msgs::String st;
   std::ostringstream os;
-  os << "stage " << static_cast<int>(nbv_planner_stage(handle_)) << (ok ? "" : " (failed)") << ": "
-     << nbv_planner_reason(handle_);
+  // The core's reason already names the stage ("Stage 2: ...").
+  os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle_);
   st.data = os.str();
   stage_pub_.publish(st);
+  // The same line as text above the robot, for rviz.
+  visualization_msgs::Marker text;
+  text.header.frame_id = frame;
+  text.header.stamp = stamp;
+  text.ns = "stage";
+  text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+  text.pose.orientation.w = 1.0;
+  if (!poses.empty()) {
+    text.pose.position.x = poses.front().x;
+    text.pose.position.y = poses.front().y - 0.8;
+  }
+  text.pose.position.z = 1.0;
+  text.scale.z = 0.3;
+  text.color.a = 1.0f;
+  text.text = st.data;
+  stage_marker_pub_.publish(text);
 }
 
 }  // namespace nbv_planner

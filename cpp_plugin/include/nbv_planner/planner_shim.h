@@ -52,7 +52,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber map_sub_;
   ros::Publisher plan_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
-      params_pub_;
+      stage_marker_pub_, params_pub_;
 };
 
 class NBVPlanner : public PlannerShim {

@@ -1,0 +1,29 @@
+# move_base as the paper ran it: the NBV planner as global planner,
+# replanning at 1 Hz, the default local planner tracking the plan.
+base_global_planner: nbv_planner/NBVPlanner
+base_local_planner: base_local_planner/TrajectoryPlannerROS
+planner_frequency: 1.0
+planner_patience: 5.0
+controller_frequency: 10.0
+controller_patience: 15.0
+recovery_behavior_enabled: true
+clearing_rotation_allowed: false
+
+TrajectoryPlannerROS:
+  # A Jackal's limits.
+  max_vel_x: 0.8
+  min_vel_x: 0.1
+  max_vel_theta: 1.5
+  min_in_place_vel_theta: 0.4
+  acc_lim_x: 1.5
+  acc_lim_theta: 3.0
+  holonomic_robot: false
+  # Tighter than the NBV planner's nbv_position_tolerance_m (0.35 m), so the
+  # plan switches at the NBV pose before the local planner declares success.
+  xy_goal_tolerance: 0.2
+  yaw_goal_tolerance: 0.3
+  # Upstream defect: meter_scoring is never initialised (noetic); set it.
+  meter_scoring: true
+  path_distance_bias: 32.0
+  goal_distance_bias: 24.0
+  occdist_scale: 0.01

@@ -1,0 +1,57 @@
+# Parameters of nbv_planner/NBVPlanner and nbv_planner/ThresholdPlanner, as
+# move_base reads them: load this file in the planner's namespace
+# (~/NBVPlanner/ or ~/ThresholdPlanner/). Names are those of the Rust core
+# (`nbv params` prints them all); every value here is the paper's. Invalid
+# values are reported by name with ROS_ERROR and replaced by the default.
+
+# Cell classes (Sec. III): p <= p_l is free, p >= p_h an obstacle, between uncertain.
+p_l: 0.18
+p_h: 0.75
+# Uncertain cells one footprint may hold and still be collision-free.
+c_n: 2
+# Manhattan radius (cells) masked around hypothesis 1's unknown/uncertain cells.
+d_hyp: 4
+# Candidate NBV poses, and the radius (m) of their RRT around the robot.
+num_candidates: 200
+r_rrt_m: 4.0
+# Best candidates tried for relinking to both hypotheses.
+n_rel: 7
+# NBV objective J = alpha·J_H/eta_H + (1 - alpha)·J_d/eta_d, rank weight 1/k^beta,
+# visibility floor gamma for the distance term.
+alpha: 0.5
+beta: 2.0
+gamma: 0.05
+# Robot: circumscribed radius of the footprint (Jackal: 0.34 m).
+footprint_radius_m: 0.34
+# Goal region radius (m).
+goal_tolerance_m: 0.3
+# Stage 2: the NBV pose counts as reached within these tolerances; wider than
+# the local planner's goal tolerance, so that the plan switches before
+# move_base would declare the goal reached at the end of the NBV segment.
+nbv_position_tolerance_m: 0.35
+nbv_yaw_tolerance_deg: 30.0
+nbv_max_calls: 30
+# The baseline's single occupancy threshold.
+baseline_threshold: 0.3
+seed: 1
+# The camera the NBV objective assumes (a ZED 2 on a Jackal).
+camera:
+  hfov_deg: 107.0
+  width_px: 672
+  height_px: 376
+  height_m: 0.4
+  range_m: 7.0
+
+# Plugin-only parameters.
+# Full OctoMap topic (octomap_server's or nbv_mapper's octomap_full).
+map_topic: octomap_full
+# How the 2-D planning grid is read off the 3-D map: ground height and the
+# obstacle band above it (m), and the margin of the planning window around
+# robot and goal (m).
+ground_z_m: 0.0
+band_min_z_m: 0.2
+band_max_z_m: 0.8
+window_margin_m: 6.0
+# makePlan runs while move_base holds the costmap lock: warn when a call
+# takes longer than this (ms).
+time_budget_ms: 100.0

@@ -1,0 +1,50 @@
+<launch>
+  <!-- move_base with the NBV planner on a Jackal with a ZED 2, mapping its
+       point cloud into a full OctoMap with the paper's range-aware clamping
+       (nbv_mapper) or with octomap_server (mapper:=octomap_server). -->
+  <arg name="planner" default="nbv_planner/NBVPlanner"/>
+  <arg name="planner_ns" default="NBVPlanner"/>
+  <arg name="cloud_topic" default="/zed2/zed_node/point_cloud/cloud_registered"/>
+  <arg name="cmd_vel_topic" default="/jackal_velocity_controller/cmd_vel"/>
+  <arg name="map_frame" default="map"/>
+  <arg name="odom_frame" default="odom"/>
+  <arg name="base_frame" default="base_link"/>
+  <arg name="mapper" default="nbv"/>
+  <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
+  <arg name="max_range" default="7.0"/>
+
+  <node if="$(eval mapper == 'nbv')" pkg="nbv_planner" type="nbv_mapper" name="nbv_mapper" output="screen">
+    <remap from="cloud_in" to="$(arg cloud_topic)"/>
+    <param name="frame_id" value="$(arg map_frame)"/>
+    <param name="max_range" value="$(arg max_range)"/>
+    <param name="reliable_range" value="3.5"/>
+    <param name="resolution" value="0.25"/>
+    <param name="rate" value="2.0"/>
+  </node>
+  <node if="$(eval mapper == 'octomap_server')" pkg="octomap_server" type="octomap_server_node" name="octomap_server" output="screen">
+    <remap from="cloud_in" to="$(arg cloud_topic)"/>
+    <param name="frame_id" value="$(arg map_frame)"/>
+    <param name="resolution" value="0.25"/>
+    <param name="sensor_model/max_range" value="$(arg max_range)"/>
+    <param name="sensor_model/hit" value="0.7"/>
+    <param name="sensor_model/miss" value="0.2"/>
+    <param name="sensor_model/max" value="0.85"/>
+  </node>
+
+  <node pkg="move_base" type="move_base" name="move_base" output="screen">
+    <remap from="cmd_vel" to="$(arg cmd_vel_topic)"/>
+    <rosparam file="$(find nbv_planner)/config/move_base.yaml" command="load"/>
+    <param name="base_global_planner" value="$(arg planner)"/>
+    <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="$(arg planner_ns)"/>
+    <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="global_costmap"/>
+    <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="local_costmap"/>
+    <rosparam file="$(find nbv_planner)/config/global_costmap.yaml" command="load"/>
+    <rosparam file="$(find nbv_planner)/config/local_costmap.yaml" command="load"/>
+    <param name="global_costmap/global_frame" value="$(arg map_frame)"/>
+    <param name="global_costmap/robot_base_frame" value="$(arg base_frame)"/>
+    <param name="local_costmap/global_frame" value="$(arg odom_frame)"/>
+    <param name="local_costmap/robot_base_frame" value="$(arg base_frame)"/>
+    <param name="global_costmap/cloud/topic" value="$(arg cloud_topic)"/>
+    <param name="local_costmap/cloud/topic" value="$(arg cloud_topic)"/>
+  </node>
+</launch>

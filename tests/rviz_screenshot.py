@@ -1,0 +1,50 @@
+#!/usr/bin/env python3
+"""rostest: rviz starts with config/nbv.rviz, subscribes to the planner's
+topics, and a screenshot of it is written (parameter ~screenshot)."""
+import os
+import subprocess
+import time
+import unittest
+
+import rosgraph
+import rospy
+import rostest
+
+TOPICS = [
+    "/move_base/NBVPlanner/plan",
+    "/move_base/NBVPlanner/hypothesis_1",
+    "/move_base/NBVPlanner/hypothesis_2",
+    "/move_base/NBVPlanner/candidates",
+    "/move_base/NBVPlanner/nbv_pose",
+    "/move_base/NBVPlanner/rrt",
+    "/move_base/NBVPlanner/cells",
+    "/move_base/NBVPlanner/stage_marker",
+]
+
+
+class RvizScreenshot(unittest.TestCase):
+    def test_rviz_subscribes_and_renders(self):
+        master = rosgraph.Master("/rviz_screenshot_test")
+        deadline = time.time() + 60.0
+        missing = TOPICS
+        while time.time() < deadline:
+            _, subscribers, _ = master.getSystemState()
+            subs = {topic: nodes for topic, nodes in subscribers}
+            missing = [t for t in TOPICS if "/rviz" not in subs.get(t, [])]
+            if not missing:
+                break
+            time.sleep(0.5)
+        self.assertEqual(missing, [], "rviz does not subscribe to these topics")
+        time.sleep(6.0)  # let rviz receive the latched messages and draw
+        path = rospy.get_param("~screenshot")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        subprocess.check_call(["import", "-window", "root", path])
+        self.assertGreater(os.path.getsize(path), 10000)
+        # Not a blank screen: the picture has more than a handful of colours.
+        colours = int(subprocess.check_output(["identify", "-format", "%k", path]).decode())
+        self.assertGreater(colours, 20, "the screenshot looks blank")
+
+
+if __name__ == "__main__":
+    rospy.init_node("rviz_screenshot_test")
+    rostest.rosrun("nbv_planner", "rviz_screenshot", RvizScreenshot)
