@@ -98,6 +98,14 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
   add_dependencies(nbv_plugin_test nbv_planner_plugins)
 
+  # Closed loop with the simulator through the C ABI.
+  add_rostest_gtest(nbv_closed_loop_test tests/closed_loop.test tests/closed_loop_test.cpp)
+  target_include_directories(nbv_closed_loop_test PRIVATE cpp_plugin/include ${NBV_HEADER_DIR})
+  target_include_directories(nbv_closed_loop_test SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS})
+  target_compile_options(nbv_closed_loop_test PRIVATE -Wall -Wextra)
+  target_link_libraries(nbv_closed_loop_test nbv_planner_ffi ${catkin_LIBRARIES})
+  add_dependencies(nbv_closed_loop_test nbv_planner_plugins)
+
   # rviz with config/nbv.rviz under Xvfb, fed by a stand-in for move_base.
   add_executable(nbv_demo_planner tests/demo_planner_node.cpp)
   target_include_directories(nbv_demo_planner PRIVATE cpp_plugin/include)

@@ -822,6 +822,216 @@ pub unsafe extern "C" fn nbv_mapper_full_data(
     })
 }
 
+/// A simulated robot in a world, with its depth camera (the paper's noise
+/// model) and its map: the simulator of `nbv episode`, driven from C. It
+/// lets a C++ test close the loop through move_base's interface without
+/// Gazebo: observe, publish the map, call makePlan, drive along the plan.
+pub struct NbvSimHandle {
+    world: nbv_sim::World,
+    renderer: nbv_sim::Renderer,
+    noise: Option<nbv_sim::noise::NoiseModel>,
+    rng: Mutex<rand_pcg::Pcg64Mcg>,
+    mapper: nbv_octomap::RangeAwareMapper,
+    tree: Mutex<OcTree>,
+    robot: Mutex<nbv_sim::robot::Robot>,
+    data: Mutex<Vec<u8>>,
+}
+
+/// A simulation of `world` (`open`, `room` or a TOML file) under `noise`
+/// (`low`, `high`, `none`), mapping with `max_range_m`, the robot at
+/// `start`. NULL on error (see nbv_last_error()).
+///
+/// # Safety
+/// `world` and `noise` must be NUL-terminated strings.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_new(
+    world: *const c_char,
+    noise: *const c_char,
+    seed: u64,
+    max_range_m: f64,
+    start: NbvPose,
+) -> *mut NbvSimHandle {
+    let mut out: *mut NbvSimHandle = std::ptr::null_mut();
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let (w, n) = match unsafe { (opt_str(world), opt_str(noise)) } {
+            (Ok(Some(w)), Ok(Some(n))) => (w, n),
+            _ => {
+                return fail(
+                    NbvStatus::InvalidArgument,
+                    "world and noise names are required",
+                )
+            }
+        };
+        let model = nbv_sim::robot::RobotModel::default();
+        let world = match nbv_sim::World::load(w, model.radius_m) {
+            Ok(w) => w,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let Some(noise) = nbv_sim::noise::NoiseModel::preset(n) else {
+            return fail(NbvStatus::InvalidArgument, format!("unknown noise `{n}`"));
+        };
+        let start = Pose2::new(start.x, start.y, start.yaw);
+        if !start.is_finite() || world.collides(start.x, start.y, model.radius_m) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                "start is not finite or collides",
+            );
+        }
+        let mapper = nbv_octomap::RangeAwareMapper {
+            max_range_m,
+            ..Default::default()
+        };
+        let tree = match mapper.new_tree() {
+            Ok(t) => t,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let renderer = nbv_sim::CameraModel::default().renderer();
+        out = Box::into_raw(Box::new(NbvSimHandle {
+            world,
+            renderer,
+            noise,
+            rng: Mutex::new(nbv_core::rrt::rng_for(seed, 0x5EED)),
+            mapper,
+            tree: Mutex::new(tree),
+            robot: Mutex::new(nbv_sim::robot::Robot::new(start)),
+            data: Mutex::new(Vec::new()),
+        }));
+        NbvStatus::Ok
+    });
+    out
+}
+
+/// Destroys a simulation (NULL is ignored).
+///
+/// # Safety
+/// `h` must be NULL or a handle from nbv_sim_new(), not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_free(h: *mut NbvSimHandle) {
+    if !h.is_null() {
+        // SAFETY: the caller owns the handle and gives it up.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(h) })));
+    }
+}
+
+/// Takes one camera frame at the robot's pose and maps it; then writes the
+/// map as full octomap data into `*bytes`/`*len` (valid until the next call).
+///
+/// # Safety
+/// `h` a live handle; `bytes`, `len` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_observe(
+    h: *mut NbvSimHandle,
+    bytes: *mut *const u8,
+    len: *mut usize,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a live handle or NULL.
+        let Some(h) = (unsafe { h.as_ref() }) else {
+            return fail(NbvStatus::InvalidArgument, "null sim handle");
+        };
+        if bytes.is_null() || len.is_null() {
+            return fail(NbvStatus::InvalidArgument, "null output pointers");
+        }
+        let pose = lock(&h.robot).pose;
+        let image = h.renderer.render(&h.world, &pose);
+        let range = match &h.noise {
+            Some(n) => n.apply(&image, h.renderer.model.background_m, &mut *lock(&h.rng)),
+            None => image.range_m.clone(),
+        };
+        let (origin, cloud) = h.renderer.cloud(&range, &pose, 2);
+        let mut tree = lock(&h.tree);
+        if let Err(e) = h.mapper.insert(&mut tree, origin, &cloud) {
+            return fail(NbvStatus::Internal, e.to_string());
+        }
+        let data = match tree.full_data() {
+            Ok(d) => d,
+            Err(e) => return fail(NbvStatus::Internal, e.to_string()),
+        };
+        let mut buf = lock(&h.data);
+        *buf = data;
+        // SAFETY: writable out pointers; the buffer lives in the handle.
+        unsafe {
+            *bytes = buf.as_ptr();
+            *len = buf.len();
+        }
+        NbvStatus::Ok
+    })
+}
+
+/// Drives the robot along `plan` (n poses) for `duration_s` with the
+/// simulator's local controller at 20 Hz; returns its new pose in `*pose`.
+///
+/// # Safety
+/// `h` a live handle; `plan` NULL (n = 0) or n readable poses; `pose` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_drive(
+    h: *mut NbvSimHandle,
+    plan: *const NbvPose,
+    n: usize,
+    duration_s: f64,
+    pose: *mut NbvPose,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a live handle or NULL.
+        let Some(h) = (unsafe { h.as_ref() }) else {
+            return fail(NbvStatus::InvalidArgument, "null sim handle");
+        };
+        if pose.is_null()
+            || (plan.is_null() && n > 0)
+            || !duration_s.is_finite()
+            || duration_s < 0.0
+        {
+            return fail(NbvStatus::InvalidArgument, "bad drive arguments");
+        }
+        // SAFETY: n readable poses.
+        let plan: Vec<Pose2> = if n == 0 {
+            Vec::new()
+        } else {
+            unsafe { std::slice::from_raw_parts(plan, n) }
+                .iter()
+                .map(|p| Pose2::new(p.x, p.y, p.yaw))
+                .collect()
+        };
+        let model = nbv_sim::robot::RobotModel::default();
+        let controller = nbv_sim::robot::ControllerParams::default();
+        let mut robot = lock(&h.robot);
+        for _ in 0..(duration_s / 0.05).round() as usize {
+            let cmd = robot.command(&plan, &model, &controller, &h.world);
+            robot.step(cmd, 0.05, &model, &h.world);
+        }
+        // SAFETY: writable.
+        unsafe { *pose = to_pose(&robot.pose) };
+        NbvStatus::Ok
+    })
+}
+
+/// The world's goal centre and radius.
+///
+/// # Safety
+/// `h` a live handle; `goal`, `radius` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_goal(
+    h: *const NbvSimHandle,
+    goal: *mut NbvPoint,
+    radius_m: *mut f64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a live handle or NULL, and writable pointers.
+        match unsafe { (h.as_ref(), goal.as_mut(), radius_m.as_mut()) } {
+            (Some(h), Some(g), Some(r)) => {
+                *g = NbvPoint {
+                    x: h.world.goal.0,
+                    y: h.world.goal.1,
+                };
+                *r = h.world.goal_radius_m;
+                NbvStatus::Ok
+            }
+            _ => fail(NbvStatus::InvalidArgument, "null argument"),
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
