@@ -5,7 +5,6 @@
 #include <nav_core/base_global_planner.h>
 #include <nav_msgs/Path.h>
 #include <nbv_planner/octomap_message.h>
-#include <octomap/OcTree.h>
 #include <pluginlib/class_loader.hpp>
 #include <ros/ros.h>
 #include <ros/topic.h>
@@ -14,6 +13,8 @@
 #include <topic_tools/shape_shifter.h>
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
+
+#include "test_scene.h"
 
 #include <boost/shared_ptr.hpp>
 #include <cmath>
@@ -41,26 +42,6 @@ geometry_msgs::PoseStamped pose(double x, double y, double yaw, const std::strin
   p.pose.orientation.z = q.z();
   p.pose.orientation.w = q.w();
   return p;
-}
-
-// A scene seen from the origin, facing +x: free space, and a 2 m wide wall
-// 3 m ahead (seen from close by: occupied), with unknown space behind it.
-std::string sceneData() {
-  octomap::OcTree tree(0.25);
-  tree.setProbHit(0.7);
-  tree.setProbMiss(0.2);
-  tree.setClampingThresMax(0.85);
-  octomap::Pointcloud cloud;
-  for (double a = -0.9; a <= 0.9; a += 0.01) {
-    for (double z = 0.25; z <= 0.75; z += 0.1) {
-      double range = std::fabs(std::tan(a) * 3.1) <= 1.0 ? 3.1 / std::cos(a) : 6.5;
-      cloud.push_back(static_cast<float>(range * std::cos(a)), static_cast<float>(range * std::sin(a)), static_cast<float>(z));
-    }
-  }
-  for (int k = 0; k < 3; ++k) tree.insertPointCloud(cloud, octomap::point3d(0, 0, 0.4));
-  std::ostringstream os;
-  tree.writeData(os);
-  return os.str();
 }
 
 // An octomap_msgs/Octomap message (see octomap_message.h).
@@ -108,8 +89,8 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
 
 TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   ros::NodeHandle nh;
-  ros::Publisher map_pub = octomapMessage(sceneData(), false).advertise(nh, "octomap_full", 1, true);
-  map_pub.publish(octomapMessage(sceneData(), false));
+  ros::Publisher map_pub = octomapMessage(nbv_planner_test::wallSceneData(), false).advertise(nh, "octomap_full", 1, true);
+  map_pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
   auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner2");
   std::vector<geometry_msgs::PoseStamped> plan;
   ASSERT_TRUE(planWhenReady(*nbv, pose(0, 0, 0), pose(5, 0, 0), plan));
@@ -160,11 +141,11 @@ TEST(Plugin, BadInputFailsCleanly) {
   EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
   // A binary map is refused.
   ros::Publisher pub = octomapMessage("", true).advertise(nh, "octomap_full", 1, true);
-  pub.publish(octomapMessage(sceneData(), true));
+  pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), true));
   ros::Duration(0.5).sleep();
   EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
   // Then a good map: plans.
-  pub.publish(octomapMessage(sceneData(), false));
+  pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
   ASSERT_TRUE(planWhenReady(*base, pose(0, 0, 0), pose(2, 0, 0), plan));
   // A NaN pose, a goal off the map, a goal inside the wall, a frame without a transform.
   double nan = std::numeric_limits<double>::quiet_NaN();

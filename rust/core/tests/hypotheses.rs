@@ -5,8 +5,7 @@ mod common;
 use common::*;
 use nbv_core::astar::{AStar, GoalRegion};
 use nbv_core::hypotheses::{generate, HypothesisSettings};
-use nbv_core::snapshot::Snapshot;
-use nbv_core::{Params, Thresholds};
+use nbv_core::Params;
 
 #[test]
 fn the_mask_spares_cells_near_start_and_goal() {
@@ -37,17 +36,7 @@ fn the_mask_spares_cells_near_start_and_goal() {
     );
     let params = Params::default();
     let req = request(&m, 0);
-    let snap = Snapshot::new(
-        &m.grid,
-        Thresholds::Uncertainty {
-            p_l: params.p_l,
-            p_h: params.p_h,
-        },
-        params.footprint_radius_m,
-        params.c_n,
-        Some((req.start.x, req.start.y)),
-    )
-    .unwrap();
+    let snap = snapshot(&m, &params, &req);
     let goal = GoalRegion {
         x: req.goal.x,
         y: req.goal.y,

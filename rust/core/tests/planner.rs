@@ -110,21 +110,10 @@ fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
     use nbv_core::astar::{AStar, GoalRegion};
     use nbv_core::hypotheses::{generate, HypothesisSettings};
     use nbv_core::objective::{evaluate, target_cells};
-    use nbv_core::snapshot::Snapshot;
     let m = ascii(GAPS);
     let params = Params::default();
     let req = request(&m, 0);
-    let snap = Snapshot::new(
-        &m.grid,
-        Thresholds::Uncertainty {
-            p_l: 0.18,
-            p_h: 0.75,
-        },
-        params.footprint_radius_m,
-        params.c_n,
-        Some((req.start.x, req.start.y)),
-    )
-    .unwrap();
+    let snap = snapshot(&m, &params, &req);
     let goal = GoalRegion {
         x: req.goal.x,
         y: req.goal.y,

@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use nbv_core::map::AsciiMap;
-use nbv_core::{DenseGrid, Goal, PlanRequest, Pose2};
+use nbv_core::snapshot::Snapshot;
+use nbv_core::{DenseGrid, Goal, Params, PlanRequest, Pose2, Thresholds};
 
 pub const RES: f64 = 0.25;
 
@@ -70,4 +71,19 @@ pub fn request(m: &AsciiMap, stamp: u64) -> PlanRequest {
         },
         map_stamp: stamp,
     }
+}
+
+/// The NBV planner's view of a map with the robot at the request's start.
+pub fn snapshot(m: &AsciiMap, params: &Params, req: &PlanRequest) -> Snapshot {
+    Snapshot::new(
+        &m.grid,
+        Thresholds::Uncertainty {
+            p_l: params.p_l,
+            p_h: params.p_h,
+        },
+        params.footprint_radius_m,
+        params.c_n,
+        Some((req.start.x, req.start.y)),
+    )
+    .expect("valid test map")
 }

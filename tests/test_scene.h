@@ -1,0 +1,38 @@
+// The small scene the ROS tests plan in.
+#ifndef NBV_PLANNER_TESTS_TEST_SCENE_H
+#define NBV_PLANNER_TESTS_TEST_SCENE_H
+
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <sstream>
+#include <string>
+
+namespace nbv_planner_test {
+
+// A scene seen from the origin, facing +x, mapped with the paper's sensor
+// model: free space, and a 2 m wide wall 3 m ahead (seen from close by:
+// occupied), with unknown space behind it. Returns OcTree::writeData bytes,
+// the `data` of a full octomap_msgs/Octomap.
+inline std::string wallSceneData() {
+  octomap::OcTree tree(0.25);
+  tree.setProbHit(0.7);
+  tree.setProbMiss(0.2);
+  tree.setClampingThresMax(0.85);
+  octomap::Pointcloud cloud;
+  for (double a = -0.9; a <= 0.9; a += 0.01) {
+    for (double z = 0.25; z <= 0.75; z += 0.1) {
+      double range = std::fabs(std::tan(a) * 3.1) <= 1.0 ? 3.1 / std::cos(a) : 6.5;
+      cloud.push_back(static_cast<float>(range * std::cos(a)), static_cast<float>(range * std::sin(a)),
+                      static_cast<float>(z));
+    }
+  }
+  for (int k = 0; k < 3; ++k) tree.insertPointCloud(cloud, octomap::point3d(0, 0, 0.4));
+  std::ostringstream os;
+  tree.writeData(os);
+  return os.str();
+}
+
+}  // namespace nbv_planner_test
+
+#endif  // NBV_PLANNER_TESTS_TEST_SCENE_H
