@@ -52,6 +52,7 @@ ground_z_m: 0.0
 band_min_z_m: 0.2
 band_max_z_m: 0.8
 window_margin_m: 6.0
-# makePlan runs while move_base holds the costmap lock: warn when a call
-# takes longer than this (ms).
+# makePlan runs while move_base holds the costmap lock: Stage 1's search
+# stops at this budget (ms; the RRT at half of it) and the reason is logged
+# with ROS_WARN. 0 disables it (results then repeat exactly under a seed).
 time_budget_ms: 100.0

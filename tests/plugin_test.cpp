@@ -83,6 +83,8 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   EXPECT_NE(params->data.find("alpha = 0.7"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("c_n = 3"), std::string::npos) << params->data;
   EXPECT_EQ(params->data.find("beta"), std::string::npos) << params->data;
+  // In move_base the search is bounded by default.
+  EXPECT_NE(params->data.find("time_budget_ms = 100.0"), std::string::npos) << params->data;
   auto base = make("nbv_planner/ThresholdPlanner", "ThresholdPlanner");
   EXPECT_TRUE(base != nullptr);
 }

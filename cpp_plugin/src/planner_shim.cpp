@@ -35,7 +35,7 @@ const ParamSpec kParams[] = {
     {"relink_max_nodes", true}, {"relink_tolerance_m", false}, {"alpha", false}, {"beta", false},
     {"gamma", false}, {"footprint_radius_m", false}, {"goal_tolerance_m", false},
     {"nbv_position_tolerance_m", false}, {"nbv_yaw_tolerance_deg", false}, {"nbv_max_calls", true},
-    {"baseline_threshold", false}, {"seed", true},
+    {"baseline_threshold", false}, {"seed", true}, {"time_budget_ms", false},
     {"camera/hfov_deg", false}, {"camera/width_px", true}, {"camera/height_px", true},
     {"camera/height_m", false}, {"camera/range_m", false},
     {"primitives/length_m", false}, {"primitives/turn_radius_m", false}, {"primitives/turn_in_place_deg", false},
@@ -148,6 +148,15 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
     nbv_planner_free(probe);
     good.emplace_back(spec.name, value);
   }
+  // In move_base the search is bounded by default: the core cuts Stage 1
+  // short at the budget (the core's own default, for reproducible
+  // experiments, is no budget).
+  bool budget = false;
+  for (const auto& g : good) budget |= g.first == "time_budget_ms";
+  if (!budget) good.emplace_back("time_budget_ms", "100.0");
+  for (const auto& g : good) {
+    if (g.first == "time_budget_ms") time_budget_ms_ = std::stod(g.second);
+  }
   return toml(good);
 }
 
@@ -173,7 +182,6 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costm
   if (nbv_planner_set_grid(handle_, ground_z, band_min, band_max, margin) != NBV_STATUS_OK) {
     ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
   }
-  pnh.param("time_budget_ms", time_budget_ms_, time_budget_ms_);
   std::string map_topic = "octomap_full";
   pnh.param("map_topic", map_topic, map_topic);
 
@@ -265,9 +273,15 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   auto t0 = std::chrono::steady_clock::now();
   NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (ms > time_budget_ms_) {
+  // The core stops Stage 1's search at the budget and says so in its
+  // reason; grid extraction and A* are not cut, so say when the whole call
+  // still ran long.
+  const std::string reason = nbv_planner_reason(handle_);
+  if (reason.find("time budget") != std::string::npos) {
+    ROS_WARN("%s: %s", class_name_.c_str(), reason.c_str());
+  } else if (time_budget_ms_ > 0 && ms > time_budget_ms_) {
     ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms,
-             time_budget_ms_, nbv_planner_stage(handle_), nbv_planner_reason(handle_));
+             time_budget_ms_, nbv_planner_stage(handle_), reason.c_str());
   }
   bool ok = st == NBV_STATUS_OK;
   if (!ok) {

@@ -166,6 +166,12 @@ pub struct Params {
     pub baseline_threshold: f64,
     /// Seed of every random choice the planner makes.
     pub seed: u64,
+    /// Wall-clock budget of Stage 1 (ms); 0 for none. When it runs short the
+    /// candidate RRT stops growing (at half the budget) and no further
+    /// candidates are relinked, and the call's reason says so. move_base holds
+    /// its costmap lock during `makePlan`, so the plugin sets one; results
+    /// are reproducible only while the budget does not bite.
+    pub time_budget_ms: f64,
 }
 
 impl Default for Params {
@@ -194,6 +200,7 @@ impl Default for Params {
             nbv_max_calls: 30,
             baseline_threshold: 0.3,
             seed: 1,
+            time_budget_ms: 0.0,
         }
     }
 }
@@ -306,6 +313,7 @@ impl Params {
         )?;
         at_least("nbv_max_calls", self.nbv_max_calls, 1)?;
         in_closed("baseline_threshold", self.baseline_threshold, 0.0, 1.0)?;
+        non_negative("time_budget_ms", self.time_budget_ms)?;
         Ok(())
     }
 

@@ -247,6 +247,7 @@ impl NbvPlanner {
         report.timings.relink_ms = t.relink_ms;
         describe_stage1(&s1, report);
         let shortest = s1.ranked()[0].clone();
+        let budget_hit = s1.budget_hit;
         let (state, plan, reason) = match &s1.result {
             Stage1Result::Nbv(choice) => {
                 let plan = choice.segment.clone();
@@ -278,6 +279,14 @@ impl NbvPlanner {
             ),
         };
         let mut plan = plan;
+        let reason = if budget_hit {
+            format!(
+                "{reason} (time budget of {} ms reached: search cut short)",
+                self.params.time_budget_ms
+            )
+        } else {
+            reason
+        };
         if matches!(state, State::Replanning(_)) {
             // Heading to the goal: the plan ends with the goal's yaw, if any.
             if let (Some(last), Some(yaw)) = (plan.last_mut(), req.goal.yaw) {

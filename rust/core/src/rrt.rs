@@ -112,6 +112,8 @@ pub struct Growth {
     pub radius_m: f64,
     /// Spacing of the safety checks along a primitive (m).
     pub check_step_m: f64,
+    /// Growth stops at this instant, if given (the planning call's time budget).
+    pub deadline: Option<std::time::Instant>,
 }
 
 /// Weight of heading misalignment in the nearest-node metric (m): a node
@@ -172,8 +174,15 @@ impl Tree {
         }
         let mut added = 0;
         let mut ranked: Vec<(f64, usize)> = Vec::with_capacity(primitives.len());
-        for _ in 0..limits.max_tries {
+        for attempt in 0..limits.max_tries {
             if added >= limits.max_nodes {
+                break;
+            }
+            if attempt % 32 == 0
+                && limits
+                    .deadline
+                    .is_some_and(|d| std::time::Instant::now() >= d)
+            {
                 break;
             }
             let (tx, ty) = target(rng);
@@ -475,6 +484,7 @@ mod tests {
             max_tries: 3000,
             radius_m: 2.0,
             check_step_m: 0.1,
+            deadline: None,
         };
         let grow = |seed| {
             let mut t = Tree::new(Pose2::new(0.0, 0.0, 0.0));

@@ -73,6 +73,8 @@ pub struct Stage1 {
     pub tree: Option<Tree>,
     pub result: Stage1Result,
     pub timings: Stage1Timings,
+    /// The time budget ran out during the RRT or relinking.
+    pub budget_hit: bool,
 }
 
 impl Stage1 {
@@ -98,6 +100,9 @@ pub fn run(
 ) -> Result<Stage1, SearchFailure> {
     let mut timings = Stage1Timings::default();
     let t = Instant::now();
+    let budget = (params.time_budget_ms > 0.0)
+        .then(|| std::time::Duration::from_secs_f64(params.time_budget_ms * 1e-3));
+    let deadline = |fraction: f64| budget.map(|b| t + b.mul_f64(fraction));
     let settings = HypothesisSettings {
         d_hyp: params.d_hyp,
         protect_radius_m: params.mask_protect_radius_m,
@@ -111,6 +116,7 @@ pub fn run(
             tree: None,
             result,
             timings,
+            budget_hit: false,
         })
     };
     if hypotheses.first.is_certain() {
@@ -130,6 +136,7 @@ pub fn run(
         max_tries: n * params.rrt_tries_per_node as usize,
         radius_m: params.r_rrt_m,
         check_step_m: step,
+        deadline: deadline(0.5),
     };
     let mut tree = Tree::new(start);
     let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20));
@@ -143,6 +150,7 @@ pub fn run(
         |_| false,
     );
     timings.rrt_ms = ms(t);
+    let t_rrt_end = Instant::now();
 
     // The objective over every candidate (Eq. 1).
     let t = Instant::now();
@@ -178,6 +186,7 @@ pub fn run(
             max_tries: params.relink_max_nodes as usize * params.rrt_tries_per_node as usize,
             radius_m: params.r_rrt_m,
             check_step_m: step,
+            deadline: deadline(1.0),
         },
         tolerance_m: params.relink_tolerance_m,
     };
@@ -186,6 +195,9 @@ pub fn run(
         .par_iter()
         .enumerate()
         .find_map_first(|(rank, &i)| {
+            if deadline(1.0).is_some_and(|d| Instant::now() >= d) {
+                return None;
+            }
             let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
             relink(
                 poses[i],
@@ -217,11 +229,14 @@ pub fn run(
             }))
         }
     };
+    let budget_hit = deadline(1.0).is_some_and(|d| Instant::now() >= d)
+        || (tree.nodes.len() <= n && deadline(0.5).is_some_and(|d| t_rrt_end >= d));
     Ok(Stage1 {
         hypotheses,
         candidates,
         tree: Some(tree),
         result,
         timings,
+        budget_hit,
     })
 }

@@ -391,3 +391,29 @@ fn a_new_goal_resets_the_stages() {
     // Back to the first goal: Stage 1 again.
     assert_eq!(p.plan(&m.grid, &req).unwrap().stage, Stage::NavigateToNbv);
 }
+
+#[test]
+fn a_time_budget_cuts_stage_1_short_and_says_so() {
+    let m = ascii(GAPS);
+    let mut p = NbvPlanner::new(Params {
+        time_budget_ms: 1e-6,
+        ..Params::default()
+    })
+    .unwrap();
+    let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+    let r = p.last_report().unwrap();
+    assert!(r.reason.contains("time budget"), "{}", r.reason);
+    // Out of time before any relinking: Stage 3 on the shortest hypothesis.
+    assert_eq!(out.stage, Stage::Replanning);
+    assert!(r.candidates.len() < Params::default().num_candidates as usize);
+    assert!(collision_free(&m.grid, &out.plan));
+    assert_eq!(
+        NbvPlanner::new(Params {
+            time_budget_ms: -1.0,
+            ..Params::default()
+        })
+        .unwrap_err()
+        .field,
+        "time_budget_ms"
+    );
+}
