@@ -45,11 +45,22 @@ doc_tests() {
   return "$rc"
 }
 
+catkin_tests() {
+  scripts/catkin-test.sh 2>&1 | tee "$LOG_DIR/catkin.log"
+  local rc=${PIPESTATUS[0]}
+  # catkin_test_results: "Summary: N tests, E errors, F failures, S skipped"
+  local counts
+  counts=$(awk '/^Summary: [0-9]+ tests/ { n = $2; e = $4; f = $6 } END { print n+0 - e - f, e + f }' "$LOG_DIR/catkin.log")
+  passed=$((passed + ${counts% *}))
+  failed=$((failed + ${counts#* }))
+  return "$rc"
+}
+
 stage "dependencies" scripts/install-deps.sh
 stage "cargo fmt --check" cargo fmt --all -- --check
 stage "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings
 stage "cargo test" rust_tests
 stage "doc tests" doc_tests
-stage "catkin build and tests" scripts/catkin-test.sh
+stage "catkin build and tests" catkin_tests
 
 echo "$passed passed, $failed failed"
