@@ -49,7 +49,7 @@ enum Command {
     Experiment(sim::ExperimentArgs),
     /// Check a world file and draw it (boxes, starts, goal).
     World(sim::WorldArgs),
-    /// Map noise-free camera views of a built-in world into a full OctoMap
+    /// Map noise-free camera views of a world (built in or TOML) into a full OctoMap
     /// and save it (.ot, or .bt with --binary).
     Map(maps::MapArgs),
 }
