@@ -258,6 +258,11 @@ impl DenseGrid {
     pub fn cells(&self) -> &[f32] {
         &self.cells
     }
+
+    /// The stored value of a cell by row-major index (NaN = unknown).
+    pub fn occupancy_raw(&self, index: usize) -> f32 {
+        self.cells[index]
+    }
 }
 
 impl OccupancyMap for DenseGrid {

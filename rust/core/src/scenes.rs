@@ -103,10 +103,3 @@ pub fn open_world_right_start() -> (DenseGrid, Pose2, (f64, f64)) {
         OPEN_GOAL,
     )
 }
-
-impl DenseGrid {
-    /// The stored value of a cell (NaN = unknown).
-    pub fn occupancy_raw(&self, index: usize) -> f32 {
-        self.cells()[index]
-    }
-}

@@ -222,7 +222,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     let t_total = Instant::now();
     let mut wall = Breakdown::default();
     let params = Params {
-        seed: nbv_core::rrt::rng_for(cfg.seed, 0xA11CE).next_u64_value(),
+        seed: rand::Rng::next_u64(&mut nbv_core::rrt::rng_for(cfg.seed, 0xA11CE)),
         ..cfg.params.clone()
     };
     let mut planner: Box<dyn GlobalPlanner> = match cfg.planner {
@@ -421,16 +421,4 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     };
     trace.tree = tree;
     Ok((result, trace))
-}
-
-/// A u64 from a generator, for deriving seeds.
-trait NextU64 {
-    fn next_u64_value(self) -> u64;
-}
-
-impl NextU64 for rand_pcg::Pcg64Mcg {
-    fn next_u64_value(mut self) -> u64 {
-        use rand::Rng;
-        self.next_u64()
-    }
 }
