@@ -105,6 +105,17 @@ geometry_msgs::PoseStamped toMsg(const NbvPose& p, const std::string& frame, con
   return out;
 }
 
+// A marker with its header, namespace, type and identity pose set.
+visualization_msgs::Marker marker(const std::string& frame, const ros::Time& stamp, const char* ns, int type) {
+  visualization_msgs::Marker m;
+  m.header.frame_id = frame;
+  m.header.stamp = stamp;
+  m.ns = ns;
+  m.type = type;
+  m.pose.orientation.w = 1.0;
+  return m;
+}
+
 bool finitePose(const geometry_msgs::PoseStamped& p) {
   const auto& a = p.pose.position;
   const auto& q = p.pose.orientation;
@@ -341,13 +352,8 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   cands.markers.push_back(clear);
   std::vector<NbvCandidate> c(nbv_planner_candidates(handle_, nullptr, 0));
   nbv_planner_candidates(handle_, c.data(), c.size());
-  visualization_msgs::Marker spheres;
-  spheres.header.frame_id = frame;
-  spheres.header.stamp = stamp;
-  spheres.ns = "candidates";
-  spheres.type = visualization_msgs::Marker::SPHERE_LIST;
+  auto spheres = marker(frame, stamp, "candidates", visualization_msgs::Marker::SPHERE_LIST);
   spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
-  spheres.pose.orientation.w = 1.0;
   for (const auto& k : c) {
     geometry_msgs::Point pt;
     pt.x = k.pose.x;
@@ -366,22 +372,17 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   // The NBV pose (red in figure 1); an empty frame when there is none.
   NbvPose nbv{};
   double score = 0;
+  bool has_nbv = nbv_planner_nbv(handle_, &nbv, &score);
   geometry_msgs::PoseStamped nbv_msg = toMsg(nbv, frame, stamp);
-  if (!nbv_planner_nbv(handle_, &nbv, &score)) nbv_msg.header.frame_id.clear();
-  else nbv_msg = toMsg(nbv, frame, stamp);
+  if (!has_nbv) nbv_msg.header.frame_id.clear();
   nbv_pub_.publish(nbv_msg);
   // The candidate RRT (green) as a line list.
-  visualization_msgs::Marker rrt;
-  rrt.header.frame_id = frame;
-  rrt.header.stamp = stamp;
-  rrt.ns = "rrt";
-  rrt.type = visualization_msgs::Marker::LINE_LIST;
+  auto rrt = marker(frame, stamp, "rrt", visualization_msgs::Marker::LINE_LIST);
   rrt.scale.x = 0.02;
   rrt.color.g = 0.7f;
   rrt.color.r = 0.15f;
   rrt.color.b = 0.25f;
   rrt.color.a = 1.0f;
-  rrt.pose.orientation.w = 1.0;
   std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle_, false, nullptr, 0));
   nbv_planner_rrt_edges(handle_, false, e.data(), e.size());
   for (const auto& k : e) {
@@ -409,15 +410,10 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
     double res = 0.25;
     std::vector<NbvPoint> pts(nbv_planner_cells(handle_, k.cls, nullptr, 0, &res));
     nbv_planner_cells(handle_, k.cls, pts.data(), pts.size(), &res);
-    visualization_msgs::Marker m;
-    m.header.frame_id = frame;
-    m.header.stamp = stamp;
-    m.ns = k.ns;
+    auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
     m.id = id++;
-    m.type = visualization_msgs::Marker::CUBE_LIST;
     m.scale.x = m.scale.y = res;
     m.scale.z = 0.02;
-    m.pose.orientation.w = 1.0;
     m.color.r = k.r;
     m.color.g = k.g;
     m.color.b = k.b;
@@ -438,12 +434,7 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   st.data = os.str();
   stage_pub_.publish(st);
   // The same line as text above the robot, for rviz.
-  visualization_msgs::Marker text;
-  text.header.frame_id = frame;
-  text.header.stamp = stamp;
-  text.ns = "stage";
-  text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
-  text.pose.orientation.w = 1.0;
+  auto text = marker(frame, stamp, "stage", visualization_msgs::Marker::TEXT_VIEW_FACING);
   if (!poses.empty()) {
     text.pose.position.x = poses.front().x;
     text.pose.position.y = poses.front().y - 0.8;

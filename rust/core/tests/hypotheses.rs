@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use nbv_core::astar::{AStar, GoalRegion};
+use nbv_core::astar::AStar;
 use nbv_core::hypotheses::{generate, HypothesisSettings};
 use nbv_core::Params;
 
@@ -37,11 +37,7 @@ fn the_mask_spares_cells_near_start_and_goal() {
     let params = Params::default();
     let req = request(&m, 0);
     let snap = snapshot(&m, &params, &req);
-    let goal = GoalRegion {
-        x: req.goal.x,
-        y: req.goal.y,
-        radius_m: params.goal_tolerance_m,
-    };
+    let goal = goal_region(&req, &params);
     let settings = HypothesisSettings {
         d_hyp: params.d_hyp,
         protect_radius_m: params.mask_protect_radius_m,

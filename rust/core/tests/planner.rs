@@ -107,18 +107,14 @@ fn unknown_gap_gives_two_hypotheses_and_an_nbv_looking_at_it() {
 
 #[test]
 fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
-    use nbv_core::astar::{AStar, GoalRegion};
+    use nbv_core::astar::AStar;
     use nbv_core::hypotheses::{generate, HypothesisSettings};
     use nbv_core::objective::{evaluate, target_cells};
     let m = ascii(GAPS);
     let params = Params::default();
     let req = request(&m, 0);
     let snap = snapshot(&m, &params, &req);
-    let goal = GoalRegion {
-        x: req.goal.x,
-        y: req.goal.y,
-        radius_m: params.goal_tolerance_m,
-    };
+    let goal = goal_region(&req, &params);
     let set = generate(
         &snap,
         &mut AStar::new(),

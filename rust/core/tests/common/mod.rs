@@ -1,6 +1,7 @@
 //! Hand-drawn maps shared by the integration tests (0.25 m cells).
 #![allow(dead_code)]
 
+use nbv_core::astar::GoalRegion;
 use nbv_core::map::AsciiMap;
 use nbv_core::snapshot::Snapshot;
 use nbv_core::{DenseGrid, Goal, Params, PlanRequest, Pose2, Thresholds};
@@ -86,4 +87,13 @@ pub fn snapshot(m: &AsciiMap, params: &Params, req: &PlanRequest) -> Snapshot {
         Some((req.start.x, req.start.y)),
     )
     .expect("valid test map")
+}
+
+/// The goal region of a request under the parameters' tolerance.
+pub fn goal_region(req: &PlanRequest, params: &Params) -> GoalRegion {
+    GoalRegion {
+        x: req.goal.x,
+        y: req.goal.y,
+        radius_m: params.goal_tolerance_m,
+    }
 }
