@@ -58,12 +58,15 @@ std::string tomlValue(const XmlRpc::XmlRpcValue& v, bool integer, bool* ok) {
       return "";
     }
     // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
+    // Exponent notation only where plain digits would be unwieldy: 30, not 3e+01.
+    const bool plain = d == 0.0 || (std::fabs(d) >= 1e-4 && std::fabs(d) < 1e15);
     std::string text;
     for (int precision = 1; precision <= 17; ++precision) {
       std::ostringstream t;
       t.precision(precision);
       t << d;
       text = t.str();
+      if (plain && text.find('e') != std::string::npos) continue;
       if (std::stod(text) == d) break;
     }
     if (text.find_first_of(".eE") == std::string::npos) text += ".0";
@@ -195,12 +198,14 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costm
   }
   std::string map_topic = "octomap_full";
   pnh.param("map_topic", map_topic, map_topic);
+  pnh.param("robot_base_frame", base_frame_, base_frame_);
 
   tf_.reset(new tf2_ros::Buffer());
   tf_listener_.reset(new tf2_ros::TransformListener(*tf_));
   ros::NodeHandle nh;
   map_sub_ = nh.subscribe<topic_tools::ShapeShifter>(map_topic, 1, &PlannerShim::onMap, this);
   plan_pub_ = pnh.advertise<nav_msgs::Path>("plan", 1, true);
+  segment_pub_ = pnh.advertise<nav_msgs::Path>("nbv_segment", 1, true);
   hypotheses_pub_[0] = pnh.advertise<nav_msgs::Path>("hypothesis_1", 1, true);
   hypotheses_pub_[1] = pnh.advertise<nav_msgs::Path>("hypothesis_2", 1, true);
   candidates_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("candidates", 1, true);
@@ -226,7 +231,21 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
     return;
   }
   uint64_t stamp = map_count_.load() + 1;
-  NbvStatus s = nbv_planner_set_map(handle_, m.id.c_str(), m.resolution, m.binary, m.data, m.size, stamp);
+  // Where the robot was when the map's latest measurements were taken (the
+  // message's stamp is the cloud's): Stage 2 decides on the first map taken
+  // within the NBV tolerances while the robot passes the NBV pose.
+  NbvPose view{};
+  bool has_view = false;
+  try {
+    auto t = tf_->lookupTransform(m.frame_id, base_frame_, m.stamp, ros::Duration(0.05));
+    view = NbvPose{t.transform.translation.x, t.transform.translation.y, tf2::getYaw(t.transform.rotation)};
+    has_view = true;
+  } catch (const tf2::TransformException& e) {
+    ROS_WARN_THROTTLE(10.0, "%s: no pose of %s in %s at the map's time (%s); Stage 2 falls back to the robot's pose at planning time",
+                      class_name_.c_str(), base_frame_.c_str(), m.frame_id.c_str(), e.what());
+  }
+  NbvStatus s = nbv_planner_set_map(handle_, m.id.c_str(), m.resolution, m.binary, m.data, m.size, stamp,
+                                    has_view ? &view : nullptr);
   if (s != NBV_STATUS_OK) {
     // One clear message, repeated at most every 10 s: a misconfigured topic
     // would otherwise flood the log at the map's rate.
@@ -296,8 +315,18 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   }
   bool ok = st == NBV_STATUS_OK;
   if (!ok) {
-    ROS_ERROR("%s: %s", class_name_.c_str(), lastError());
+    // move_base retries a failed plan at its controller rate until
+    // planner_patience runs out: say each new failure once, and a repeated
+    // one at most every few seconds.
+    const std::string error = lastError();
+    const ros::WallTime now = ros::WallTime::now();
+    if (error != last_error_ || (now - last_error_time_).toSec() >= kErrorRepeatS) {
+      ROS_ERROR("%s: %s", class_name_.c_str(), error.c_str());
+      last_error_ = error;
+      last_error_time_ = now;
+    }
   } else {
+    last_error_.clear();
     size_t n = nbv_planner_plan_poses(handle_, nullptr, 0);
     std::vector<NbvPose> poses(n);
     nbv_planner_plan_poses(handle_, poses.data(), n);
@@ -338,6 +367,10 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   std::vector<NbvPose> poses(nbv_planner_plan_poses(handle_, nullptr, 0));
   nbv_planner_plan_poses(handle_, poses.data(), poses.size());
   plan_pub_.publish(path(poses));
+  // The common segment to the NBV pose: the first part of the plan in Stage 2.
+  std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle_, nullptr, 0));
+  nbv_planner_nbv_segment(handle_, segment.data(), segment.size());
+  segment_pub_.publish(path(segment));
   // Hypotheses: blue in the paper's figure 1; an empty path clears rviz.
   size_t count = nbv_planner_hypothesis_count(handle_);
   for (size_t k = 0; k < 2; ++k) {

@@ -37,11 +37,17 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
   void publish(const std::string& frame, const ros::Time& stamp, bool ok);
 
+  // A failure repeated within this time is not logged again.
+  static constexpr double kErrorRepeatS = 5.0;
+
   const NbvPlannerKind kind_;
   const std::string class_name_;
   NbvPlannerHandle* handle_ = nullptr;
   bool initialized_ = false;
   double time_budget_ms_ = 100.0;
+  std::string base_frame_ = "base_link";
+  std::string last_error_;
+  ros::WallTime last_error_time_;
 
   // Written by the map callback (spinner thread), read by makePlan.
   std::mutex frame_mutex_;
@@ -51,7 +57,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::unique_ptr<tf2_ros::Buffer> tf_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber map_sub_;
-  ros::Publisher plan_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
+  ros::Publisher plan_pub_, segment_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
       stage_marker_pub_, params_pub_;
 };
 

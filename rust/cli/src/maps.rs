@@ -217,7 +217,7 @@ pub fn decision_json(result: &Result<Planned, PlanError>, report: Option<&Report
             "uncertain_cells": h.uncertain_cells,
             "poses": h.poses.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
         })).collect::<Vec<_>>()).unwrap_or_default(),
-        "nbv": report.and_then(|r| r.nbv.as_ref()).map(|n| json!({"pose": [n.pose.x, n.pose.y, n.pose.yaw], "score": n.score.j, "j_h": n.score.j_h, "j_d": n.score.j_d})),
+        "nbv": report.and_then(|r| r.nbv.as_ref()).map(|n| json!({"pose": [n.pose.x, n.pose.y, n.pose.yaw], "score": n.score.j, "j_h": n.score.j_h, "j_d": n.score.j_d, "segment": n.segment.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>()})),
         "plan": plan,
         "candidates": report.map_or(0, |r| r.candidates.len()),
         "timing_ms": report.map(|r| json!({

@@ -76,9 +76,13 @@ fn the_open_world_from_the_right_gives_two_hypotheses_and_an_nbv() {
     assert_eq!(j["nbv"]["pose"].as_array().unwrap().len(), 3);
     assert!(j["nbv"]["score"].as_f64().unwrap() > 0.0);
     assert!(j["candidates"].as_u64().unwrap() > 10);
-    // The plan ends at the NBV pose.
-    let last = j["plan"].as_array().unwrap().last().unwrap().clone();
-    assert_eq!(last, j["nbv"]["pose"]);
+    // The plan runs along the NBV segment, through the NBV pose, to the goal.
+    let plan = j["plan"].as_array().unwrap();
+    let segment = j["nbv"]["segment"].as_array().unwrap();
+    assert_eq!(plan[..segment.len()], segment[..]);
+    assert_eq!(*segment.last().unwrap(), j["nbv"]["pose"]);
+    let last = plan.last().unwrap();
+    assert_eq!((last[0].as_f64(), last[1].as_f64()), (Some(1.0), Some(1.0)));
     for k in [
         "snapshot",
         "hypotheses",

@@ -11,8 +11,9 @@
 //!   consistent, so the first goal cell popped ends an optimal search.
 //! * Ties on f are broken towards larger g (deeper nodes), which keeps the
 //!   search narrow in open space without changing the path cost.
-//! * Goal region: every passable cell whose centre lies within the radius
-//!   of the goal position, plus the cell containing it.
+//! * Goal region: the cell containing the goal position when it is
+//!   passable; otherwise every passable cell whose centre lies within the
+//!   radius of the goal position.
 //! * The start cell is expanded even when it is not passable itself: the
 //!   robot is there, and noise in its footprint must not freeze it.
 //!
@@ -69,8 +70,17 @@ impl Passable {
 
     /// Marks a cell blocked.
     pub fn block(&mut self, ix: usize, iy: usize) {
+        self.set(ix, iy, false);
+    }
+
+    /// Marks a cell passable.
+    pub fn unblock(&mut self, ix: usize, iy: usize) {
+        self.set(ix, iy, true);
+    }
+
+    fn set(&mut self, ix: usize, iy: usize, value: bool) {
         if ix < self.width && iy < self.height {
-            self.bits[(iy + 1) * (self.width + 2) + ix + 1] = false;
+            self.bits[(iy + 1) * (self.width + 2) + ix + 1] = value;
         }
     }
 }
@@ -208,11 +218,23 @@ impl AStar {
 
         let pad = |i: usize| (i / g.width + 1) * pw + i % g.width + 1;
         let mut any_goal = false;
-        for c in goal.cells(g) {
-            let p = pad(c);
-            if passable.bits[p] {
-                self.goal_stamp[p] = self.generation;
-                any_goal = true;
+        // The goal's own cell, when a pose there is valid, is the only goal
+        // cell: the path then ends on the goal rather than at the region's
+        // rim, and a local planner's own goal tolerance does not come on top
+        // of the region's radius.
+        let own = g
+            .cell_of(goal.x, goal.y)
+            .map(|(ix, iy)| pad(g.index(ix, iy)));
+        if let Some(p) = own.filter(|&p| passable.bits[p]) {
+            self.goal_stamp[p] = self.generation;
+            any_goal = true;
+        } else {
+            for c in goal.cells(g) {
+                let p = pad(c);
+                if passable.bits[p] {
+                    self.goal_stamp[p] = self.generation;
+                    any_goal = true;
+                }
             }
         }
         if !any_goal {

@@ -55,18 +55,26 @@ pub fn poses_from_cells(
     snap: &Snapshot,
     path: &GridPath,
     start: Pose2,
+    goal: &GoalRegion,
     final_yaw: Option<f64>,
 ) -> Vec<Pose2> {
     let g = snap.geometry();
     let mut pts: Vec<(f64, f64)> = Vec::with_capacity(path.cells.len() + 1);
     pts.push((start.x, start.y));
+    let goal_cell = g.cell_of(goal.x, goal.y).map(|(ix, iy)| g.index(ix, iy));
+    let last = path.cells.len().saturating_sub(1);
     for (k, &c) in path.cells.iter().enumerate() {
         // The first cell is the one the robot stands in: its centre would
         // send the robot sideways before it sets off.
         if k == 0 {
             continue;
         }
-        pts.push(g.center_of_index(c));
+        // A path that ends in the goal's own cell ends on the goal itself.
+        if k == last && goal_cell == Some(c) {
+            pts.push((goal.x, goal.y));
+        } else {
+            pts.push(g.center_of_index(c));
+        }
     }
     with_headings(&pts, start.yaw, final_yaw)
 }
@@ -194,7 +202,7 @@ pub fn generate(
         .map(|(ix, iy)| g.index(ix, iy))
         .ok_or(SearchFailure::StartOffGrid)?;
     let path1 = astar.search(g, &snap.passable, start_cell, goal)?;
-    let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, None));
+    let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, goal, None));
     if first.is_certain() {
         return Ok(HypothesisSet {
             first,
@@ -214,7 +222,7 @@ pub fn generate(
     let second = astar
         .search(g, &masked, start_cell, goal)
         .ok()
-        .map(|p| Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, None)));
+        .map(|p| Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, goal, None)));
     Ok(HypothesisSet {
         first,
         second,

@@ -61,5 +61,5 @@ pub use cells::{CellClass, ClassGrid, Thresholds};
 pub use geometry::Pose2;
 pub use map::{DenseGrid, GridGeometry, OccupancyMap};
 pub use params::{ParamError, Params};
-pub use planner::{GlobalPlanner, Goal, NbvPlanner, PlanError, PlanRequest, Planned};
+pub use planner::{GlobalPlanner, Goal, MapView, NbvPlanner, PlanError, PlanRequest, Planned};
 pub use report::{Report, Stage};

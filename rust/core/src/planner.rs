@@ -6,12 +6,29 @@
 //! | state        | on a call                                                        |
 //! |--------------|------------------------------------------------------------------|
 //! | fresh goal   | Stage 1; → Stage 2 with an NBV pose, else → Stage 3              |
-//! | Stage 2      | follow the common segment; at the NBV pose (tolerances) wait for  |
-//! |              | a map update taken there, then commit (Stage 2 rule) → Stage 3   |
+//! | Stage 2      | follow the plan through the NBV pose; once a map update taken    |
+//! |              | within the NBV tolerances is in the map, commit (Stage 2 rule)   |
+//! |              | → Stage 3                                                         |
 //! | Stage 3      | A\* with U free, every call                                       |
 //!
-//! Stage 2 also decides early when the remaining segment collides with a
-//! newly seen obstacle, or after `nbv_max_calls` calls without arriving.
+//! # Plans that a local planner can execute
+//!
+//! move_base's local planner ends the navigation when the robot reaches the
+//! *last* pose of the global plan, so every plan handed out here ends in the
+//! goal region. In Stage 2 that is the common segment to the NBV pose
+//! followed by the relinked route along the shortest hypothesis to the goal
+//! (docs/DESIGN.md, "Stage 2 in move_base"). The robot therefore does not
+//! stop at the NBV pose: it passes through it, and the view that Stage 2
+//! needs is the first map update whose measurements were taken with the
+//! robot within the NBV tolerances (position and heading). Callers report
+//! each map update's viewpoint with [`GlobalPlanner::observe`]; a caller
+//! that reports none gets the older rule (robot within the tolerances at a
+//! call, then a newer map stamp).
+//!
+//! Stage 2 also decides early when the remaining segment to the NBV pose
+//! collides with a newly seen obstacle, when the robot has passed the NBV
+//! pose without such a view (the local planner cut the corner), or after
+//! `nbv_max_calls` calls.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::cells::Thresholds;
@@ -48,6 +65,15 @@ pub struct PlanRequest {
     /// (e.g. the map message's sequence number). Stage 2 waits for an
     /// update after arriving at the NBV pose.
     pub map_stamp: u64,
+}
+
+/// A map update and where the robot was when its measurements were taken
+/// (the pose of the robot's base in the map frame at the update's time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapView {
+    /// The [`PlanRequest::map_stamp`] of the first map that includes the update.
+    pub stamp: u64,
+    pub pose: Pose2,
 }
 
 /// A successful call.
@@ -88,6 +114,9 @@ pub trait GlobalPlanner: Send {
     fn last_report(&self) -> Option<&Report>;
     /// Forgets the current goal and its state.
     fn reset(&mut self);
+    /// Notes that the map was updated from `view` (see [`MapView`]). Call it
+    /// for every update, before the plan call that uses the updated map.
+    fn observe(&mut self, _view: MapView) {}
     fn params(&self) -> &Params;
 }
 
@@ -154,16 +183,75 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Stage 2's progress towards the NBV pose.
+/// Stage 2's progress through the NBV pose.
 #[derive(Debug, Clone)]
 struct ToNbv {
     stage1: Stage1,
     choice: NbvChoice,
+    /// The plan handed out: the common segment, then the route along the
+    /// shortest hypothesis to the goal.
+    plan: Vec<Pose2>,
+    /// Index of the NBV pose in `plan` (the segment's last pose).
+    nbv_index: usize,
     calls: u32,
-    /// Index of the segment pose the robot was last closest to.
+    /// Index of the plan pose the robot was last closest to.
     progress: usize,
-    /// Map stamp seen on the first call at the NBV pose.
+    /// Whether the caller reports map viewpoints ([`GlobalPlanner::observe`]).
+    views_reported: bool,
+    /// Stamp of the first map update taken within the NBV tolerances.
+    seen_stamp: Option<u64>,
+    /// Without reported viewpoints: the map stamp on the first call made
+    /// within the NBV tolerances.
     arrived_stamp: Option<u64>,
+}
+
+impl ToNbv {
+    fn new(stage1: Stage1, choice: NbvChoice, goal_yaw: Option<f64>) -> Self {
+        let mut plan = choice.segment.clone();
+        let nbv_index = plan.len() - 1;
+        if let Some(route) = choice.routes.first() {
+            plan.extend_from_slice(route.get(1..).unwrap_or_default());
+        }
+        if let (Some(last), Some(yaw)) = (plan.last_mut(), goal_yaw) {
+            last.yaw = yaw;
+        }
+        Self {
+            stage1,
+            choice,
+            plan,
+            nbv_index,
+            calls: 0,
+            progress: 0,
+            views_reported: false,
+            seen_stamp: None,
+            arrived_stamp: None,
+        }
+    }
+}
+
+/// How far ahead of the last progress index the robot is looked for (m of
+/// path): far enough for a second of driving, short enough that a route
+/// passing near its own start again is not mistaken for progress.
+const PROGRESS_WINDOW_M: f64 = 2.0;
+
+/// The index of the pose of `path` nearest to `robot`, among those from
+/// `from` on within [`PROGRESS_WINDOW_M`] of path length.
+fn advance(path: &[Pose2], from: usize, robot: &Pose2) -> usize {
+    let mut best = (from, f64::INFINITY);
+    let mut along = 0.0;
+    for i in from..path.len() {
+        if i > from {
+            along += path[i - 1].distance(&path[i]);
+            if along > PROGRESS_WINDOW_M {
+                break;
+            }
+        }
+        let d = robot.distance(&path[i]);
+        if d < best.1 {
+            best = (i, d);
+        }
+    }
+    best.0
 }
 
 #[derive(Debug, Clone)]
@@ -250,16 +338,17 @@ impl NbvPlanner {
         let budget_hit = s1.budget_hit;
         let (state, plan, reason) = match &s1.result {
             Stage1Result::Nbv(choice) => {
-                let plan = choice.segment.clone();
                 let reason = format!(
-                    "Stage 1: two hypotheses ({:.2} m, {:.2} m), NBV J = {:.3} (candidate #{} of {}), following the common segment",
+                    "Stage 1: two hypotheses ({:.2} m, {:.2} m), NBV J = {:.3} (candidate #{} of {}), through the NBV pose to the goal",
                     s1.ranked()[0].length_m,
                     s1.ranked()[1].length_m,
                     choice.score.j,
                     choice.rank + 1,
                     s1.candidates.len()
                 );
-                let to_nbv = ToNbv { choice: (**choice).clone(), stage1: s1, calls: 0, progress: 0, arrived_stamp: None };
+                let choice = (**choice).clone();
+                let to_nbv = ToNbv::new(s1, choice, req.goal.yaw);
+                let plan = to_nbv.plan.clone();
                 (State::ToNbv(Box::new(to_nbv)), plan, reason)
             }
             Stage1Result::Certain => (
@@ -306,11 +395,8 @@ impl NbvPlanner {
     ) -> Result<Option<Vec<Pose2>>, PlanError> {
         let region = self.region(&req.goal);
         let settings = self.settings();
-        let (position_tol, yaw_tol, max_calls) = (
-            self.params.nbv_position_tolerance_m,
-            self.params.nbv_yaw_tolerance_rad(),
-            self.params.nbv_max_calls,
-        );
+        let max_calls = self.params.nbv_max_calls;
+        let within = self.nbv_tolerances();
         let State::ToNbv(nbv) = &mut self.state else {
             return Ok(None);
         };
@@ -318,18 +404,15 @@ impl NbvPlanner {
         describe_stage1(&nbv.stage1, report);
         let target = nbv.choice.pose;
         let robot = req.start;
-        let arrived =
-            robot.distance(&target) <= position_tol && angle_diff(robot.yaw, target.yaw) <= yaw_tol;
-        // Progress along the segment: nearest pose at or after the last one.
-        let seg = &nbv.choice.segment;
-        let progress = (nbv.progress..seg.len())
-            .min_by(|&a, &b| robot.distance(&seg[a]).total_cmp(&robot.distance(&seg[b])))
-            .unwrap_or(nbv.progress);
-        nbv.progress = progress;
-        let blocked = seg[progress..]
+        nbv.progress = advance(&nbv.plan, nbv.progress, &robot);
+        let progress = nbv.progress;
+        let passed = progress > nbv.nbv_index && !within(&target, &robot, false);
+        let blocked = nbv.plan[progress.min(nbv.nbv_index)..=nbv.nbv_index]
             .iter()
             .any(|p| snap.footprint.counts_at(&snap.classes, p.x, p.y).obstacle > 0);
-        let why = if arrived {
+        let why = if nbv.seen_stamp.is_some_and(|s| req.map_stamp >= s) {
+            Some("map updated from within the NBV tolerances")
+        } else if !nbv.views_reported && within(&target, &robot, true) {
             match nbv.arrived_stamp {
                 None => {
                     nbv.arrived_stamp = Some(req.map_stamp);
@@ -338,6 +421,8 @@ impl NbvPlanner {
                 Some(s) if req.map_stamp > s => Some("NBV reached and the map updated from it"),
                 Some(_) => None,
             }
+        } else if passed {
+            Some("NBV pose passed without a map update within its tolerances")
         } else if blocked {
             Some("the common segment now collides")
         } else if nbv.calls > max_calls {
@@ -347,28 +432,26 @@ impl NbvPlanner {
         };
         let Some(why) = why else {
             let mut plan = vec![robot];
-            if arrived {
-                plan.push(target);
-                report.reason =
-                    "Stage 2: at the NBV pose, waiting for a map update taken from it".into();
+            plan.extend_from_slice(&nbv.plan[(progress + 1).min(nbv.plan.len() - 1)..]);
+            report.reason = if progress >= nbv.nbv_index {
+                "Stage 2: at the NBV pose, waiting for a map update taken from it".to_owned()
             } else {
-                plan.extend_from_slice(&seg[(progress + 1).min(seg.len() - 1)..]);
-                report.reason = format!(
-                    "Stage 2: following the common segment to the NBV pose ({:.2} m away)",
+                format!(
+                    "Stage 2: through the NBV pose ({:.2} m away) to the goal",
                     robot.distance(&target)
-                );
-            }
+                )
+            };
             return Ok(Some(plan));
         };
         let t = Instant::now();
-        let decision = stage2::decide(
-            snap,
-            &mut self.astar,
-            robot,
-            &region,
-            &nbv.choice.routes,
-            settings,
-        );
+        // Each route starts at the NBV pose; the robot may be past it.
+        let routes: Vec<Vec<Pose2>> = nbv
+            .choice
+            .routes
+            .iter()
+            .map(|r| r[advance(r, 0, &robot)..].to_vec())
+            .collect();
+        let decision = stage2::decide(snap, &mut self.astar, robot, &region, &routes, settings);
         report.timings.decision_ms = ms(t);
         let reason = format!(
             "Stage 2 ({why}): {}",
@@ -392,6 +475,18 @@ impl NbvPlanner {
             last.yaw = yaw;
         }
         Ok(Some(plan))
+    }
+
+    /// Whether pose `p` is within the NBV tolerances of `target` (position,
+    /// and heading when `heading` is set).
+    fn nbv_tolerances(&self) -> impl Fn(&Pose2, &Pose2, bool) -> bool {
+        let (position, yaw) = (
+            self.params.nbv_position_tolerance_m,
+            self.params.nbv_yaw_tolerance_rad(),
+        );
+        move |target, p, heading| {
+            p.distance(target) <= position && (!heading || angle_diff(p.yaw, target.yaw) <= yaw)
+        }
     }
 
     fn stage3(
@@ -508,6 +603,16 @@ impl GlobalPlanner for NbvPlanner {
 
     fn params(&self) -> &Params {
         &self.params
+    }
+
+    fn observe(&mut self, view: MapView) {
+        let within = self.nbv_tolerances();
+        if let State::ToNbv(nbv) = &mut self.state {
+            nbv.views_reported = true;
+            if nbv.seen_stamp.is_none() && within(&nbv.choice.pose, &view.pose, true) {
+                nbv.seen_stamp = Some(view.stamp);
+            }
+        }
     }
 }
 

@@ -44,7 +44,31 @@ impl Snapshot {
             });
         }
         let stats = FootprintStats::compute(&classes, &footprint);
-        let passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
+        let mut passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
+        // A robot whose footprint touches an obstacle cell (passing a
+        // narrow gap, or pushed against a wall by its local planner) must
+        // still be able to plan its way out, as navfn does by clearing the
+        // robot's cell: the cells the robot's disc already covers are
+        // passable unless they are obstacle cells themselves. Without it,
+        // every call made while the robot is in such a spot fails with "no
+        // path", and move_base counts those failures towards aborting.
+        if let Some((x, y)) = robot {
+            let reach = (footprint_radius_m / g.resolution).ceil() as i64 + 1;
+            let (cx, cy) = g.cell_of_signed(x, y);
+            for iy in cy - reach..=cy + reach {
+                for ix in cx - reach..=cx + reach {
+                    if ix < 0 || iy < 0 || ix as usize >= g.width || iy as usize >= g.height {
+                        continue;
+                    }
+                    let (ix, iy) = (ix as usize, iy as usize);
+                    let (px, py) = g.center(ix, iy);
+                    let covered = (px - x).hypot(py - y) <= footprint_radius_m;
+                    if covered && classes.class(g.index(ix, iy)) != CellClass::Obstacle {
+                        passable.unblock(ix, iy);
+                    }
+                }
+            }
+        }
         Ok(Self {
             classes,
             footprint,

@@ -132,7 +132,10 @@ pub fn decide(
         let start_cell = g.cell_of(robot.x, robot.y).map(|(ix, iy)| g.index(ix, iy));
         let commitment = match start_cell.map(|s| astar.search(g, &snap.passable, s, goal)) {
             Some(Ok(path)) => Commitment::NewPath {
-                route: Hypothesis::from_poses(snap, poses_from_cells(snap, &path, robot, None)),
+                route: Hypothesis::from_poses(
+                    snap,
+                    poses_from_cells(snap, &path, robot, goal, None),
+                ),
             },
             Some(Err(failure)) => Commitment::Unreachable { failure },
             None => Commitment::Unreachable {

@@ -22,6 +22,6 @@ pub fn replan(
     let path = astar.search(g, &snap.passable, g.index(ix, iy), goal)?;
     Ok(Hypothesis::from_poses(
         snap,
-        poses_from_cells(snap, &path, robot, final_yaw),
+        poses_from_cells(snap, &path, robot, goal, final_yaw),
     ))
 }

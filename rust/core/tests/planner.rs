@@ -7,8 +7,8 @@ use common::*;
 use nbv_core::cells::CellClass;
 use nbv_core::footprint::Footprint;
 use nbv_core::{
-    ClassGrid, GlobalPlanner, Goal, NbvPlanner, OccupancyMap, Params, PlanError, PlanRequest,
-    Pose2, Stage, Thresholds,
+    ClassGrid, GlobalPlanner, Goal, MapView, NbvPlanner, OccupancyMap, Params, PlanError,
+    PlanRequest, Pose2, Stage, Thresholds,
 };
 
 fn planner() -> NbvPlanner {
@@ -99,9 +99,18 @@ fn unknown_gap_gives_two_hypotheses_and_an_nbv_looking_at_it() {
         m.grid.occupancy(ix, iy).is_none() && (2.0..4.0).contains(&x) && cam.sees_ground(x, y)
     });
     assert!(sees_gap, "NBV {:?} does not look at the gap", nbv.pose);
-    // The plan is the common segment and ends at the NBV pose, orientation included.
-    let last = out.plan.last().unwrap();
-    assert_eq!(*last, nbv.pose);
+    // The plan is the common segment, through the NBV pose (orientation
+    // included), then on to the goal: a local planner that ends the goal at
+    // the plan's last pose cannot end it at the NBV pose.
+    assert_eq!(out.plan[..nbv.segment.len()], nbv.segment[..]);
+    assert_eq!(*nbv.segment.last().unwrap(), nbv.pose);
+    let (gx, gy) = m.marks[&'G'];
+    assert!(out.plan.len() > nbv.segment.len());
+    assert!(
+        out.plan.last().unwrap().distance_to(gx, gy) < 1e-9,
+        "the plan ends on the goal: {:?}",
+        out.plan.last()
+    );
     assert!(collision_free(&m.grid, &out.plan));
 }
 
@@ -412,4 +421,156 @@ fn a_time_budget_cuts_stage_1_short_and_says_so() {
         .field,
         "time_budget_ms"
     );
+}
+
+/// Stage 1 on GAPS; returns the planner, the request, the NBV pose and the
+/// plan handed out.
+fn stage1_on_gaps() -> (NbvPlanner, PlanRequest, Pose2, Vec<Pose2>) {
+    let m = ascii(GAPS);
+    let mut p = planner();
+    let req = request(&m, 0);
+    let out = p.plan(&m.grid, &req).unwrap();
+    assert_eq!(out.stage, Stage::NavigateToNbv);
+    let nbv = p.last_report().unwrap().nbv.as_ref().unwrap().pose;
+    (p, req, nbv, out.plan)
+}
+
+#[test]
+fn stage_2_decides_on_the_first_map_update_taken_within_the_nbv_tolerances() {
+    let after = gaps_revealed('#');
+    let (mut p, req, nbv, plan) = stage1_on_gaps();
+    let tol = Params::default().nbv_position_tolerance_m;
+    // Driving along the plan towards the NBV pose: a far view, then one
+    // taken at the NBV position but facing elsewhere, change nothing.
+    let before_nbv = *plan.iter().find(|q| q.distance(&nbv) > 2.0 * tol).unwrap();
+    p.observe(MapView {
+        stamp: 1,
+        pose: before_nbv,
+    });
+    p.observe(MapView {
+        stamp: 2,
+        pose: Pose2::new(nbv.x, nbv.y, nbv.yaw + 1.5),
+    });
+    let moving = PlanRequest {
+        start: before_nbv,
+        map_stamp: 2,
+        ..req
+    };
+    let out = p.plan(&after.grid, &moving).unwrap();
+    assert_eq!(out.stage, Stage::NavigateToNbv);
+    let (gx, gy) = after.marks[&'G'];
+    assert!(out.plan.last().unwrap().distance_to(gx, gy) < 1e-9);
+    // A view taken while passing through the NBV pose: the next call
+    // decides, wherever the robot has got to since.
+    p.observe(MapView {
+        stamp: 3,
+        pose: Pose2::new(nbv.x + 0.2, nbv.y, nbv.yaw + 0.3),
+    });
+    let i = plan.iter().position(|q| *q == nbv).unwrap();
+    let past = PlanRequest {
+        start: *plan[i..].iter().find(|q| q.distance(&nbv) > 0.3).unwrap(),
+        map_stamp: 3,
+        ..req
+    };
+    let out = p.plan(&after.grid, &past).unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    let reason = &p.last_report().unwrap().reason;
+    assert!(reason.contains("within the NBV tolerances"), "{reason}");
+    assert!(
+        out.plan.iter().any(|q| q.x > 6.0),
+        "committed to the detour"
+    );
+    // From the robot's pose on (it may stand where the gap was thought to be).
+    assert!(collision_free(&after.grid, &out.plan[1..]));
+}
+
+#[test]
+fn passing_the_nbv_pose_without_a_view_decides_on_the_map_as_it_is() {
+    let after = gaps_revealed('#');
+    let (mut p, req, nbv, plan) = stage1_on_gaps();
+    // Views are reported, none from within the tolerances; the robot is
+    // past the NBV pose along the plan.
+    p.observe(MapView {
+        stamp: 1,
+        pose: req.start,
+    });
+    // The robot drives along the plan, a call every 0.5 m.
+    let i = plan.iter().position(|q| *q == nbv).unwrap();
+    let beyond = plan[i..]
+        .iter()
+        .position(|q| q.distance(&nbv) > 0.6)
+        .expect("the plan goes on past the NBV pose")
+        + i;
+    let mut along = 0.0;
+    let mut stage = Stage::NavigateToNbv;
+    for k in 1..=beyond {
+        along += plan[k - 1].distance(&plan[k]);
+        if along < 0.5 && k < beyond {
+            continue;
+        }
+        along = 0.0;
+        let req = PlanRequest {
+            start: plan[k],
+            map_stamp: 1,
+            ..req
+        };
+        stage = p.plan(&after.grid, &req).unwrap().stage;
+        if k < i {
+            assert_eq!(stage, Stage::NavigateToNbv, "decided before the NBV pose");
+        }
+        if stage == Stage::Replanning {
+            let reason = &p.last_report().unwrap().reason;
+            assert!(reason.contains("passed"), "{reason}");
+            break;
+        }
+    }
+    assert_eq!(stage, Stage::Replanning);
+}
+
+#[test]
+fn a_plan_to_a_free_goal_ends_on_it_with_its_heading() {
+    let m = gaps_revealed('.');
+    let mut p = planner();
+    let mut req = request(&m, 0);
+    req.goal.yaw = Some(0.7);
+    let out = p.plan(&m.grid, &req).unwrap();
+    let last = out.plan.last().unwrap();
+    assert_eq!((last.x, last.y, last.yaw), (req.goal.x, req.goal.y, 0.7));
+    let mut b = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+    let last = *b.plan(&m.grid, &req).unwrap().plan.last().unwrap();
+    assert_eq!((last.x, last.y, last.yaw), (req.goal.x, req.goal.y, 0.7));
+}
+
+#[test]
+fn a_start_whose_footprint_touches_an_obstacle_still_plans() {
+    // The robot stands in a gap narrower than its planning footprint (its
+    // local planner squeezed it there): its cell and every neighbouring
+    // cell have a wall cell in their footprint.
+    let m = ascii(
+        "
+        ############
+        #..........#
+        #....G.....#
+        #..........#
+        #..........#
+        #####S.#####
+        #..........#
+        #..........#
+        ############
+        ",
+    );
+    let req = request(&m, 0);
+    for mut planner in [
+        Box::new(planner()) as Box<dyn GlobalPlanner>,
+        Box::new(nbv_core::ThresholdPlanner::new(Params::default()).unwrap()),
+    ] {
+        let out = planner.plan(&m.grid, &req).unwrap();
+        assert!(out.plan.len() > 2);
+        // Out of the gap upwards, never through a wall cell.
+        let g = m.grid.geometry();
+        assert!(out.plan.iter().all(|q| {
+            let (ix, iy) = g.cell_of(q.x, q.y).unwrap();
+            m.grid.occupancy(ix, iy).is_none_or(|o| o < 0.5)
+        }));
+    }
 }

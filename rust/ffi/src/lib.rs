@@ -20,7 +20,7 @@
 
 use nbv_core::cells::CellClass;
 use nbv_core::{
-    GlobalPlanner, Goal, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
+    GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
     ThresholdPlanner,
 };
 use nbv_octomap::grid::extract;
@@ -124,8 +124,15 @@ struct Inner {
 /// An opaque planner handle.
 pub struct NbvPlannerHandle {
     map: Mutex<Option<MapState>>,
+    /// Viewpoints of the maps set since the last plan call, oldest first.
+    views: Mutex<Vec<MapView>>,
     inner: Mutex<Inner>,
 }
+
+/// Viewpoints kept between two plan calls: at 1 Hz planning and a map rate
+/// of a few Hz a handful arrive; a caller that stops planning must not make
+/// the list grow without bound.
+const MAX_PENDING_VIEWS: usize = 64;
 
 thread_local! {
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
@@ -136,8 +143,10 @@ fn set_error(msg: impl Into<String>) {
     LAST_ERROR.with(|e| *e.borrow_mut() = CString::new(s).unwrap_or_default());
 }
 
-/// Runs `f` behind a panic barrier; a panic becomes `Internal`.
-fn guarded(f: impl FnOnce() -> NbvStatus) -> NbvStatus {
+/// Runs `f` behind a panic barrier; a panic becomes `Internal`. Public for
+/// the simulator's C ABI (`nbv-sim-ffi`), which shares this error channel.
+#[doc(hidden)]
+pub fn guarded(f: impl FnOnce() -> NbvStatus) -> NbvStatus {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(s) => s,
         Err(p) => {
@@ -152,14 +161,17 @@ fn guarded(f: impl FnOnce() -> NbvStatus) -> NbvStatus {
     }
 }
 
-fn fail(status: NbvStatus, msg: impl Into<String>) -> NbvStatus {
+/// Records `msg` for nbv_last_error() and returns `status`.
+#[doc(hidden)]
+pub fn fail(status: NbvStatus, msg: impl Into<String>) -> NbvStatus {
     set_error(msg);
     status
 }
 
 /// # Safety
 /// `s` must be null or a NUL-terminated string.
-unsafe fn opt_str<'a>(s: *const c_char) -> Result<Option<&'a str>, NbvStatus> {
+#[doc(hidden)]
+pub unsafe fn opt_str<'a>(s: *const c_char) -> Result<Option<&'a str>, NbvStatus> {
     if s.is_null() {
         return Ok(None);
     }
@@ -170,7 +182,8 @@ unsafe fn opt_str<'a>(s: *const c_char) -> Result<Option<&'a str>, NbvStatus> {
         .map_err(|_| fail(NbvStatus::InvalidArgument, "string is not UTF-8"))
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+#[doc(hidden)]
+pub fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     // A panic inside a guarded call may poison the lock; the state it
     // protects is replaced wholesale by every call, so carry on.
     m.lock().unwrap_or_else(|p| p.into_inner())
@@ -227,6 +240,7 @@ pub unsafe extern "C" fn nbv_planner_new(
         };
         out = Box::into_raw(Box::new(NbvPlannerHandle {
             map: Mutex::new(None),
+            views: Mutex::new(Vec::new()),
             inner: Mutex::new(inner),
         }));
         NbvStatus::Ok
@@ -294,12 +308,14 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
 
 /// Replaces the map with an `octomap_msgs/Octomap` message's fields: `id`,
 /// `resolution`, `binary` and the `len` bytes of `data`. `stamp` must grow
-/// with every new map (e.g. the message's sequence number): the NBV planner
-/// waits for a map taken at the NBV pose. On error the old map stays.
+/// with every new map (e.g. the message's sequence number). `view` is the
+/// robot's pose in the map frame when the map's latest measurements were
+/// taken (NULL when unknown): Stage 2 of the NBV planner decides on the
+/// first map taken within the NBV tolerances. On error nothing changes.
 ///
 /// # Safety
 /// `h` must be a live handle, `id` a NUL-terminated string, `data` NULL
-/// (with `len` 0) or `len` readable bytes.
+/// (with `len` 0) or `len` readable bytes, `view` NULL or readable.
 #[no_mangle]
 pub unsafe extern "C" fn nbv_planner_set_map(
     h: *mut NbvPlannerHandle,
@@ -309,6 +325,7 @@ pub unsafe extern "C" fn nbv_planner_set_map(
     data: *const u8,
     len: usize,
     stamp: u64,
+    view: *const NbvPose,
 ) -> NbvStatus {
     guarded(|| {
         // SAFETY: forwarded from the caller.
@@ -316,6 +333,14 @@ pub unsafe extern "C" fn nbv_planner_set_map(
             Ok(h) => h,
             Err(s) => return s,
         };
+        // SAFETY: the caller passes NULL or a readable pose.
+        let view = unsafe { view.as_ref() }.map(|v| Pose2::new(v.x, v.y, v.yaw));
+        if view.is_some_and(|v| !v.is_finite()) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("map viewpoint {view:?} is not finite"),
+            );
+        }
         // SAFETY: forwarded from the caller.
         let id = match unsafe { opt_str(id) } {
             Ok(Some(id)) => id,
@@ -339,6 +364,13 @@ pub unsafe extern "C" fn nbv_planner_set_map(
             Err(e) => return fail(NbvStatus::InvalidMap, e.to_string()),
         };
         *lock(&h.map) = Some(MapState { tree, stamp });
+        if let Some(pose) = view {
+            let mut views = lock(&h.views);
+            if views.len() >= MAX_PENDING_VIEWS {
+                views.remove(0);
+            }
+            views.push(MapView { stamp, pose });
+        }
         NbvStatus::Ok
     })
 }
@@ -403,6 +435,9 @@ pub unsafe extern "C" fn nbv_planner_plan(
                 Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
             }
         };
+        for view in std::mem::take(&mut *lock(&h.views)) {
+            inner.planner.observe(view);
+        }
         let result = inner.planner.plan(
             &grid,
             &PlanRequest {
@@ -620,6 +655,29 @@ pub unsafe extern "C" fn nbv_planner_nbv(
     })
 }
 
+/// The common segment from the robot to the NBV pose (the first part of
+/// the plan while Stage 2 runs). Returns the pose count; copies at most
+/// `capacity` poses into `out`.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_nbv_segment(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let poses: Vec<NbvPose> = i
+            .report
+            .as_ref()
+            .and_then(|r| r.nbv.as_ref())
+            .map(|n| n.segment.iter().map(to_pose).collect())
+            .unwrap_or_default();
+        copy_out(&poses, out, capacity)
+    })
+}
+
 /// Edges of the candidate RRT (`relink` false) or of the relinking RRT
 /// (`relink` true). Returns their count.
 ///
@@ -822,216 +880,6 @@ pub unsafe extern "C" fn nbv_mapper_full_data(
     })
 }
 
-/// A simulated robot in a world, with its depth camera (the paper's noise
-/// model) and its map: the simulator of `nbv episode`, driven from C. It
-/// lets a C++ test close the loop through move_base's interface without
-/// Gazebo: observe, publish the map, call makePlan, drive along the plan.
-pub struct NbvSimHandle {
-    world: nbv_sim::World,
-    renderer: nbv_sim::Renderer,
-    noise: Option<nbv_sim::noise::NoiseModel>,
-    rng: Mutex<rand_pcg::Pcg64Mcg>,
-    mapper: nbv_octomap::RangeAwareMapper,
-    tree: Mutex<OcTree>,
-    robot: Mutex<nbv_sim::robot::Robot>,
-    data: Mutex<Vec<u8>>,
-}
-
-/// A simulation of `world` (`open`, `room` or a TOML file) under `noise`
-/// (`low`, `high`, `none`), mapping with `max_range_m`, the robot at
-/// `start`. NULL on error (see nbv_last_error()).
-///
-/// # Safety
-/// `world` and `noise` must be NUL-terminated strings.
-#[no_mangle]
-pub unsafe extern "C" fn nbv_sim_new(
-    world: *const c_char,
-    noise: *const c_char,
-    seed: u64,
-    max_range_m: f64,
-    start: NbvPose,
-) -> *mut NbvSimHandle {
-    let mut out: *mut NbvSimHandle = std::ptr::null_mut();
-    guarded(|| {
-        // SAFETY: forwarded from the caller.
-        let (w, n) = match unsafe { (opt_str(world), opt_str(noise)) } {
-            (Ok(Some(w)), Ok(Some(n))) => (w, n),
-            _ => {
-                return fail(
-                    NbvStatus::InvalidArgument,
-                    "world and noise names are required",
-                )
-            }
-        };
-        let model = nbv_sim::robot::RobotModel::default();
-        let world = match nbv_sim::World::load(w, model.radius_m) {
-            Ok(w) => w,
-            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
-        };
-        let Some(noise) = nbv_sim::noise::NoiseModel::preset(n) else {
-            return fail(NbvStatus::InvalidArgument, format!("unknown noise `{n}`"));
-        };
-        let start = Pose2::new(start.x, start.y, start.yaw);
-        if !start.is_finite() || world.collides(start.x, start.y, model.radius_m) {
-            return fail(
-                NbvStatus::InvalidArgument,
-                "start is not finite or collides",
-            );
-        }
-        let mapper = nbv_octomap::RangeAwareMapper {
-            max_range_m,
-            ..Default::default()
-        };
-        let tree = match mapper.new_tree() {
-            Ok(t) => t,
-            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
-        };
-        let renderer = nbv_sim::CameraModel::default().renderer();
-        out = Box::into_raw(Box::new(NbvSimHandle {
-            world,
-            renderer,
-            noise,
-            rng: Mutex::new(nbv_core::rrt::rng_for(seed, 0x5EED)),
-            mapper,
-            tree: Mutex::new(tree),
-            robot: Mutex::new(nbv_sim::robot::Robot::new(start)),
-            data: Mutex::new(Vec::new()),
-        }));
-        NbvStatus::Ok
-    });
-    out
-}
-
-/// Destroys a simulation (NULL is ignored).
-///
-/// # Safety
-/// `h` must be NULL or a handle from nbv_sim_new(), not used afterwards.
-#[no_mangle]
-pub unsafe extern "C" fn nbv_sim_free(h: *mut NbvSimHandle) {
-    if !h.is_null() {
-        // SAFETY: the caller owns the handle and gives it up.
-        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(h) })));
-    }
-}
-
-/// Takes one camera frame at the robot's pose and maps it; then writes the
-/// map as full octomap data into `*bytes`/`*len` (valid until the next call).
-///
-/// # Safety
-/// `h` a live handle; `bytes`, `len` writable.
-#[no_mangle]
-pub unsafe extern "C" fn nbv_sim_observe(
-    h: *mut NbvSimHandle,
-    bytes: *mut *const u8,
-    len: *mut usize,
-) -> NbvStatus {
-    guarded(|| {
-        // SAFETY: the caller passes a live handle or NULL.
-        let Some(h) = (unsafe { h.as_ref() }) else {
-            return fail(NbvStatus::InvalidArgument, "null sim handle");
-        };
-        if bytes.is_null() || len.is_null() {
-            return fail(NbvStatus::InvalidArgument, "null output pointers");
-        }
-        let pose = lock(&h.robot).pose;
-        let image = h.renderer.render(&h.world, &pose);
-        let range = match &h.noise {
-            Some(n) => n.apply(&image, h.renderer.model.background_m, &mut *lock(&h.rng)),
-            None => image.range_m.clone(),
-        };
-        let (origin, cloud) = h.renderer.cloud(&range, &pose, 2);
-        let mut tree = lock(&h.tree);
-        if let Err(e) = h.mapper.insert(&mut tree, origin, &cloud) {
-            return fail(NbvStatus::Internal, e.to_string());
-        }
-        let data = match tree.full_data() {
-            Ok(d) => d,
-            Err(e) => return fail(NbvStatus::Internal, e.to_string()),
-        };
-        let mut buf = lock(&h.data);
-        *buf = data;
-        // SAFETY: writable out pointers; the buffer lives in the handle.
-        unsafe {
-            *bytes = buf.as_ptr();
-            *len = buf.len();
-        }
-        NbvStatus::Ok
-    })
-}
-
-/// Drives the robot along `plan` (n poses) for `duration_s` with the
-/// simulator's local controller at 20 Hz; returns its new pose in `*pose`.
-///
-/// # Safety
-/// `h` a live handle; `plan` NULL (n = 0) or n readable poses; `pose` writable.
-#[no_mangle]
-pub unsafe extern "C" fn nbv_sim_drive(
-    h: *mut NbvSimHandle,
-    plan: *const NbvPose,
-    n: usize,
-    duration_s: f64,
-    pose: *mut NbvPose,
-) -> NbvStatus {
-    guarded(|| {
-        // SAFETY: the caller passes a live handle or NULL.
-        let Some(h) = (unsafe { h.as_ref() }) else {
-            return fail(NbvStatus::InvalidArgument, "null sim handle");
-        };
-        if pose.is_null()
-            || (plan.is_null() && n > 0)
-            || !duration_s.is_finite()
-            || duration_s < 0.0
-        {
-            return fail(NbvStatus::InvalidArgument, "bad drive arguments");
-        }
-        // SAFETY: n readable poses.
-        let plan: Vec<Pose2> = if n == 0 {
-            Vec::new()
-        } else {
-            unsafe { std::slice::from_raw_parts(plan, n) }
-                .iter()
-                .map(|p| Pose2::new(p.x, p.y, p.yaw))
-                .collect()
-        };
-        let model = nbv_sim::robot::RobotModel::default();
-        let controller = nbv_sim::robot::ControllerParams::default();
-        let mut robot = lock(&h.robot);
-        for _ in 0..(duration_s / 0.05).round() as usize {
-            let cmd = robot.command(&plan, &model, &controller, &h.world);
-            robot.step(cmd, 0.05, &model, &h.world);
-        }
-        // SAFETY: writable.
-        unsafe { *pose = to_pose(&robot.pose) };
-        NbvStatus::Ok
-    })
-}
-
-/// The world's goal centre and radius.
-///
-/// # Safety
-/// `h` a live handle; `goal`, `radius` writable.
-#[no_mangle]
-pub unsafe extern "C" fn nbv_sim_goal(
-    h: *const NbvSimHandle,
-    goal: *mut NbvPoint,
-    radius_m: *mut f64,
-) -> NbvStatus {
-    guarded(|| {
-        // SAFETY: the caller passes a live handle or NULL, and writable pointers.
-        match unsafe { (h.as_ref(), goal.as_mut(), radius_m.as_mut()) } {
-            (Some(h), Some(g), Some(r)) => {
-                *g = NbvPoint {
-                    x: h.world.goal.0,
-                    y: h.world.goal.1,
-                };
-                *r = h.world.goal_radius_m;
-                NbvStatus::Ok
-            }
-            _ => fail(NbvStatus::InvalidArgument, "null argument"),
-        }
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1065,7 +913,16 @@ mod tests {
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
-                nbv_planner_set_map(h, c"OcTree".as_ptr(), 0.25, true, std::ptr::null(), 0, 1),
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    true,
+                    std::ptr::null(),
+                    0,
+                    1,
+                    std::ptr::null()
+                ),
                 NbvStatus::BinaryMap
             );
             assert!(err().contains("octomap_full"));
@@ -1077,7 +934,8 @@ mod tests {
                     false,
                     [1u8, 2, 3].as_ptr(),
                     3,
-                    1
+                    1,
+                    std::ptr::null()
                 ),
                 NbvStatus::InvalidMap
             );
@@ -1089,21 +947,60 @@ mod tests {
                     false,
                     std::ptr::null(),
                     0,
-                    1
+                    1,
+                    std::ptr::null()
                 ),
                 NbvStatus::InvalidMap
             );
             assert_eq!(
-                nbv_planner_set_map(h, std::ptr::null(), 0.25, false, std::ptr::null(), 0, 1),
+                nbv_planner_set_map(
+                    h,
+                    std::ptr::null(),
+                    0.25,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    1,
+                    std::ptr::null()
+                ),
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
-                nbv_planner_set_map(h, c"OcTree".as_ptr(), 0.25, false, std::ptr::null(), 4, 1),
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    false,
+                    std::ptr::null(),
+                    4,
+                    1,
+                    std::ptr::null()
+                ),
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
                 nbv_planner_plan(std::ptr::null_mut(), p, p, false),
                 NbvStatus::InvalidArgument
+            );
+            // A NaN viewpoint is refused before the map is even parsed.
+            let nan = NbvPose { x: f64::NAN, ..p };
+            assert_eq!(
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    1,
+                    &nan
+                ),
+                NbvStatus::InvalidArgument
+            );
+            assert!(err().contains("viewpoint"), "{}", err());
+            assert_eq!(
+                nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+                NbvStatus::NoMap
             );
             assert_eq!(
                 nbv_planner_plan_poses(std::ptr::null(), std::ptr::null_mut(), 0),
@@ -1146,7 +1043,8 @@ mod tests {
                     false,
                     data.as_ptr(),
                     data.len(),
-                    1
+                    1,
+                    std::ptr::null()
                 ),
                 NbvStatus::Ok
             );
@@ -1173,10 +1071,15 @@ mod tests {
             assert_eq!((poses[0].x, poses[0].y), (0.0, 0.0));
             let mut nbv = NbvPose::default();
             match nbv_planner_stage(h) {
-                // Stage 2: the plan is the common segment to the NBV pose.
+                // Stage 2: the plan runs through the NBV pose to the goal.
                 2 => {
                     assert!(nbv_planner_nbv(h, &mut nbv, std::ptr::null_mut()));
-                    assert_eq!(poses[n - 1], nbv);
+                    let k = nbv_planner_nbv_segment(h, std::ptr::null_mut(), 0);
+                    let mut segment = vec![NbvPose::default(); k];
+                    assert_eq!(nbv_planner_nbv_segment(h, segment.as_mut_ptr(), k), k);
+                    assert_eq!(segment[k - 1], nbv);
+                    assert_eq!(poses[..k], segment[..]);
+                    assert!((poses[n - 1].x - 3.0).abs() < 1e-9 && poses[n - 1].yaw == 0.5);
                     assert_eq!(nbv_planner_hypothesis_count(h), 2);
                     assert!(nbv_planner_candidates(h, std::ptr::null_mut(), 0) > 0);
                     assert!(nbv_planner_rrt_edges(h, false, std::ptr::null_mut(), 0) > 0);
@@ -1223,7 +1126,16 @@ mod tests {
             assert!(n > 10);
             let h = nbv_planner_new(NbvPlannerKind::Threshold, std::ptr::null());
             assert_eq!(
-                nbv_planner_set_map(h, c"OcTree".as_ptr(), 0.25, false, p, n, 1),
+                nbv_planner_set_map(
+                    h,
+                    c"OcTree".as_ptr(),
+                    0.25,
+                    false,
+                    p,
+                    n,
+                    1,
+                    std::ptr::null()
+                ),
                 NbvStatus::Ok
             );
             nbv_planner_free(h);

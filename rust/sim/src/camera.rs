@@ -221,6 +221,22 @@ impl Renderer {
         }
     }
 
+    /// The points of a range image in the camera frame (x forward, y left,
+    /// z up), every `stride`-th pixel in both directions: what a ROS
+    /// driver publishes, for tf to place in the world.
+    pub fn cloud_in_camera(&self, range_m: &[f32], stride: usize) -> Vec<[f32; 3]> {
+        let (w, h) = (self.model.width_px as usize, self.model.height_px as usize);
+        let stride = stride.max(1);
+        (0..h)
+            .step_by(stride)
+            .flat_map(|v| (0..w).step_by(stride).map(move |u| v * w + u))
+            .map(|i| {
+                let p = self.rays[i] * f64::from(range_m[i]);
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect()
+    }
+
     /// The points of a range image in the world frame, every `stride`-th
     /// pixel in both directions, and the camera's optical centre.
     pub fn cloud(&self, range_m: &[f32], pose: &Pose2, stride: usize) -> ([f64; 3], Vec<[f32; 3]>) {

@@ -14,7 +14,8 @@ use crate::noise::NoiseModel;
 use crate::robot::{ControllerParams, Robot, RobotModel};
 use crate::world::World;
 use nbv_core::{
-    GlobalPlanner, Goal, NbvPlanner, Params, PlanError, PlanRequest, Pose2, ThresholdPlanner,
+    GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2,
+    ThresholdPlanner,
 };
 use nbv_octomap::grid::extract;
 use nbv_octomap::{GridExtraction, OcTree, PlanningGrid, RangeAwareMapper};
@@ -282,6 +283,12 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
                 .insert(&mut tree, origin, &cloud)
                 .map_err(|e| e.to_string())?;
             frames += 1;
+            // The planner learns where each update was taken from: Stage 2
+            // waits for one taken within the NBV tolerances.
+            planner.observe(MapView {
+                stamp: frames,
+                pose: robot.pose,
+            });
             wall.mapping_s += ms(t0);
         }
         if step < warmup {

@@ -1,0 +1,222 @@
+// nbv_sim_node: the project's simulator as an ordinary ROS robot, so that
+// move_base, a mapper and the planner run without Gazebo. The robot is a
+// unicycle with a Jackal's limits that stops at the world's boxes; its depth
+// camera has the paper's noise model (the Rust simulator, nbv_sim_ffi.h).
+//
+// Subscribes: cmd_vel (geometry_msgs/Twist).
+// Publishes:  odom (nav_msgs/Odometry), cloud (sensor_msgs/PointCloud2, in
+//             the camera frame, at ~camera_rate), world (visualization_msgs/
+//             MarkerArray, latched: the goal), tf map -> odom -> base_link ->
+//             camera (map -> odom is the identity: the simulated
+//             localisation is perfect).
+// Parameters: ~world (open | room | FILE.toml), ~noise (low | high | none),
+//             ~seed (1), ~start ("x,y,yaw_deg"; default the Open world's right
+//             start 3,-6,90), ~camera_rate (2.0 Hz, the paper's mapping rate),
+//             ~cloud_stride (2: every second pixel in both directions),
+//             ~control_rate (20 Hz), ~cmd_timeout (0.5 s: a silent
+//             cmd_vel stops the robot), ~map_frame, ~odom_frame,
+//             ~base_frame, ~camera_frame.
+#include <nbv_planner/nbv_sim_ffi.h>
+
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace {
+
+geometry_msgs::Quaternion yawToMsg(double yaw) {
+  tf2::Quaternion q;
+  q.setRPY(0, 0, yaw);
+  geometry_msgs::Quaternion m;
+  m.x = q.x();
+  m.y = q.y();
+  m.z = q.z();
+  m.w = q.w();
+  return m;
+}
+
+class SimNode {
+ public:
+  SimNode() : pnh_("~") {
+    std::string world = "open", noise = "low", start = "3,-6,90";
+    int seed = 1;
+    pnh_.param("world", world, world);
+    pnh_.param("noise", noise, noise);
+    pnh_.param("seed", seed, seed);
+    pnh_.param("start", start, start);
+    pnh_.param("camera_rate", camera_rate_, camera_rate_);
+    pnh_.param("cloud_stride", cloud_stride_, cloud_stride_);
+    pnh_.param("control_rate", control_rate_, control_rate_);
+    pnh_.param("cmd_timeout", cmd_timeout_, cmd_timeout_);
+    pnh_.param<std::string>("map_frame", map_frame_, "map");
+    pnh_.param<std::string>("odom_frame", odom_frame_, "odom");
+    pnh_.param<std::string>("base_frame", base_frame_, "base_link");
+    pnh_.param<std::string>("camera_frame", camera_frame_, "camera");
+    if (!(camera_rate_ > 0 && control_rate_ > 0 && cloud_stride_ >= 1 && cmd_timeout_ > 0)) {
+      throw std::runtime_error("camera_rate, control_rate, cmd_timeout must be > 0 and cloud_stride >= 1");
+    }
+    NbvPose s{};
+    double yaw_deg = 0;
+    if (std::sscanf(start.c_str(), "%lf,%lf,%lf", &s.x, &s.y, &yaw_deg) != 3) {
+      throw std::runtime_error("~start must be \"x,y,yaw_deg\", got \"" + start + "\"");
+    }
+    s.yaw = yaw_deg * M_PI / 180.0;
+    sim_ = nbv_sim_new(world.c_str(), noise.c_str(), static_cast<uint64_t>(seed), s);
+    if (!sim_) throw std::runtime_error(nbv_last_error());
+    if (nbv_sim_camera(sim_, &camera_) != NBV_STATUS_OK) throw std::runtime_error(nbv_last_error());
+    pose_ = s;
+
+    ros::NodeHandle nh;
+    odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
+    cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("cloud", 2);
+    world_pub_ = nh.advertise<visualization_msgs::MarkerArray>("world", 1, true);
+    cmd_sub_ = nh.subscribe("cmd_vel", 10, &SimNode::onCmd, this);
+    publishStatic();
+    publishWorld();
+    last_cmd_ = ros::Time::now();
+    control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_), &SimNode::onControl, this);
+    camera_timer_ = nh.createTimer(ros::Duration(1.0 / camera_rate_), &SimNode::onCamera, this);
+    ROS_INFO("nbv_sim_node: %s world, %s noise, robot at (%.2f, %.2f, %.0f deg)", world.c_str(), noise.c_str(), s.x,
+             s.y, yaw_deg);
+  }
+  ~SimNode() { nbv_sim_free(sim_); }
+  SimNode(const SimNode&) = delete;
+  SimNode& operator=(const SimNode&) = delete;
+
+ private:
+  void onCmd(const geometry_msgs::Twist::ConstPtr& cmd) {
+    if (!std::isfinite(cmd->linear.x) || !std::isfinite(cmd->angular.z)) {
+      ROS_WARN_THROTTLE(5.0, "nbv_sim_node: ignoring a non-finite cmd_vel");
+      return;
+    }
+    v_cmd_ = cmd->linear.x;
+    w_cmd_ = cmd->angular.z;
+    last_cmd_ = ros::Time::now();
+  }
+
+  void onControl(const ros::TimerEvent&) {
+    const ros::Time now = ros::Time::now();
+    if ((now - last_cmd_).toSec() > cmd_timeout_) v_cmd_ = w_cmd_ = 0.0;
+    double v = 0, w = 0;
+    if (nbv_sim_step(sim_, v_cmd_, w_cmd_, 1.0 / control_rate_, &pose_, &v, &w) != NBV_STATUS_OK) {
+      ROS_ERROR_THROTTLE(5.0, "nbv_sim_node: %s", nbv_last_error());
+      return;
+    }
+    geometry_msgs::TransformStamped t;
+    t.header.stamp = now;
+    t.header.frame_id = odom_frame_;
+    t.child_frame_id = base_frame_;
+    t.transform.translation.x = pose_.x;
+    t.transform.translation.y = pose_.y;
+    t.transform.rotation = yawToMsg(pose_.yaw);
+    tf_.sendTransform(t);
+    nav_msgs::Odometry o;
+    o.header = t.header;
+    o.child_frame_id = base_frame_;
+    o.pose.pose.position.x = pose_.x;
+    o.pose.pose.position.y = pose_.y;
+    o.pose.pose.orientation = t.transform.rotation;
+    o.twist.twist.linear.x = v;
+    o.twist.twist.angular.z = w;
+    odom_pub_.publish(o);
+    last_stamp_ = now;
+  }
+
+  void onCamera(const ros::TimerEvent&) {
+    if (last_stamp_.isZero()) return;  // no tf of the robot yet
+    const float* xyz = nullptr;
+    size_t n = 0;
+    // The frame is taken at the pose last sent on tf, and stamped with it.
+    if (nbv_sim_cloud(sim_, static_cast<size_t>(cloud_stride_), &xyz, &n) != NBV_STATUS_OK) {
+      ROS_ERROR_THROTTLE(5.0, "nbv_sim_node: %s", nbv_last_error());
+      return;
+    }
+    sensor_msgs::PointCloud2 cloud;
+    cloud.header.stamp = last_stamp_;
+    cloud.header.frame_id = camera_frame_;
+    sensor_msgs::PointCloud2Modifier mod(cloud);
+    mod.setPointCloud2FieldsByString(1, "xyz");
+    mod.resize(n);
+    sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+    for (size_t i = 0; i < n; ++i, ++x, ++y, ++z) {
+      *x = xyz[3 * i];
+      *y = xyz[3 * i + 1];
+      *z = xyz[3 * i + 2];
+    }
+    cloud_pub_.publish(cloud);
+  }
+
+  void publishStatic() {
+    geometry_msgs::TransformStamped map_odom, base_camera;
+    map_odom.header.stamp = base_camera.header.stamp = ros::Time::now();
+    map_odom.header.frame_id = map_frame_;
+    map_odom.child_frame_id = odom_frame_;
+    map_odom.transform.rotation.w = 1.0;
+    base_camera.header.frame_id = base_frame_;
+    base_camera.child_frame_id = camera_frame_;
+    base_camera.transform.translation.z = camera_.height_m;
+    base_camera.transform.rotation.w = 1.0;
+    static_tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{map_odom, base_camera});
+  }
+
+  void publishWorld() {
+    NbvPoint goal{};
+    double radius = 0;
+    if (nbv_sim_goal(sim_, &goal, &radius) != NBV_STATUS_OK) return;
+    visualization_msgs::Marker m;
+    m.header.frame_id = map_frame_;
+    m.ns = "goal";
+    m.type = visualization_msgs::Marker::CYLINDER;
+    m.pose.position.x = goal.x;
+    m.pose.position.y = goal.y;
+    m.pose.orientation.w = 1.0;
+    m.scale.x = m.scale.y = 2 * radius;
+    m.scale.z = 0.02;
+    m.color.g = 0.8f;
+    m.color.a = 0.5f;
+    visualization_msgs::MarkerArray a;
+    a.markers.push_back(m);
+    world_pub_.publish(a);
+  }
+
+  ros::NodeHandle pnh_;
+  NbvSimHandle* sim_ = nullptr;
+  NbvSimCamera camera_{};
+  NbvPose pose_{};
+  double camera_rate_ = 2.0, control_rate_ = 20.0, cmd_timeout_ = 0.5;
+  int cloud_stride_ = 2;
+  double v_cmd_ = 0, w_cmd_ = 0;
+  ros::Time last_cmd_, last_stamp_;
+  std::string map_frame_, odom_frame_, base_frame_, camera_frame_;
+  tf2_ros::TransformBroadcaster tf_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
+  ros::Publisher odom_pub_, cloud_pub_, world_pub_;
+  ros::Subscriber cmd_sub_;
+  ros::Timer control_timer_, camera_timer_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "nbv_sim_node");
+  try {
+    SimNode node;
+    ros::spin();
+  } catch (const std::exception& e) {
+    ROS_FATAL("nbv_sim_node: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,324 @@
+//! The simulator's C ABI, for the `nbv_sim_node` ROS node: the project's
+//! simulated robot (unicycle kinematics with a Jackal's limits, collisions
+//! with the world's boxes) and its depth camera (the paper's noise model),
+//! so that move_base, the mapper and the planner run against it without
+//! Gazebo.
+//!
+//! A separate staticlib from the planner's (`nbv_planner_ffi`): the plugin
+//! that move_base loads never carries the simulator. It shares the planner
+//! ABI's status codes, pose types and error channel (`nbv_last_error()`).
+//!
+//! A handle is not thread-safe: the node drives it from one thread.
+
+use nbv_core::Pose2;
+use nbv_planner_ffi::{fail, guarded, opt_str, NbvPoint, NbvPose, NbvStatus};
+use nbv_sim::noise::NoiseModel;
+use nbv_sim::robot::{Robot, RobotModel};
+use nbv_sim::{CameraModel, Renderer, World};
+use std::ffi::c_char;
+
+/// A simulated robot in a world, with its camera.
+pub struct NbvSimHandle {
+    world: World,
+    model: RobotModel,
+    renderer: Renderer,
+    noise: Option<NoiseModel>,
+    rng: rand_pcg::Pcg64Mcg,
+    robot: Robot,
+    /// The last cloud, x y z interleaved, in the camera frame.
+    cloud: Vec<f32>,
+}
+
+/// Camera placement and intrinsics, for the node's tf and camera_info.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvSimCamera {
+    /// Optical centre above the ground (m); the camera looks along the robot's heading.
+    pub height_m: f64,
+    pub hfov_deg: f64,
+    pub width_px: u32,
+    pub height_px: u32,
+}
+
+/// A simulation of `world` (`open`, `room` or a TOML file) under `noise`
+/// (`low`, `high` or `none`) with the robot at `start`; `seed` drives the
+/// noise. NULL on error (see nbv_last_error()).
+///
+/// # Safety
+/// `world` and `noise` must be NUL-terminated strings.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_new(
+    world: *const c_char,
+    noise: *const c_char,
+    seed: u64,
+    start: NbvPose,
+) -> *mut NbvSimHandle {
+    let mut out: *mut NbvSimHandle = std::ptr::null_mut();
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let (w, n) = match unsafe { (opt_str(world), opt_str(noise)) } {
+            (Ok(Some(w)), Ok(Some(n))) => (w, n),
+            _ => {
+                return fail(
+                    NbvStatus::InvalidArgument,
+                    "world and noise names are required",
+                )
+            }
+        };
+        let model = RobotModel::default();
+        let world = match World::load(w, model.radius_m) {
+            Ok(w) => w,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let Some(noise) = NoiseModel::preset(n) else {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("unknown noise `{n}` (low, high or none)"),
+            );
+        };
+        let start = Pose2::new(start.x, start.y, start.yaw);
+        if !start.is_finite() || world.collides(start.x, start.y, model.radius_m) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("start {start:?} is not finite or collides with the world"),
+            );
+        }
+        out = Box::into_raw(Box::new(NbvSimHandle {
+            world,
+            model,
+            renderer: CameraModel::default().renderer(),
+            noise,
+            rng: nbv_core::rrt::rng_for(seed, 0x5EED),
+            robot: Robot::new(start),
+            cloud: Vec::new(),
+        }));
+        NbvStatus::Ok
+    });
+    out
+}
+
+/// Destroys a simulation (NULL is ignored).
+///
+/// # Safety
+/// `h` must be NULL or a handle from nbv_sim_new(), not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_free(h: *mut NbvSimHandle) {
+    if !h.is_null() {
+        // SAFETY: the caller owns the handle and gives it up.
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            drop(unsafe { Box::from_raw(h) })
+        }));
+    }
+}
+
+/// # Safety
+/// `h` must be NULL or a live handle used by this thread only.
+unsafe fn sim<'a>(h: *mut NbvSimHandle) -> Result<&'a mut NbvSimHandle, NbvStatus> {
+    // SAFETY: forwarded from the caller.
+    unsafe { h.as_mut() }.ok_or_else(|| fail(NbvStatus::InvalidArgument, "null sim handle"))
+}
+
+/// Advances the robot by `dt_s` under the velocity command (`v_mps`
+/// forward, `w_rps` counter-clockwise), within the robot's speed and
+/// acceleration limits; a step into a box is not taken (the robot may still
+/// turn on the spot). Writes the new pose and velocities.
+///
+/// # Safety
+/// `h` a live handle; `pose`, `v_out`, `w_out` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_step(
+    h: *mut NbvSimHandle,
+    v_mps: f64,
+    w_rps: f64,
+    dt_s: f64,
+    pose: *mut NbvPose,
+    v_out: *mut f64,
+    w_out: *mut f64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        if !(v_mps.is_finite() && w_rps.is_finite() && dt_s.is_finite() && dt_s >= 0.0) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("command ({v_mps}, {w_rps}) over {dt_s} s is not finite"),
+            );
+        }
+        // SAFETY: the caller passes writable pointers or NULL.
+        let (Some(pose), Some(v_out), Some(w_out)) =
+            (unsafe { (pose.as_mut(), v_out.as_mut(), w_out.as_mut()) })
+        else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        if dt_s > 0.0 {
+            h.robot.step((v_mps, w_rps), dt_s, &h.model, &h.world);
+        }
+        let p = h.robot.pose;
+        *pose = NbvPose {
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+        };
+        *v_out = h.robot.v;
+        *w_out = h.robot.w;
+        NbvStatus::Ok
+    })
+}
+
+/// Renders one depth frame at the robot's pose, applies the noise model and
+/// writes its points (every `stride`-th pixel in both directions) in the
+/// camera frame, x y z interleaved: `*xyz` holds `3 * *count` floats, valid
+/// until the next call on the handle.
+///
+/// # Safety
+/// `h` a live handle; `xyz`, `count` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_cloud(
+    h: *mut NbvSimHandle,
+    stride: usize,
+    xyz: *mut *const f32,
+    count: *mut usize,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes writable pointers or NULL.
+        let (Some(xyz), Some(count)) = (unsafe { (xyz.as_mut(), count.as_mut()) }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        if stride == 0 {
+            return fail(NbvStatus::InvalidArgument, "stride must be at least 1");
+        }
+        let image = h.renderer.render(&h.world, &h.robot.pose);
+        let range = match &h.noise {
+            Some(n) => n.apply(&image, h.renderer.model.background_m, &mut h.rng),
+            None => image.range_m,
+        };
+        let points = h.renderer.cloud_in_camera(&range, stride);
+        h.cloud = points.into_iter().flatten().collect();
+        *xyz = h.cloud.as_ptr();
+        *count = h.cloud.len() / 3;
+        NbvStatus::Ok
+    })
+}
+
+/// The camera's placement and intrinsics.
+///
+/// # Safety
+/// `h` a live handle; `camera` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_camera(
+    h: *mut NbvSimHandle,
+    camera: *mut NbvSimCamera,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(camera) = (unsafe { camera.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        let m = &h.renderer.model;
+        *camera = NbvSimCamera {
+            height_m: m.height_m,
+            hfov_deg: m.hfov_deg,
+            width_px: m.width_px,
+            height_px: m.height_px,
+        };
+        NbvStatus::Ok
+    })
+}
+
+/// The world's goal centre and radius.
+///
+/// # Safety
+/// `h` a live handle; `goal`, `radius_m` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_goal(
+    h: *mut NbvSimHandle,
+    goal: *mut NbvPoint,
+    radius_m: *mut f64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes writable pointers or NULL.
+        match unsafe { (goal.as_mut(), radius_m.as_mut()) } {
+            (Some(g), Some(r)) => {
+                *g = NbvPoint {
+                    x: h.world.goal.0,
+                    y: h.world.goal.1,
+                };
+                *r = h.world.goal_radius_m;
+                NbvStatus::Ok
+            }
+            _ => fail(NbvStatus::InvalidArgument, "null output pointer"),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drives_sees_and_refuses_bad_input() {
+        unsafe {
+            let start = NbvPose {
+                x: 3.0,
+                y: -6.0,
+                yaw: std::f64::consts::FRAC_PI_2,
+            };
+            assert!(nbv_sim_new(c"open".as_ptr(), c"loud".as_ptr(), 1, start).is_null());
+            assert!(nbv_sim_new(c"nowhere".as_ptr(), c"low".as_ptr(), 1, start).is_null());
+            let h = nbv_sim_new(c"open".as_ptr(), c"high".as_ptr(), 1, start);
+            assert!(!h.is_null());
+            let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
+            for _ in 0..40 {
+                assert_eq!(
+                    nbv_sim_step(h, 0.5, 0.0, 0.05, &mut p, &mut v, &mut w),
+                    NbvStatus::Ok
+                );
+            }
+            // Two seconds at up to 0.5 m/s, accelerating at 1.5 m/s².
+            assert!(p.y > -6.0 + 0.7 && p.y < -6.0 + 1.0, "{p:?}");
+            assert!((v - 0.5).abs() < 1e-9);
+            assert_eq!(
+                nbv_sim_step(h, f64::NAN, 0.0, 0.05, &mut p, &mut v, &mut w),
+                NbvStatus::InvalidArgument
+            );
+            let (mut xyz, mut n) = (std::ptr::null(), 0usize);
+            assert_eq!(nbv_sim_cloud(h, 4, &mut xyz, &mut n), NbvStatus::Ok);
+            assert_eq!(n, (672 / 4) * (376 / 4));
+            let pts = std::slice::from_raw_parts(xyz, 3 * n);
+            // Camera frame: everything in front of the camera, the ground
+            // about 0.4 m below it.
+            assert!(pts.chunks(3).all(|q| q[0] > 0.0));
+            assert!(pts.chunks(3).any(|q| (q[2] + 0.4).abs() < 0.05));
+            assert_eq!(
+                nbv_sim_cloud(h, 0, &mut xyz, &mut n),
+                NbvStatus::InvalidArgument
+            );
+            let mut cam = NbvSimCamera::default();
+            assert_eq!(nbv_sim_camera(h, &mut cam), NbvStatus::Ok);
+            assert_eq!((cam.width_px, cam.height_px), (672, 376));
+            let (mut g, mut r) = (NbvPoint::default(), 0.0);
+            assert_eq!(nbv_sim_goal(h, &mut g, &mut r), NbvStatus::Ok);
+            assert_eq!((g.x, g.y), (1.0, 1.0));
+            nbv_sim_free(h);
+            nbv_sim_free(std::ptr::null_mut());
+        }
+    }
+}
