@@ -101,6 +101,7 @@ install(TARGETS nbv_planner_plugins nbv_mapper nbv_sim_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/nbv_send_goal.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES ${NBV_FFI_HEADER} ${NBV_SIM_FFI_HEADER} DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/nbv_planner)
 install(DIRECTORY cpp_plugin/include/nbv_planner DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
 install(FILES nbv_planner_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -124,4 +125,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(nbv_demo_planner ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
   add_dependencies(nbv_demo_planner nbv_planner_plugins)
   add_rostest(tests/rviz.test DEPENDENCIES nbv_demo_planner)
+
+  # The real move_base (navigation stack installed or built by
+  # scripts/build-navigation.sh) on the simulator node.
+  foreach(scenario nbv_open threshold_open wall)
+    add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node)
+  endforeach()
 endif()

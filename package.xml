@@ -24,7 +24,13 @@
   <depend>std_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>topic_tools</depend>
+  <!-- nbv_send_goal.py and the sim demo. -->
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>move_base_msgs</exec_depend>
+  <exec_depend>move_base</exec_depend>
+  <exec_depend>base_local_planner</exec_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>rviz</test_depend>
 
   <export>
     <nav_core plugin="${prefix}/nbv_planner_plugins.xml"/>

@@ -1,5 +1,6 @@
 # move_base as the paper ran it: the NBV planner as global planner,
-# replanning at 1 Hz, the default local planner tracking the plan.
+# replanning at 1 Hz (the stages run across calls), the default local
+# planner tracking the plan.
 base_global_planner: nbv_planner/NBVPlanner
 base_local_planner: base_local_planner/TrajectoryPlannerROS
 planner_frequency: 1.0
@@ -18,12 +19,16 @@ TrajectoryPlannerROS:
   acc_lim_x: 1.5
   acc_lim_theta: 3.0
   holonomic_robot: false
-  # Tighter than the NBV planner's nbv_position_tolerance_m (0.35 m), so the
-  # plan switches at the NBV pose before the local planner declares success.
+  # The local planner ends the goal within these of the plan's last pose,
+  # which the planners put on the goal itself whenever a pose there is
+  # collision-free.
   xy_goal_tolerance: 0.2
   yaw_goal_tolerance: 0.3
   # Upstream defect: meter_scoring is never initialised (noetic); set it.
   meter_scoring: true
   path_distance_bias: 32.0
   goal_distance_bias: 24.0
-  occdist_scale: 0.01
+  # With meter_scoring the biases are scaled by the costmap resolution; at
+  # 0.1 a cell next to a wall costs about what a metre off the path does,
+  # so the robot keeps clear of walls instead of grazing them.
+  occdist_scale: 0.1

@@ -25,9 +25,9 @@ gamma: 0.05
 footprint_radius_m: 0.34
 # Goal region radius (m).
 goal_tolerance_m: 0.3
-# Stage 2: the NBV pose counts as reached within these tolerances; wider than
-# the local planner's goal tolerance, so that the plan switches before
-# move_base would declare the goal reached at the end of the NBV segment.
+# Stage 2: the plan runs through the NBV pose to the goal; the first map
+# update taken with the robot within these tolerances of the NBV pose is
+# the view Stage 2 decides on.
 nbv_position_tolerance_m: 0.35
 nbv_yaw_tolerance_deg: 30.0
 nbv_max_calls: 30
@@ -45,6 +45,8 @@ camera:
 # Plugin-only parameters.
 # Full OctoMap topic (octomap_server's or nbv_mapper's octomap_full).
 map_topic: octomap_full
+# The robot's frame: its pose at each map's time is the map's viewpoint.
+robot_base_frame: base_link
 # How the 2-D planning grid is read off the 3-D map: ground height and the
 # obstacle band above it (m), and the margin of the planning window around
 # robot and goal (m).

@@ -4,7 +4,6 @@
   <arg name="cloud_topic" default="/zed2/zed_node/point_cloud/cloud_registered"/>
   <include file="$(find nbv_planner)/launch/nbv_move_base.launch">
     <arg name="planner" value="nbv_planner/ThresholdPlanner"/>
-    <arg name="planner_ns" value="ThresholdPlanner"/>
     <arg name="max_range" value="$(arg max_range)"/>
     <arg name="cloud_topic" value="$(arg cloud_topic)"/>
   </include>

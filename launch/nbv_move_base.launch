@@ -3,17 +3,18 @@
        point cloud into a full OctoMap with the paper's range-aware clamping
        (nbv_mapper) or with octomap_server (mapper:=octomap_server). -->
   <arg name="planner" default="nbv_planner/NBVPlanner"/>
-  <arg name="planner_ns" default="NBVPlanner"/>
   <arg name="cloud_topic" default="/zed2/zed_node/point_cloud/cloud_registered"/>
   <arg name="cmd_vel_topic" default="/jackal_velocity_controller/cmd_vel"/>
   <arg name="map_frame" default="map"/>
   <arg name="odom_frame" default="odom"/>
   <arg name="base_frame" default="base_link"/>
   <arg name="mapper" default="nbv"/>
+  <!-- Restart the mapping node when it dies (the planner resumes on its new map). -->
+  <arg name="mapper_respawn" default="false"/>
   <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
   <arg name="max_range" default="7.0"/>
 
-  <node if="$(eval mapper == 'nbv')" pkg="nbv_planner" type="nbv_mapper" name="nbv_mapper" output="screen">
+  <node if="$(eval mapper == 'nbv')" pkg="nbv_planner" type="nbv_mapper" name="nbv_mapper" output="screen" respawn="$(arg mapper_respawn)">
     <remap from="cloud_in" to="$(arg cloud_topic)"/>
     <param name="frame_id" value="$(arg map_frame)"/>
     <param name="max_range" value="$(arg max_range)"/>
@@ -35,7 +36,12 @@
     <remap from="cmd_vel" to="$(arg cmd_vel_topic)"/>
     <rosparam file="$(find nbv_planner)/config/move_base.yaml" command="load"/>
     <param name="base_global_planner" value="$(arg planner)"/>
-    <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="$(arg planner_ns)"/>
+    <!-- Both planners' namespaces, so that switching base_global_planner at
+         run time (dynamic reconfigure) keeps the configured parameters. -->
+    <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="NBVPlanner"/>
+    <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="ThresholdPlanner"/>
+    <param name="NBVPlanner/robot_base_frame" value="$(arg base_frame)"/>
+    <param name="ThresholdPlanner/robot_base_frame" value="$(arg base_frame)"/>
     <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="global_costmap"/>
     <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="local_costmap"/>
     <rosparam file="$(find nbv_planner)/config/global_costmap.yaml" command="load"/>
@@ -44,7 +50,7 @@
     <param name="global_costmap/robot_base_frame" value="$(arg base_frame)"/>
     <param name="local_costmap/global_frame" value="$(arg odom_frame)"/>
     <param name="local_costmap/robot_base_frame" value="$(arg base_frame)"/>
-    <param name="global_costmap/cloud/topic" value="$(arg cloud_topic)"/>
-    <param name="local_costmap/cloud/topic" value="$(arg cloud_topic)"/>
+    <param name="global_costmap/obstacles/cloud/topic" value="$(arg cloud_topic)"/>
+    <param name="local_costmap/obstacles/cloud/topic" value="$(arg cloud_topic)"/>
   </node>
 </launch>

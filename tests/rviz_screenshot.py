@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
 """rostest: rviz starts with config/nbv.rviz, subscribes to the planner's
-topics, and a screenshot of it is written (parameter ~screenshot)."""
+topics, and a screenshot of it is written (parameter ~screenshot).
+
+rviz runs on $DISPLAY, or, where there is none (CI, `catkin_make run_tests`
+over ssh), on a virtual screen (Xvfb) that the test starts and stops."""
 import os
+import shutil
 import subprocess
 import time
 import unittest
@@ -22,7 +26,42 @@ TOPICS = [
 ]
 
 
+def start_display():
+    """A display for rviz: $DISPLAY, or a new Xvfb. Returns (env, process)."""
+    env = dict(os.environ)
+    if env.get("DISPLAY"):
+        return env, None
+    if shutil.which("Xvfb") is None:
+        raise unittest.SkipTest("no DISPLAY and no Xvfb")
+    read, write = os.pipe()
+    xvfb = subprocess.Popen(
+        ["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stderr=subprocess.DEVNULL,
+    )
+    os.close(write)
+    number = os.read(read, 16).decode().strip()
+    os.close(read)
+    env["DISPLAY"] = ":" + number
+    env["LIBGL_ALWAYS_SOFTWARE"] = "1"
+    return env, xvfb
+
+
 class RvizScreenshot(unittest.TestCase):
+    def setUp(self):
+        self.env, self.xvfb = start_display()
+        config = rospy.get_param("~config")
+        self.rviz = subprocess.Popen(["rosrun", "rviz", "rviz", "-d", config, "__name:=rviz"], env=self.env)
+
+    def tearDown(self):
+        for p in (self.rviz, self.xvfb):
+            if p is not None:
+                p.terminate()
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+
     def test_rviz_subscribes_and_renders(self):
         master = rosgraph.Master("/rviz_screenshot_test")
         deadline = time.time() + 60.0
@@ -38,10 +77,10 @@ class RvizScreenshot(unittest.TestCase):
         time.sleep(6.0)  # let rviz receive the latched messages and draw
         path = rospy.get_param("~screenshot")
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        subprocess.check_call(["import", "-window", "root", path])
+        subprocess.check_call(["import", "-window", "root", path], env=self.env)
         self.assertGreater(os.path.getsize(path), 10000)
         # Not a blank screen: the picture has more than a handful of colours.
-        colours = int(subprocess.check_output(["identify", "-format", "%k", path]).decode())
+        colours = int(subprocess.check_output(["identify", "-format", "%k", path], env=self.env).decode())
         self.assertGreater(colours, 20, "the screenshot looks blank")
 
 

@@ -352,6 +352,12 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
       plan.push_back(m);
     }
   }
+  // A stage change (and what decided it) is worth a line in move_base's log.
+  const int stage = nbv_planner_stage(handle_);
+  if (ok && stage != last_stage_) {
+    ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
+    last_stage_ = stage;
+  }
   publish(s.header.frame_id, start.header.stamp, ok);
   return ok && !plan.empty();
 }

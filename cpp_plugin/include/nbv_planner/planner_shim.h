@@ -47,6 +47,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   double time_budget_ms_ = 100.0;
   std::string base_frame_ = "base_link";
   std::string last_error_;
+  int last_stage_ = -1;
   ros::WallTime last_error_time_;
 
   // Written by the map callback (spinner thread), read by makePlan.

@@ -201,7 +201,17 @@ pub fn generate(
         .cell_of(start.x, start.y)
         .map(|(ix, iy)| g.index(ix, iy))
         .ok_or(SearchFailure::StartOffGrid)?;
-    let path1 = astar.search(g, &snap.passable, start_cell, goal)?;
+    // A goal region blocked only by uncertain cells is what a view should
+    // resolve, not a failure: plan with uncertain cells tolerated then
+    // (docs/DESIGN.md; the same rule as Stage 3's).
+    let relaxed;
+    let (path1, passable) = match astar.search(g, &snap.passable, start_cell, goal) {
+        Err(SearchFailure::GoalBlocked) => {
+            relaxed = snap.passable_with_uncertain_free();
+            (astar.search(g, &relaxed, start_cell, goal)?, &relaxed)
+        }
+        other => (other?, &snap.passable),
+    };
     let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, goal, None));
     if first.is_certain() {
         return Ok(HypothesisSet {
@@ -218,7 +228,7 @@ pub fn generate(
         &[(start.x, start.y), (goal.x, goal.y)],
         settings.protect_radius_m,
     );
-    let masked = masked_passable(snap, &mask);
+    let masked = masked_passable(snap, passable, &mask);
     let second = astar
         .search(g, &masked, start_cell, goal)
         .ok()
@@ -231,9 +241,9 @@ pub fn generate(
 }
 
 /// The A\* validity bitmap of the map copy with the masked cells as obstacles.
-fn masked_passable(snap: &Snapshot, mask: &[usize]) -> Passable {
+fn masked_passable(snap: &Snapshot, base: &Passable, mask: &[usize]) -> Passable {
     let g = snap.geometry();
-    let mut passable = snap.passable.clone();
+    let mut passable = base.clone();
     for &m in mask {
         let (ix, iy) = g.coords(m);
         snap.footprint.for_each_at_cell(g, ix, iy, |c| {

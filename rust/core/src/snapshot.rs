@@ -94,6 +94,16 @@ impl Snapshot {
             .passable(self.c_n)
     }
 
+    /// The A\* bitmap with uncertain cells as free as unknown ones: only
+    /// obstacle cells in a footprint make a pose invalid.
+    pub fn passable_with_uncertain_free(&self) -> Passable {
+        let g = *self.geometry();
+        Passable::from_fn(&g, |i| {
+            let (ix, iy) = g.coords(i);
+            self.passable.get(ix, iy) || self.stats.passable(i, u32::MAX)
+        })
+    }
+
     /// Whether any cell of the goal region is passable.
     pub fn goal_open(&self, goal: &GoalRegion) -> bool {
         let g = self.geometry();

@@ -19,7 +19,18 @@ pub fn replan(
     let (ix, iy) = g
         .cell_of(robot.x, robot.y)
         .ok_or(SearchFailure::StartOffGrid)?;
-    let path = astar.search(g, &snap.passable, g.index(ix, iy), goal)?;
+    let start = g.index(ix, iy);
+    let path = match astar.search(g, &snap.passable, start, goal) {
+        // A goal region whose poses all hold more than C_N uncertain cells
+        // is not proof that the goal is blocked: seen only from afar, a
+        // region stays uncertain (the far clamp keeps it below p_h) until the
+        // robot comes close. Head for it with uncertain cells tolerated, as
+        // unknown ones are; only obstacle cells block (docs/DESIGN.md).
+        Err(SearchFailure::GoalBlocked) => {
+            astar.search(g, &snap.passable_with_uncertain_free(), start, goal)?
+        }
+        other => other?,
+    };
     Ok(Hypothesis::from_poses(
         snap,
         poses_from_cells(snap, &path, robot, goal, final_yaw),

@@ -574,3 +574,46 @@ fn a_start_whose_footprint_touches_an_obstacle_still_plans() {
         }));
     }
 }
+
+#[test]
+fn stage_3_heads_for_a_goal_region_that_is_only_uncertain() {
+    // Seen from afar, the goal's surroundings are uncertain (~): every pose
+    // there holds more than C_N of them, yet no obstacle.
+    let m = ascii(
+        "
+        ##############
+        #............#
+        #...~~~~~~...#
+        #...~~~~~~...#
+        #...~~G~~~...#
+        #...~~~~~~...#
+        #...~~~~~~...#
+        #............#
+        #............#
+        #............#
+        #.....S......#
+        #............#
+        ##############
+        ",
+    );
+    let mut p = planner();
+    let req = request(&m, 0);
+    let (gx, gy) = m.marks[&'G'];
+    // Stage 1 plans into the uncertain region (and looks at it); Stage 3,
+    // after the view, keeps approaching it.
+    let out = p.plan(&m.grid, &req).unwrap();
+    assert!(out.plan.last().unwrap().distance_to(gx, gy) <= 0.3 + 1e-9);
+    for stamp in 1..=40 {
+        let out = p
+            .plan(
+                &m.grid,
+                &PlanRequest {
+                    map_stamp: stamp,
+                    ..req
+                },
+            )
+            .unwrap();
+        assert!(out.plan.last().unwrap().distance_to(gx, gy) <= 0.3 + 1e-9);
+    }
+    assert_eq!(p.stage(), Stage::Replanning);
+}

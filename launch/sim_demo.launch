@@ -1,0 +1,42 @@
+<launch>
+  <!-- The whole move_base stack on the project's simulator, without Gazebo:
+       nbv_sim_node plays a Jackal with a noisy depth camera in a world,
+       nbv_mapper builds the full OctoMap, move_base plans with the chosen
+       planner and tracks the plan with TrajectoryPlannerROS, and a goal is
+       sent once everything is up. Example:
+         roslaunch nbv_planner sim_demo.launch world:=open start:=3,-6,90 planner:=NBVPlanner -->
+  <arg name="world" default="open"/>
+  <arg name="start" default="3,-6,90"/>
+  <!-- "x,y,yaw_deg" in the map frame; "world" sends the world's goal, "none" sends nothing. -->
+  <arg name="goal" default="world"/>
+  <arg name="noise" default="low"/>
+  <arg name="seed" default="1"/>
+  <!-- NBVPlanner or ThresholdPlanner. -->
+  <arg name="planner" default="NBVPlanner"/>
+  <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
+  <arg name="max_range" default="7.0"/>
+  <arg name="rviz" default="true"/>
+  <arg name="mapper_respawn" default="false"/>
+
+  <node pkg="nbv_planner" type="nbv_sim_node" name="nbv_sim" output="screen" required="true">
+    <param name="world" value="$(arg world)"/>
+    <param name="start" value="$(arg start)"/>
+    <param name="noise" value="$(arg noise)"/>
+    <param name="seed" value="$(arg seed)"/>
+  </node>
+
+  <include file="$(find nbv_planner)/launch/nbv_move_base.launch">
+    <arg name="planner" value="nbv_planner/$(arg planner)"/>
+    <arg name="cloud_topic" value="/cloud"/>
+    <arg name="cmd_vel_topic" value="/cmd_vel"/>
+    <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="mapper_respawn" value="$(arg mapper_respawn)"/>
+  </include>
+
+  <node unless="$(eval goal == 'none')" pkg="nbv_planner" type="nbv_send_goal.py" name="nbv_send_goal" output="screen">
+    <param name="goal" value="$(arg goal)"/>
+    <param name="world" value="$(arg world)"/>
+  </node>
+
+  <include if="$(arg rviz)" file="$(find nbv_planner)/launch/rviz.launch"/>
+</launch>

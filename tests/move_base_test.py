@@ -1,0 +1,213 @@
+#!/usr/bin/env python3
+"""rostest: the real move_base (TrajectoryPlannerROS as local planner) with
+the shipped launch and config files, on nbv_sim_node, with the planner under
+test. Each scenario sends goals through move_base's action interface and
+checks what a user sees: the outcome, where the robot stopped, the stages the
+planner went through and whether the robot passed by the NBV pose.
+
+Parameters: ~scenario (nbv_open | threshold_open | wall), ~planner
+(NBVPlanner | ThresholdPlanner).
+"""
+import math
+import subprocess
+import threading
+import time
+import unittest
+
+import actionlib
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from nav_msgs.msg import Odometry
+from std_msgs.msg import String
+
+# TrajectoryPlannerROS's xy_goal_tolerance (config/move_base.yaml) and a
+# margin for the robot's last control step.
+GOAL_TOLERANCE_M = 0.2 + 0.05
+NBV_PASS_M = 0.3
+
+
+class Navigation:
+    """Watches the robot and the planner while goals are sent."""
+
+    def __init__(self, planner):
+        self.lock = threading.Lock()
+        self.poses = []  # (t, x, y, yaw)
+        self.stages = []  # (t, text)
+        self.nbv = []  # (t, x, y)
+        self.maps = []  # t
+        rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
+        rospy.Subscriber("/move_base/%s/stage" % planner, String, self.on_stage, queue_size=100)
+        rospy.Subscriber("/move_base/%s/nbv_pose" % planner, PoseStamped, self.on_nbv, queue_size=10)
+        rospy.Subscriber("octomap_full", rospy.AnyMsg, self.on_map, queue_size=1)
+        self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        assert self.client.wait_for_server(rospy.Duration(90.0)), "no move_base action server"
+
+    def on_odom(self, m):
+        p, q = m.pose.pose.position, m.pose.pose.orientation
+        yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        with self.lock:
+            self.poses.append((time.time(), p.x, p.y, yaw))
+
+    def on_stage(self, m):
+        with self.lock:
+            self.stages.append((time.time(), m.data))
+
+    def on_nbv(self, m):
+        if m.header.frame_id:
+            with self.lock:
+                self.nbv.append((time.time(), m.pose.position.x, m.pose.position.y))
+
+    def on_map(self, _):
+        with self.lock:
+            self.maps.append(time.time())
+
+    def wait_for_map(self, frames=3, timeout=60.0):
+        """Until the robot has mapped a few frames where it stands, as a
+        robot that has just been switched on has."""
+        end = time.time() + timeout
+        while time.time() < end and len(self.maps) < frames:
+            time.sleep(0.2)
+        assert len(self.maps) >= frames, "no octomap_full"
+
+    def send(self, x, y):
+        g = MoveBaseGoal()
+        g.target_pose.header.frame_id = "map"
+        g.target_pose.header.stamp = rospy.Time.now()
+        g.target_pose.pose.position.x = x
+        g.target_pose.pose.position.y = y
+        g.target_pose.pose.orientation.w = 1.0
+        self.client.send_goal(g)
+        return time.time()
+
+    def wait(self, timeout):
+        self.client.wait_for_result(rospy.Duration(timeout))
+        return self.client.get_state()
+
+    def since(self, t0):
+        """What happened from t0 on: poses, stage texts, NBV poses."""
+        with self.lock:
+            return (
+                [p for p in self.poses if p[0] >= t0],
+                [s for s in self.stages if s[0] >= t0],
+                [n for n in self.nbv if n[0] >= t0],
+            )
+
+    def robot(self):
+        with self.lock:
+            return self.poses[-1]
+
+
+def stage_numbers(stages):
+    """The stage each planner message names ("Stage N..."), in order."""
+    out = []
+    for _, text in stages:
+        text = text.replace("FAILED: ", "")
+        if text.startswith("Stage ") and text[6:7].isdigit():
+            out.append(int(text[6]))
+    return out
+
+
+def state_name(state):
+    return {v: k for k, v in GoalStatus.__dict__.items() if k.isupper()}.get(state, str(state))
+
+
+class MoveBaseTest(unittest.TestCase):
+    nav = None
+
+    @classmethod
+    def setUpClass(cls):
+        cls.planner = rospy.get_param("~planner", "NBVPlanner")
+        cls.nav = Navigation(cls.planner)
+        cls.nav.wait_for_map()
+
+    def reach(self, x, y, timeout=150.0):
+        """Sends a goal; asserts move_base succeeds with the robot at the goal."""
+        t0 = self.nav.send(x, y)
+        state = self.nav.wait(timeout)
+        poses, stages, nbv = self.nav.since(t0)
+        self.assertEqual(
+            state_name(state), "SUCCEEDED", "goal (%.2f, %.2f); planner said: %s" % (x, y, [s[1] for s in stages[-5:]])
+        )
+        _, rx, ry, _ = self.nav.robot()
+        off = math.hypot(rx - x, ry - y)
+        self.assertLessEqual(off, GOAL_TOLERANCE_M, "move_base ended the goal %.2f m from it" % off)
+        travelled = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
+        rospy.loginfo(
+            "move_base_test: (%.2f, %.2f) reached after %.1f s, %.2f m travelled, %.2f m from it",
+            x, y, time.time() - t0, travelled, off,
+        )
+        return poses, stages, nbv
+
+    def check_nbv_run(self, poses, stages, nbv):
+        """Stages 1 -> 2 -> 3, and the robot passed by the NBV pose."""
+        numbers = stage_numbers(stages)
+        self.assertIn(1, numbers, [s[1] for s in stages])
+        first = {k: numbers.index(k) for k in (1, 2, 3) if k in numbers}
+        self.assertEqual(sorted(first), [1, 2, 3], "stages seen: %s" % numbers)
+        self.assertLess(first[1], first[2])
+        self.assertLess(first[2], first[3])
+        self.assertTrue(nbv, "no NBV pose was published")
+        _, nx, ny = nbv[0]
+        closest = min(math.hypot(p[1] - nx, p[2] - ny) for p in poses)
+        self.assertLessEqual(closest, NBV_PASS_M, "the robot passed %.2f m from the NBV pose" % closest)
+        decided = [s[1] for s in stages if s[1].startswith("Stage 2 (")]
+        self.assertTrue(decided, "no Stage-2 decision")
+        self.assertIn("within the NBV tolerances", decided[0])
+        rospy.loginfo("move_base_test: NBV pose passed at %.2f m; %s", closest, decided[0])
+
+
+class NbvOpen(MoveBaseTest):
+    def test_right_start_goes_through_the_nbv_pose_to_the_goal(self):
+        self.check_nbv_run(*self.reach(1.0, 1.0))
+
+
+class ThresholdOpen(MoveBaseTest):
+    def test_right_start_reaches_the_goal(self):
+        _, stages, _ = self.reach(1.0, 1.0)
+        self.assertTrue(all(s[1].startswith("Stage 3") or "reached" in s[1] for s in stages), stages[:3])
+
+
+class Wall(MoveBaseTest):
+    def test_1_the_nbv_pose_on_the_way_does_not_end_the_goal(self):
+        self.check_nbv_run(*self.reach(0.0, 6.5))
+
+    def test_2_a_goal_in_a_closed_box_is_aborted_and_the_next_goal_reached(self):
+        t0 = self.nav.send(4.75, 0.75)
+        state = self.nav.wait(150.0)
+        _, stages, _ = self.nav.since(t0)
+        self.assertEqual(state_name(state), "ABORTED", [s[1] for s in stages[-3:]])
+        self.assertTrue(any("FAILED" in s[1] for s in stages))
+        self.reach(2.0, 4.0)
+
+    def test_3_a_new_goal_mid_run_starts_a_fresh_stage_1(self):
+        self.nav.send(-3.0, 1.0)
+        time.sleep(4.0)
+        t1 = time.time()
+        _, stages, _ = self.reach(0.0, 6.0)
+        self.assertTrue(stages, "the planner said nothing about the new goal")
+        self.assertTrue(stages[0][1].startswith("Stage 1"), "first call for the new goal: %s" % stages[0][1])
+        self.assertGreaterEqual(stages[0][0], t1)
+
+    def test_4_the_plan_resumes_after_the_mapper_restarts(self):
+        t0 = self.nav.send(-3.0, 0.0)
+        time.sleep(3.0)
+        subprocess.check_call(["rosnode", "kill", "/nbv_mapper"])
+        t_kill = time.time()
+        state = self.nav.wait(150.0)
+        with self.nav.lock:
+            after = [t for t in self.nav.maps if t > t_kill + 0.5]
+        self.assertTrue(after, "the mapper did not come back")
+        self.assertEqual(state_name(state), "SUCCEEDED")
+        _, rx, ry, _ = self.nav.robot()
+        self.assertLessEqual(math.hypot(rx + 3.0, ry), GOAL_TOLERANCE_M)
+        self.assertGreater(t_kill, t0)
+
+
+if __name__ == "__main__":
+    rospy.init_node("move_base_test")
+    cases = {"nbv_open": NbvOpen, "threshold_open": ThresholdOpen, "wall": Wall}
+    scenario = rospy.get_param("~scenario")
+    rostest.rosrun("nbv_planner", "move_base_" + scenario, cases[scenario])
