@@ -16,6 +16,8 @@ find_package(nav_core QUIET)
 if(nav_core_FOUND)
   message(STATUS "nbv_planner: building against nav_core from ${nav_core_DIR}")
   set(NAV_CORE_INCLUDE ${nav_core_INCLUDE_DIRS})
+  # costmap_2d, for the use_costmap_obstacles option (reading move_base's costmap).
+  find_package(costmap_2d QUIET)
 else()
   message(STATUS "nbv_planner: nav_core not found; using cpp_plugin/fallback/include")
   set(NAV_CORE_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/cpp_plugin/fallback/include)
@@ -75,6 +77,11 @@ target_include_directories(nbv_planner_plugins SYSTEM PUBLIC ${NAV_CORE_INCLUDE}
 target_compile_options(nbv_planner_plugins PRIVATE -Wall -Wextra)
 target_compile_features(nbv_planner_plugins PRIVATE cxx_std_14)
 target_link_libraries(nbv_planner_plugins nbv_planner_ffi ${catkin_LIBRARIES})
+if(costmap_2d_FOUND)
+  target_compile_definitions(nbv_planner_plugins PRIVATE NBV_HAVE_COSTMAP_2D)
+  target_include_directories(nbv_planner_plugins SYSTEM PRIVATE ${costmap_2d_INCLUDE_DIRS})
+  target_link_libraries(nbv_planner_plugins ${costmap_2d_LIBRARIES})
+endif()
 # Keep the Rust symbols out of the plugin's dynamic symbol table.
 target_link_options(nbv_planner_plugins PRIVATE -Wl,--exclude-libs,ALL)
 add_dependencies(nbv_planner_plugins nbv_rust)
@@ -115,6 +122,12 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(nbv_plugin_test SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
   target_compile_options(nbv_plugin_test PRIVATE -Wall -Wextra)
   target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
+  if(costmap_2d_FOUND)
+    # The use_costmap_obstacles option against a real Costmap2DROS.
+    target_compile_definitions(nbv_plugin_test PRIVATE NBV_HAVE_COSTMAP_2D)
+    target_include_directories(nbv_plugin_test SYSTEM PRIVATE ${costmap_2d_INCLUDE_DIRS} ${NBV_HEADER_DIR})
+    target_link_libraries(nbv_plugin_test ${costmap_2d_LIBRARIES})
+  endif()
   add_dependencies(nbv_plugin_test nbv_planner_plugins)
 
   # rviz with config/nbv.rviz under Xvfb, fed by a stand-in for move_base.
@@ -128,7 +141,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # The real move_base (navigation stack installed or built by
   # scripts/build-navigation.sh) on the simulator node.
-  foreach(scenario nbv_open threshold_open wall)
+  foreach(scenario nbv_open threshold_open wall_nbv wall_box wall_new_goal wall_mapper_restart)
     add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node)
   endforeach()
 endif()

@@ -41,8 +41,22 @@ camera:
   height_px: 376
   height_m: 0.4
   range_m: 7.0
+# The motion primitives of the candidate and relinking RRTs: forward arcs
+# only. move_base's local planners follow a plan's positions and cannot turn
+# in place in the middle of it, so an NBV pose reached by a turn on the spot
+# would be passed facing the wrong way; with arcs only, the heading of the
+# plan at the NBV pose is the NBV heading. (The core's default, 45 deg turns
+# in place, suits the simulator's own controller.)
+primitives:
+  length_m: 0.5
+  turn_radius_m: 1.0
+  turn_in_place_deg: 0.0
 
 # Plugin-only parameters.
+# Count the lethal cells of the costmap move_base hands the planner as
+# obstacle cells too (e.g. a laser's obstacles). Off, as in the paper: the
+# planner plans on the OctoMap alone.
+use_costmap_obstacles: false
 # Full OctoMap topic (octomap_server's or nbv_mapper's octomap_full).
 map_topic: octomap_full
 # The robot's frame: its pose at each map's time is the map's viewpoint.

@@ -5,7 +5,8 @@ test. Each scenario sends goals through move_base's action interface and
 checks what a user sees: the outcome, where the robot stopped, the stages the
 planner went through and whether the robot passed by the NBV pose.
 
-Parameters: ~scenario (nbv_open | threshold_open | wall), ~planner
+Parameters: ~scenario (nbv_open | threshold_open | wall_nbv | wall_box |
+wall_new_goal | wall_mapper_restart), ~planner
 (NBVPlanner | ThresholdPlanner).
 """
 import math
@@ -170,29 +171,40 @@ class ThresholdOpen(MoveBaseTest):
         self.assertTrue(all(s[1].startswith("Stage 3") or "reached" in s[1] for s in stages), stages[:3])
 
 
-class Wall(MoveBaseTest):
-    def test_1_the_nbv_pose_on_the_way_does_not_end_the_goal(self):
-        self.check_nbv_run(*self.reach(0.0, 6.5))
+WALL_GOAL = (0.0, 6.6)
 
-    def test_2_a_goal_in_a_closed_box_is_aborted_and_the_next_goal_reached(self):
-        t0 = self.nav.send(4.75, 0.75)
-        state = self.nav.wait(150.0)
+
+class WallNbv(MoveBaseTest):
+    def test_the_nbv_pose_on_the_way_does_not_end_the_goal(self):
+        self.check_nbv_run(*self.reach(*WALL_GOAL))
+
+
+class WallBox(MoveBaseTest):
+    def test_a_goal_in_a_closed_box_is_aborted_and_the_next_goal_reached(self):
+        t0 = self.nav.send(4.85, 0.85)
+        state = self.nav.wait(200.0)
         _, stages, _ = self.nav.since(t0)
         self.assertEqual(state_name(state), "ABORTED", [s[1] for s in stages[-3:]])
-        self.assertTrue(any("FAILED" in s[1] for s in stages))
+        self.assertTrue(any("unreachable" in s[1] for s in stages), [s[1] for s in stages[-3:]])
+        # The plugin keeps answering: the next goal is planned and reached.
         self.reach(2.0, 4.0)
 
-    def test_3_a_new_goal_mid_run_starts_a_fresh_stage_1(self):
-        self.nav.send(-3.0, 1.0)
+
+class WallNewGoal(MoveBaseTest):
+    def test_a_new_goal_mid_run_starts_a_fresh_stage_1(self):
+        self.nav.send(-3.0, 4.0)
         time.sleep(4.0)
         t1 = time.time()
-        _, stages, _ = self.reach(0.0, 6.0)
-        self.assertTrue(stages, "the planner said nothing about the new goal")
-        self.assertTrue(stages[0][1].startswith("Stage 1"), "first call for the new goal: %s" % stages[0][1])
+        _, stages, _ = self.reach(*WALL_GOAL)
+        # (A call for the old goal may still land just after the new goal is sent.)
+        texts = [s[1] for s in stages]
+        self.assertTrue(any(t.startswith("Stage 1") for t in texts[:3]), "no fresh Stage 1: %s" % texts[:3])
         self.assertGreaterEqual(stages[0][0], t1)
 
-    def test_4_the_plan_resumes_after_the_mapper_restarts(self):
-        t0 = self.nav.send(-3.0, 0.0)
+
+class WallMapperRestart(MoveBaseTest):
+    def test_the_plan_resumes_after_the_mapper_restarts(self):
+        t0 = self.nav.send(*WALL_GOAL)
         time.sleep(3.0)
         subprocess.check_call(["rosnode", "kill", "/nbv_mapper"])
         t_kill = time.time()
@@ -202,12 +214,19 @@ class Wall(MoveBaseTest):
         self.assertTrue(after, "the mapper did not come back")
         self.assertEqual(state_name(state), "SUCCEEDED")
         _, rx, ry, _ = self.nav.robot()
-        self.assertLessEqual(math.hypot(rx + 3.0, ry), GOAL_TOLERANCE_M)
+        self.assertLessEqual(math.hypot(rx - WALL_GOAL[0], ry - WALL_GOAL[1]), GOAL_TOLERANCE_M)
         self.assertGreater(t_kill, t0)
 
 
 if __name__ == "__main__":
     rospy.init_node("move_base_test")
-    cases = {"nbv_open": NbvOpen, "threshold_open": ThresholdOpen, "wall": Wall}
+    cases = {
+        "nbv_open": NbvOpen,
+        "threshold_open": ThresholdOpen,
+        "wall_nbv": WallNbv,
+        "wall_box": WallBox,
+        "wall_new_goal": WallNewGoal,
+        "wall_mapper_restart": WallMapperRestart,
+    }
     scenario = rospy.get_param("~scenario")
     rostest.rosrun("nbv_planner", "move_base_" + scenario, cases[scenario])

@@ -14,7 +14,19 @@
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <rosgraph_msgs/Log.h>
+#include <tf2/utils.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#ifdef NBV_HAVE_COSTMAP_2D
+#include <costmap_2d/costmap_2d_ros.h>
+#include <nbv_planner/costmap_obstacles.h>
+#endif
+
 #include "test_scene.h"
+
+#include <mutex>
 
 #include <boost/shared_ptr.hpp>
 #include <cmath>
@@ -76,6 +88,8 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   pnh.setParam("NBVPlanner/alpha", 0.7);
   pnh.setParam("NBVPlanner/beta", std::string("two"));  // wrong type: reported, default kept
   pnh.setParam("NBVPlanner/c_n", 3);
+  pnh.setParam("NBVPlanner/nbv_yaw_tolerance_deg", 30.0);
+  pnh.setParam("NBVPlanner/r_rrt_m", 12.5);
   auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner");
   auto params = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlanner/effective_params",
                                                              ros::Duration(5.0));
@@ -83,11 +97,121 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   EXPECT_NE(params->data.find("alpha = 0.7"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("c_n = 3"), std::string::npos) << params->data;
   EXPECT_EQ(params->data.find("beta"), std::string::npos) << params->data;
+  // Numbers as a user writes them: 30.0, not 3e+01.
+  EXPECT_NE(params->data.find("nbv_yaw_tolerance_deg = 30.0\n"), std::string::npos) << params->data;
+  EXPECT_NE(params->data.find("r_rrt_m = 12.5\n"), std::string::npos) << params->data;
   // In move_base the search is bounded by default.
   EXPECT_NE(params->data.find("time_budget_ms = 100.0"), std::string::npos) << params->data;
+  // Each planner reads its own namespace.
+  pnh.setParam("ThresholdPlanner/baseline_threshold", 0.4);
   auto base = make("nbv_planner/ThresholdPlanner", "ThresholdPlanner");
   EXPECT_TRUE(base != nullptr);
+  auto tparams = ros::topic::waitForMessage<std_msgs::String>(
+      pnh.getNamespace() + "/ThresholdPlanner/effective_params", ros::Duration(5.0));
+  ASSERT_TRUE(tparams);
+  EXPECT_NE(tparams->data.find("baseline_threshold = 0.4\n"), std::string::npos) << tparams->data;
+  EXPECT_EQ(tparams->data.find("alpha"), std::string::npos) << tparams->data;
 }
+
+namespace {
+std::mutex rosout_mutex;
+std::vector<rosgraph_msgs::Log> rosout;
+void onRosout(const rosgraph_msgs::Log::ConstPtr& m) {
+  std::lock_guard<std::mutex> lock(rosout_mutex);
+  rosout.push_back(*m);
+}
+}  // namespace
+
+TEST(Plugin, EndsOnTheGoalPlansFromATightSpotAndThrottlesItsErrors) {
+  ros::NodeHandle nh;
+  ros::Subscriber log_sub = nh.subscribe("/rosout", 1000, onRosout);
+  auto base = make("nbv_planner/ThresholdPlanner", "ThresholdPlanner4");
+  ros::Publisher pub = octomapMessage("", false).advertise(nh, "octomap_full", 1, true);
+  pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
+  std::vector<geometry_msgs::PoseStamped> plan;
+  // A free goal: the plan ends on it, with its heading.
+  ASSERT_TRUE(planWhenReady(*base, pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
+  EXPECT_NEAR(plan.back().pose.position.x, 2.0, 1e-9);
+  EXPECT_NEAR(plan.back().pose.position.y, 0.5, 1e-9);
+  EXPECT_NEAR(tf2::getYaw(plan.back().pose.orientation), 0.7, 1e-6);
+  // The robot right in front of the wall (3 m ahead): its footprint touches
+  // it, and it still gets a plan back.
+  EXPECT_TRUE(base->makePlan(pose(2.75, 0, 0), pose(0, 0, 0), plan));
+  // An unreachable goal (inside the wall) asked for at move_base's 10 Hz:
+  // one error line, not one per call.
+  ros::Duration(1.0).sleep();
+  {
+    std::lock_guard<std::mutex> lock(rosout_mutex);
+    rosout.clear();
+  }
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(3.2, 0, 0), plan));
+    ros::Duration(0.1).sleep();
+  }
+  ros::Duration(1.0).sleep();
+  std::lock_guard<std::mutex> lock(rosout_mutex);
+  int errors = 0;
+  for (const auto& m : rosout) {
+    if (m.level == rosgraph_msgs::Log::ERROR && m.msg.find("ThresholdPlanner") != std::string::npos) ++errors;
+  }
+  EXPECT_EQ(errors, 1);
+}
+
+#ifdef NBV_HAVE_COSTMAP_2D
+TEST(Plugin, CountsTheCostmapsLethalCellsWhenAskedTo) {
+  // A real Costmap2DROS with no layers (so nothing overwrites the cells set
+  // here) and a static map -> base_link transform for it to find the robot.
+  ros::NodeHandle pnh("~");
+  pnh.setParam("costmap/global_frame", "map");
+  pnh.setParam("costmap/robot_base_frame", "base_link");
+  pnh.setParam("costmap/update_frequency", 0.0);
+  pnh.setParam("costmap/publish_frequency", 0.0);
+  pnh.setParam("costmap/width", 20.0);
+  pnh.setParam("costmap/height", 20.0);
+  pnh.setParam("costmap/resolution", 0.25);
+  pnh.setParam("costmap/origin_x", -10.0);
+  pnh.setParam("costmap/origin_y", -10.0);
+  XmlRpc::XmlRpcValue no_layers;
+  no_layers.setSize(0);
+  pnh.setParam("costmap/plugins", no_layers);
+  tf2_ros::StaticTransformBroadcaster broadcaster;
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = ros::Time::now();
+  t.header.frame_id = "map";
+  t.child_frame_id = "base_link";
+  t.transform.rotation.w = 1.0;
+  broadcaster.sendTransform(t);
+  tf2_ros::Buffer buffer;
+  tf2_ros::TransformListener listener(buffer);
+  ros::Duration(0.5).sleep();
+  costmap_2d::Costmap2DROS costmap("costmap", buffer);
+  // A wall across the way at x = 1.5 m, from y = -10 m to y = 1 m.
+  costmap_2d::Costmap2D* grid = costmap.getCostmap();
+  unsigned int mx = 0, my = 0;
+  ASSERT_TRUE(grid->worldToMap(1.5, 0.0, mx, my));
+  for (unsigned int y = 0; y < my + 4; ++y) grid->setCost(mx, y, costmap_2d::LETHAL_OBSTACLE);
+  EXPECT_EQ(nbv_planner::lethalCells(*grid).size(), my + 4);
+
+  ros::NodeHandle nh;
+  ros::Publisher pub = octomapMessage("", false).advertise(nh, "octomap_full", 1, true);
+  pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
+  std::vector<geometry_msgs::PoseStamped> plan;
+  auto plain = loader().createInstance("nbv_planner/ThresholdPlanner");
+  plain->initialize("ThresholdPlanner5", &costmap);
+  ASSERT_TRUE(planWhenReady(*plain, pose(0, 0, 0), pose(2.5, 0, 0), plan));
+  double top = -1e9;
+  for (const auto& p : plan) top = std::max(top, p.pose.position.y);
+  EXPECT_LT(top, 0.5) << "off by default: the costmap's wall is not seen";
+
+  pnh.setParam("ThresholdPlanner6/use_costmap_obstacles", true);
+  auto with = loader().createInstance("nbv_planner/ThresholdPlanner");
+  with->initialize("ThresholdPlanner6", &costmap);
+  ASSERT_TRUE(planWhenReady(*with, pose(0, 0, 0), pose(2.5, 0, 0), plan));
+  top = -1e9;
+  for (const auto& p : plan) top = std::max(top, p.pose.position.y);
+  EXPECT_GT(top, 1.0) << "the plan goes round the costmap's wall";
+}
+#endif
 
 TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   ros::NodeHandle nh;

@@ -11,6 +11,11 @@
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#ifdef NBV_HAVE_COSTMAP_2D
+#include <costmap_2d/costmap_2d_ros.h>
+#include <nbv_planner/costmap_obstacles.h>
+#endif
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -174,7 +179,7 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   return toml(good);
 }
 
-void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costmap_ros*/) {
+void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) {
   if (initialized_) {
     ROS_WARN("%s: initialize called twice; ignored", class_name_.c_str());
     return;
@@ -199,6 +204,22 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* /*costm
   std::string map_topic = "octomap_full";
   pnh.param("map_topic", map_topic, map_topic);
   pnh.param("robot_base_frame", base_frame_, base_frame_);
+  // Off by default, as in the paper: the planner sees only the OctoMap.
+  pnh.param("use_costmap_obstacles", use_costmap_obstacles_, false);
+#ifdef NBV_HAVE_COSTMAP_2D
+  costmap_ros_ = costmap_ros;
+  if (use_costmap_obstacles_ && !costmap_ros_) {
+    ROS_WARN("%s: use_costmap_obstacles is set but no costmap was given; ignored", class_name_.c_str());
+    use_costmap_obstacles_ = false;
+  }
+#else
+  (void)costmap_ros;
+  if (use_costmap_obstacles_) {
+    ROS_WARN("%s: use_costmap_obstacles is set but the plugin was built without costmap_2d; ignored",
+             class_name_.c_str());
+    use_costmap_obstacles_ = false;
+  }
+#endif
 
   tf_.reset(new tf2_ros::Buffer());
   tf_listener_.reset(new tf2_ros::TransformListener(*tf_));
@@ -300,6 +321,7 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   if (!toMapFrame(start, s) || !toMapFrame(goal, g)) return false;
   NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
+  if (use_costmap_obstacles_ && !setCostmapObstacles(s.header.frame_id)) return false;
   auto t0 = std::chrono::steady_clock::now();
   NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -360,6 +382,39 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   }
   publish(s.header.frame_id, start.header.stamp, ok);
   return ok && !plan.empty();
+}
+
+bool PlannerShim::setCostmapObstacles(const std::string& map_frame) {
+#ifdef NBV_HAVE_COSTMAP_2D
+  // move_base holds the costmap's lock during makePlan.
+  std::vector<NbvPoint> points = lethalCells(*costmap_ros_->getCostmap());
+  const std::string& frame = costmap_ros_->getGlobalFrameID();
+  if (frame != map_frame) {
+    geometry_msgs::TransformStamped t;
+    try {
+      t = tf_->lookupTransform(map_frame, frame, ros::Time(0), ros::Duration(0.05));
+    } catch (const tf2::TransformException& e) {
+      ROS_ERROR_THROTTLE(5.0, "%s: cannot place the costmap (%s) in the map frame %s: %s", class_name_.c_str(),
+                         frame.c_str(), map_frame.c_str(), e.what());
+      return false;
+    }
+    tf2::Transform map_from_costmap;
+    tf2::fromMsg(t.transform, map_from_costmap);
+    for (auto& p : points) {
+      tf2::Vector3 q = map_from_costmap * tf2::Vector3(p.x, p.y, 0.0);
+      p.x = q.x();
+      p.y = q.y();
+    }
+  }
+  if (nbv_planner_set_obstacles(handle_, points.data(), points.size()) != NBV_STATUS_OK) {
+    ROS_ERROR_THROTTLE(5.0, "%s: costmap obstacles refused: %s", class_name_.c_str(), lastError());
+    return false;
+  }
+  return true;
+#else
+  (void)map_frame;
+  return true;
+#endif
 }
 
 void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool ok) {

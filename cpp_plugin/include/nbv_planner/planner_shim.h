@@ -36,6 +36,8 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::string readParams(const ros::NodeHandle& nh);
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
   void publish(const std::string& frame, const ros::Time& stamp, bool ok);
+  // With use_costmap_obstacles: hands the costmap's lethal cells to the core.
+  bool setCostmapObstacles(const std::string& map_frame);
 
   // A failure repeated within this time is not logged again.
   static constexpr double kErrorRepeatS = 5.0;
@@ -48,6 +50,8 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::string base_frame_ = "base_link";
   std::string last_error_;
   int last_stage_ = -1;
+  bool use_costmap_obstacles_ = false;
+  costmap_2d::Costmap2DROS* costmap_ros_ = nullptr;
   ros::WallTime last_error_time_;
 
   // Written by the map callback (spinner thread), read by makePlan.

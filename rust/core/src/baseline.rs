@@ -9,8 +9,8 @@ use crate::cells::Thresholds;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
 use crate::planner::{
-    cells_report, check_finite, check_request, search_error, timings, GlobalPlanner, PlanError,
-    PlanRequest, Planned,
+    cells_report, check_finite, check_request, end_on_goal, search_error, timings, GlobalPlanner,
+    PlanError, PlanRequest, Planned,
 };
 use crate::report::{HypothesisReport, Report, Stage};
 use crate::snapshot::Snapshot;
@@ -71,7 +71,7 @@ impl GlobalPlanner for ThresholdPlanner {
                 );
                 report.hypotheses = vec![HypothesisReport::from(&h)];
                 Ok(Planned {
-                    plan: h.poses,
+                    plan: end_on_goal(&snap, h.poses, &req.goal, region.radius_m),
                     stage: Stage::Replanning,
                 })
             }

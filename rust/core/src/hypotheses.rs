@@ -203,11 +203,11 @@ pub fn generate(
         .ok_or(SearchFailure::StartOffGrid)?;
     // A goal region blocked only by uncertain cells is what a view should
     // resolve, not a failure: plan with uncertain cells tolerated then
-    // (docs/DESIGN.md; the same rule as Stage 3's).
+    // (docs/DESIGN.md, "Uncertain goal regions").
     let relaxed;
     let (path1, passable) = match astar.search(g, &snap.passable, start_cell, goal) {
         Err(SearchFailure::GoalBlocked) => {
-            relaxed = snap.passable_with_uncertain_free();
+            relaxed = snap.passable_with_uncertain_goal(goal);
             (astar.search(g, &relaxed, start_cell, goal)?, &relaxed)
         }
         other => (other?, &snap.passable),

@@ -31,7 +31,7 @@
 //! `nbv_max_calls` calls.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
-use crate::cells::Thresholds;
+use crate::cells::{CellClass, Thresholds};
 use crate::geometry::{angle_diff, Pose2};
 use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
@@ -513,6 +513,37 @@ impl NbvPlanner {
     }
 }
 
+/// Ends a plan that stops in the goal region but short of the goal with the
+/// goal pose itself, unless the goal's cell is an obstacle cell. A\* ends
+/// on the goal whenever a pose there is valid; when it is not (the planning
+/// footprint covers every cell the robot's disc touches, so a goal half a
+/// metre from a wall can be one cell short of valid), the plan would end on
+/// the region's rim and move_base's local planner would add its own goal
+/// tolerance on top. The local planner, which checks the robot's true
+/// shape against its costmap, takes the last few centimetres
+/// (docs/DESIGN.md, "Plans end on the goal").
+pub(crate) fn end_on_goal(
+    snap: &Snapshot,
+    mut plan: Vec<Pose2>,
+    goal: &Goal,
+    radius_m: f64,
+) -> Vec<Pose2> {
+    let Some(last) = plan.last().copied() else {
+        return plan;
+    };
+    let off = last.distance_to(goal.x, goal.y);
+    let g = snap.geometry();
+    let goal_cell = g.cell_of(goal.x, goal.y).map(|(ix, iy)| g.index(ix, iy));
+    let goal_free = goal_cell.is_some_and(|c| snap.classes.class(c) != CellClass::Obstacle);
+    if off > 1e-9 && off <= radius_m && goal_free {
+        let yaw = goal
+            .yaw
+            .unwrap_or_else(|| (goal.y - last.y).atan2(goal.x - last.x));
+        plan.push(Pose2::new(goal.x, goal.y, yaw));
+    }
+    plan
+}
+
 /// Fills a report with what Stage 1 found.
 fn describe_stage1(s1: &Stage1, report: &mut Report) {
     report.hypotheses = s1
@@ -586,7 +617,7 @@ impl GlobalPlanner for NbvPlanner {
         }
         self.report = Some(report);
         result.map(|plan| Planned {
-            plan,
+            plan: end_on_goal(&snap, plan, &req.goal, self.params.goal_tolerance_m),
             stage: self.stage(),
         })
     }

@@ -94,14 +94,21 @@ impl Snapshot {
             .passable(self.c_n)
     }
 
-    /// The A\* bitmap with uncertain cells as free as unknown ones: only
-    /// obstacle cells in a footprint make a pose invalid.
-    pub fn passable_with_uncertain_free(&self) -> Passable {
-        let g = *self.geometry();
-        Passable::from_fn(&g, |i| {
-            let (ix, iy) = g.coords(i);
-            self.passable.get(ix, iy) || self.stats.passable(i, u32::MAX)
-        })
+    /// The A\* bitmap with the goal region's poses valid whenever no
+    /// obstacle cell lies in their footprint, however many uncertain cells
+    /// it holds (docs/DESIGN.md, "Uncertain goal regions"). Everywhere else
+    /// the usual rule holds, so a path still never crosses more than C_N
+    /// uncertain cells on its way.
+    pub fn passable_with_uncertain_goal(&self, goal: &GoalRegion) -> Passable {
+        let g = self.geometry();
+        let mut passable = self.passable.clone();
+        for i in goal.cells(g) {
+            if self.stats.passable(i, u32::MAX) {
+                let (ix, iy) = g.coords(i);
+                passable.unblock(ix, iy);
+            }
+        }
+        passable
     }
 
     /// Whether any cell of the goal region is passable.

@@ -24,10 +24,11 @@ pub fn replan(
         // A goal region whose poses all hold more than C_N uncertain cells
         // is not proof that the goal is blocked: seen only from afar, a
         // region stays uncertain (the far clamp keeps it below p_h) until the
-        // robot comes close. Head for it with uncertain cells tolerated, as
-        // unknown ones are; only obstacle cells block (docs/DESIGN.md).
+        // robot comes close. Head for it with the region's uncertain cells
+        // tolerated; only obstacle cells block a pose there (docs/DESIGN.md,
+        // "Uncertain goal regions").
         Err(SearchFailure::GoalBlocked) => {
-            astar.search(g, &snap.passable_with_uncertain_free(), start, goal)?
+            astar.search(g, &snap.passable_with_uncertain_goal(goal), start, goal)?
         }
         other => other?,
     };

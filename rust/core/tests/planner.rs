@@ -577,21 +577,22 @@ fn a_start_whose_footprint_touches_an_obstacle_still_plans() {
 
 #[test]
 fn stage_3_heads_for_a_goal_region_that_is_only_uncertain() {
-    // Seen from afar, the goal's surroundings are uncertain (~): every pose
-    // there holds more than C_N of them, yet no obstacle.
+    // The goal stands between two short walls seen only from afar, hence
+    // uncertain (~): every pose of the goal region holds more than C_N
+    // uncertain cells, yet no obstacle; the way there holds at most C_N.
     let m = ascii(
         "
         ##############
         #............#
-        #...~~~~~~...#
-        #...~~~~~~...#
-        #...~~G~~~...#
-        #...~~~~~~...#
-        #...~~~~~~...#
+        #............#
+        #.....~.~....#
+        #.....~G~....#
+        #.....~.~....#
         #............#
         #............#
         #............#
-        #.....S......#
+        #............#
+        #......S.....#
         #............#
         ##############
         ",
@@ -616,4 +617,38 @@ fn stage_3_heads_for_a_goal_region_that_is_only_uncertain() {
         assert!(out.plan.last().unwrap().distance_to(gx, gy) <= 0.3 + 1e-9);
     }
     assert_eq!(p.stage(), Stage::Replanning);
+}
+
+#[test]
+fn a_plan_to_a_goal_beside_a_wall_still_ends_on_the_goal() {
+    // No valid pose at G (the wall is in its footprint): A* stops on the
+    // goal region's rim, and the plan's last pose is the goal itself.
+    let m = ascii(
+        "
+        ############
+        #..........#
+        #..........#
+        #.......G###
+        #..........#
+        #..........#
+        #....S.....#
+        ############
+        ",
+    );
+    let mut req = request(&m, 0);
+    req.goal.yaw = Some(-0.4);
+    for mut planner in [
+        Box::new(planner()) as Box<dyn GlobalPlanner>,
+        Box::new(nbv_core::ThresholdPlanner::new(Params::default()).unwrap()),
+    ] {
+        let out = planner.plan(&m.grid, &req).unwrap();
+        let n = out.plan.len();
+        assert_eq!(
+            (out.plan[n - 1].x, out.plan[n - 1].y, out.plan[n - 1].yaw),
+            (req.goal.x, req.goal.y, -0.4)
+        );
+        // From the start (beside the bottom wall) to the rim, every pose is collision-free.
+        assert!(collision_free(&m.grid, &out.plan[1..n - 1]), "{:?}", out.plan);
+        assert!(out.plan[n - 2].distance_to(req.goal.x, req.goal.y) <= 0.3 + 1e-9);
+    }
 }

@@ -19,6 +19,7 @@
 //! other call on the same handle.
 
 use nbv_core::cells::CellClass;
+use nbv_core::OccupancyMap;
 use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
     ThresholdPlanner,
@@ -116,6 +117,10 @@ struct MapState {
 struct Inner {
     planner: Box<dyn GlobalPlanner>,
     extraction: GridExtraction,
+    /// Points (map frame) whose planning-grid cells count as obstacles on
+    /// top of the OctoMap: a costmap's lethal cells, when the plugin is
+    /// asked to honour them.
+    extra_obstacles: Vec<(f64, f64)>,
     plan: Vec<Pose2>,
     report: Option<Report>,
     reason: CString,
@@ -234,6 +239,7 @@ pub unsafe extern "C" fn nbv_planner_new(
         let inner = Inner {
             planner,
             extraction: GridExtraction::default(),
+            extra_obstacles: Vec::new(),
             plan: Vec::new(),
             report: None,
             reason: CString::default(),
@@ -383,6 +389,48 @@ fn to_pose(p: &Pose2) -> NbvPose {
     }
 }
 
+/// Sets the points (map frame, `n` of them; NULL with 0 clears them) whose
+/// planning-grid cells count as obstacle cells in the following plan calls,
+/// on top of the OctoMap — e.g. the lethal cells of move_base's costmap, so
+/// that obstacles seen by another sensor are not planned through. On error
+/// nothing changes.
+///
+/// # Safety
+/// `h` a live handle; `points` NULL (with `n` 0) or `n` readable points.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_obstacles(
+    h: *mut NbvPlannerHandle,
+    points: *const NbvPoint,
+    n: usize,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        let pts: &[NbvPoint] = if n == 0 {
+            &[]
+        } else if points.is_null() {
+            return fail(
+                NbvStatus::InvalidArgument,
+                "null points with a non-zero count",
+            );
+        } else {
+            // SAFETY: the caller passes `n` readable points.
+            unsafe { std::slice::from_raw_parts(points, n) }
+        };
+        if let Some(p) = pts.iter().find(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("obstacle point ({}, {}) is not finite", p.x, p.y),
+            );
+        }
+        lock(&h.inner).extra_obstacles = pts.iter().map(|p| (p.x, p.y)).collect();
+        NbvStatus::Ok
+    })
+}
+
 /// Plans from `start` to `goal` (its yaw is used when `use_goal_yaw`) on the
 /// current map. Read the result back with the functions below.
 ///
@@ -425,7 +473,7 @@ pub unsafe extern "C" fn nbv_planner_plan(
             Ok(w) => w,
             Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
         };
-        let (grid, stamp) = {
+        let (mut grid, stamp) = {
             let map = lock(&h.map);
             let Some(map) = map.as_ref() else {
                 return fail(NbvStatus::NoMap, "no map received yet");
@@ -435,6 +483,13 @@ pub unsafe extern "C" fn nbv_planner_plan(
                 Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
             }
         };
+        // Extra obstacles: certainly occupied, for both planners' thresholds.
+        let g = grid.geometry();
+        for &(x, y) in &inner.extra_obstacles {
+            if let Some((ix, iy)) = g.cell_of(x, y) {
+                grid.set(ix, iy, 1.0);
+            }
+        }
         for view in std::mem::take(&mut *lock(&h.views)) {
             inner.planner.observe(view);
         }
@@ -1089,6 +1144,44 @@ mod tests {
                 s => panic!("stage {s}"),
             }
             assert!(!CStr::from_ptr(nbv_planner_reason(h)).to_bytes().is_empty());
+            // Obstacles from elsewhere (a costmap's lethal cells): a wall
+            // across the way at x = 1.5 with a gap at y > 1.5 only.
+            let wall: Vec<NbvPoint> = (-40..=6)
+                .map(|k| NbvPoint {
+                    x: 1.5,
+                    y: 0.25 * f64::from(k),
+                })
+                .collect();
+            assert_eq!(
+                nbv_planner_set_obstacles(h, wall.as_ptr(), wall.len()),
+                NbvStatus::Ok
+            );
+            let bad = [NbvPoint {
+                x: f64::NAN,
+                y: 0.0,
+            }];
+            assert_eq!(
+                nbv_planner_set_obstacles(h, bad.as_ptr(), 1),
+                NbvStatus::InvalidArgument
+            );
+            nbv_planner_reset(h);
+            assert_eq!(
+                nbv_planner_plan(h, start, goal, true),
+                NbvStatus::Ok,
+                "{}",
+                err()
+            );
+            let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
+            let mut poses = vec![NbvPose::default(); n];
+            nbv_planner_plan_poses(h, poses.as_mut_ptr(), n);
+            assert!(
+                poses.iter().any(|p| p.y > 1.5),
+                "the plan goes round the extra wall"
+            );
+            assert_eq!(
+                nbv_planner_set_obstacles(h, std::ptr::null(), 0),
+                NbvStatus::Ok
+            );
             assert!(
                 nbv_planner_cells(
                     h,
