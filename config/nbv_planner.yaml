@@ -29,7 +29,11 @@ goal_tolerance_m: 0.3
 # update taken with the robot within these tolerances of the NBV pose is
 # the view Stage 2 decides on.
 nbv_position_tolerance_m: 0.35
-nbv_yaw_tolerance_deg: 30.0
+# In move_base the robot passes the NBV pose on a curve, and its heading
+# lags the plan's by up to about 35 degrees there (measured with
+# TrajectoryPlannerROS); 45 degrees still keeps the NBV's central view well
+# inside the camera's 107-degree field. (The core's default is 30.)
+nbv_yaw_tolerance_deg: 45.0
 nbv_max_calls: 30
 # The baseline's single occupancy threshold.
 baseline_threshold: 0.3
@@ -41,16 +45,11 @@ camera:
   height_px: 376
   height_m: 0.4
   range_m: 7.0
-# The motion primitives of the candidate and relinking RRTs: forward arcs
-# only. move_base's local planners follow a plan's positions and cannot turn
-# in place in the middle of it, so an NBV pose reached by a turn on the spot
-# would be passed facing the wrong way; with arcs only, the heading of the
-# plan at the NBV pose is the NBV heading. (The core's default, 45 deg turns
-# in place, suits the simulator's own controller.)
-primitives:
-  length_m: 0.5
-  turn_radius_m: 1.0
-  turn_in_place_deg: 0.0
+# Only RRT nodes reached by a forward arc are candidate NBV poses: move_base's
+# local planners follow a plan's positions and cannot turn on the spot in
+# the middle of it, so an NBV pose reached by a turn in place would be passed
+# facing the wrong way. (Not in the paper; the core's default is off.)
+nbv_reached_driving: true
 
 # Plugin-only parameters.
 # Count the lethal cells of the costmap move_base hands the planner as

@@ -4,14 +4,22 @@
 set -euo pipefail
 
 # ROS 1 from Debian (catkin, roscpp, pluginlib, rostest, tf2, messages),
-# OctoMap, libclang for bindgen, the C++ toolchain, and rviz under Xvfb with
-# imagemagick for the screenshot test.
+# OctoMap, libclang for bindgen, the C++ toolchain, rviz under Xvfb with
+# imagemagick for the screenshot test, and what the navigation stack needs.
 PACKAGES=(
   ros-core-dev catkin ros-message-generation libroscpp-dev pluginlib-dev
   librostest-dev python3-rostest libtf2-ros-dev libtf2-geometry-msgs-dev
   libnav-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libsensor-msgs-dev
   libtopic-tools-dev liboctomap-dev libclang-dev cmake g++ pkg-config libgtest-dev
   rviz xvfb xauth imagemagick
+  # The upstream navigation stack (nav_core, costmap_2d, base_local_planner,
+  # navfn, move_base, recoveries) built from source for the move_base tests,
+  # and the action client of nbv_send_goal.py and the tests.
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
+  liblaser-geometry-dev libangles-dev python3-angles libmap-msgs-dev
+  python3-map-msgs libmove-base-msgs-dev python3-move-base-msgs
+  libtf2-sensor-msgs-dev libtf-dev python3-tf python3-actionlib python3-tf2-ros
+  libbullet-dev libyaml-cpp-dev python3-numpy libsdl-image1.2-dev libsdl1.2-dev
 )
 
 missing=()

@@ -61,6 +61,16 @@ stage "cargo fmt --check" cargo fmt --all -- --check
 stage "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings
 stage "cargo test" rust_tests
 stage "doc tests" doc_tests
+# Debian ships no navigation stack: build upstream move_base for the tests
+# (once; kept in target/navigation-ws) unless one is installed.
+navigation() {
+  if PATH="/usr/sbin:/usr/bin:/sbin:/bin" rospack find move_base >/dev/null 2>&1; then
+    echo "move_base is installed: using it"
+  else
+    scripts/build-navigation.sh >/dev/null
+  fi
+}
+stage "navigation stack (upstream move_base)" navigation
 stage "catkin build and tests" catkin_tests
 
 echo "$passed passed, $failed failed"

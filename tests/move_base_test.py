@@ -5,12 +5,14 @@ test. Each scenario sends goals through move_base's action interface and
 checks what a user sees: the outcome, where the robot stopped, the stages the
 planner went through and whether the robot passed by the NBV pose.
 
-Parameters: ~scenario (nbv_open | threshold_open | wall_nbv | wall_box |
+Parameters: ~world (the world's TOML file, for the robot's clearance from
+its boxes), ~scenario (nbv_open | threshold_open | wall_nbv | wall_box |
 wall_new_goal | wall_mapper_restart), ~planner
 (NBVPlanner | ThresholdPlanner).
 """
 import math
 import subprocess
+import tomllib
 import threading
 import time
 import unittest
@@ -23,6 +25,10 @@ from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
+
+# The robot's body never comes closer to a box than this (centre to box
+# edge, m): the Jackal's half width (0.215 m) plus a margin.
+MIN_CLEARANCE_M = 0.25
 
 # TrajectoryPlannerROS's xy_goal_tolerance (config/move_base.yaml) and a
 # margin for the robot's last control step.
@@ -101,6 +107,14 @@ class Navigation:
             return self.poses[-1]
 
 
+def box_distance(box, x, y):
+    """Distance from (x, y) to an axis-aligned box's footprint (0 inside)."""
+    (x0, y0, _), (x1, y1, _) = box["min"], box["max"]
+    dx = max(x0 - x, 0.0, x - x1)
+    dy = max(y0 - y, 0.0, y - y1)
+    return math.hypot(dx, dy)
+
+
 def stage_numbers(stages):
     """The stage each planner message names ("Stage N..."), in order."""
     out = []
@@ -121,6 +135,8 @@ class MoveBaseTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.planner = rospy.get_param("~planner", "NBVPlanner")
+        with open(rospy.get_param("~world"), "rb") as f:
+            cls.boxes = tomllib.load(f).get("box", [])
         cls.nav = Navigation(cls.planner)
         cls.nav.wait_for_map()
 
@@ -136,10 +152,13 @@ class MoveBaseTest(unittest.TestCase):
         off = math.hypot(rx - x, ry - y)
         self.assertLessEqual(off, GOAL_TOLERANCE_M, "move_base ended the goal %.2f m from it" % off)
         travelled = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
+        clearance = min(box_distance(b, p[1], p[2]) for b in self.boxes for p in poses)
         rospy.loginfo(
-            "move_base_test: (%.2f, %.2f) reached after %.1f s, %.2f m travelled, %.2f m from it",
-            x, y, time.time() - t0, travelled, off,
+            "move_base_test: (%.2f, %.2f) reached after %.1f s, %.2f m travelled, %.2f m from it, "
+            "closest to a box %.2f m",
+            x, y, time.time() - t0, travelled, off, clearance,
         )
+        self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed a box")
         return poses, stages, nbv
 
     def check_nbv_run(self, poses, stages, nbv):
@@ -168,7 +187,9 @@ class NbvOpen(MoveBaseTest):
 class ThresholdOpen(MoveBaseTest):
     def test_right_start_reaches_the_goal(self):
         _, stages, _ = self.reach(1.0, 1.0)
-        self.assertTrue(all(s[1].startswith("Stage 3") or "reached" in s[1] for s in stages), stages[:3])
+        # One threshold, A* every call: no stages, no NBV.
+        self.assertTrue(stages)
+        self.assertTrue(all(s[1].startswith("threshold") or "reached" in s[1] for s in stages), stages[:3])
 
 
 WALL_GOAL = (0.0, 6.6)

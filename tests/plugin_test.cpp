@@ -90,6 +90,7 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   pnh.setParam("NBVPlanner/c_n", 3);
   pnh.setParam("NBVPlanner/nbv_yaw_tolerance_deg", 30.0);
   pnh.setParam("NBVPlanner/r_rrt_m", 12.5);
+  pnh.setParam("NBVPlanner/nbv_reached_driving", true);
   auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner");
   auto params = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlanner/effective_params",
                                                              ros::Duration(5.0));
@@ -100,6 +101,7 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   // Numbers as a user writes them: 30.0, not 3e+01.
   EXPECT_NE(params->data.find("nbv_yaw_tolerance_deg = 30.0\n"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("r_rrt_m = 12.5\n"), std::string::npos) << params->data;
+  EXPECT_NE(params->data.find("nbv_reached_driving = true\n"), std::string::npos) << params->data;
   // In move_base the search is bounded by default.
   EXPECT_NE(params->data.find("time_budget_ms = 100.0"), std::string::npos) << params->data;
   // Each planner reads its own namespace.

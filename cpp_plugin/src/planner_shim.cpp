@@ -29,35 +29,55 @@ namespace nbv_planner {
 namespace {
 
 // The core's parameters, by their names in params.rs, TOML files and on the
-// parameter server; `integer` fields take whole numbers.
+// parameter server, with the kind of value each takes.
+enum class Kind { Number, Integer, Boolean };
 struct ParamSpec {
   const char* name;
-  bool integer;
+  Kind kind;
 };
 const ParamSpec kParams[] = {
-    {"p_l", false}, {"p_h", false}, {"c_n", true}, {"d_hyp", true}, {"mask_protect_radius_m", false},
-    {"num_candidates", true}, {"r_rrt_m", false}, {"rrt_tries_per_node", true}, {"n_rel", true},
-    {"relink_max_nodes", true}, {"relink_tolerance_m", false}, {"alpha", false}, {"beta", false},
-    {"gamma", false}, {"footprint_radius_m", false}, {"goal_tolerance_m", false},
-    {"nbv_position_tolerance_m", false}, {"nbv_yaw_tolerance_deg", false}, {"nbv_max_calls", true},
-    {"baseline_threshold", false}, {"seed", true}, {"time_budget_ms", false},
-    {"camera/hfov_deg", false}, {"camera/width_px", true}, {"camera/height_px", true},
-    {"camera/height_m", false}, {"camera/range_m", false},
-    {"primitives/length_m", false}, {"primitives/turn_radius_m", false}, {"primitives/turn_in_place_deg", false},
+    {"p_l", Kind::Number}, {"p_h", Kind::Number}, {"c_n", Kind::Integer}, {"d_hyp", Kind::Integer},
+    {"mask_protect_radius_m", Kind::Number}, {"num_candidates", Kind::Integer}, {"r_rrt_m", Kind::Number},
+    {"rrt_tries_per_node", Kind::Integer}, {"n_rel", Kind::Integer}, {"relink_max_nodes", Kind::Integer},
+    {"relink_tolerance_m", Kind::Number}, {"alpha", Kind::Number}, {"beta", Kind::Number}, {"gamma", Kind::Number},
+    {"footprint_radius_m", Kind::Number}, {"goal_tolerance_m", Kind::Number},
+    {"nbv_position_tolerance_m", Kind::Number}, {"nbv_yaw_tolerance_deg", Kind::Number},
+    {"nbv_max_calls", Kind::Integer}, {"nbv_reached_driving", Kind::Boolean}, {"baseline_threshold", Kind::Number},
+    {"seed", Kind::Integer}, {"time_budget_ms", Kind::Number}, {"camera/hfov_deg", Kind::Number},
+    {"camera/width_px", Kind::Integer}, {"camera/height_px", Kind::Integer}, {"camera/height_m", Kind::Number},
+    {"camera/range_m", Kind::Number}, {"primitives/length_m", Kind::Number},
+    {"primitives/turn_radius_m", Kind::Number}, {"primitives/turn_in_place_deg", Kind::Number},
 };
 
-std::string tomlValue(const XmlRpc::XmlRpcValue& v, bool integer, bool* ok) {
+const char* kindName(Kind k) {
+  switch (k) {
+    case Kind::Integer:
+      return "an integer";
+    case Kind::Boolean:
+      return "true or false";
+    default:
+      return "a number";
+  }
+}
+
+std::string tomlValue(const XmlRpc::XmlRpcValue& v, Kind kind, bool* ok) {
   std::ostringstream os;
   *ok = true;
+  auto& value = const_cast<XmlRpc::XmlRpcValue&>(v);
+  if (kind == Kind::Boolean) {
+    *ok = v.getType() == XmlRpc::XmlRpcValue::TypeBoolean;
+    return *ok ? (static_cast<bool>(value) ? "true" : "false") : "";
+  }
+  const bool integer = kind == Kind::Integer;
   if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
-    int i = static_cast<int>(const_cast<XmlRpc::XmlRpcValue&>(v));
+    int i = static_cast<int>(value);
     if (integer) {
       os << i;
     } else {
       os << i << ".0";
     }
   } else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble && !integer) {
-    double d = static_cast<double>(const_cast<XmlRpc::XmlRpcValue&>(v));
+    double d = static_cast<double>(value);
     if (!std::isfinite(d)) {
       *ok = false;
       return "";
@@ -151,10 +171,10 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
     XmlRpc::XmlRpcValue v;
     if (!nh.getParam(spec.name, v)) continue;
     bool ok = false;
-    std::string value = tomlValue(v, spec.integer, &ok);
+    std::string value = tomlValue(v, spec.kind, &ok);
     if (!ok) {
       ROS_ERROR("%s: parameter %s/%s has the wrong type (%s expected); using the default", class_name_.c_str(),
-                nh.getNamespace().c_str(), spec.name, spec.integer ? "an integer" : "a number");
+                nh.getNamespace().c_str(), spec.name, kindName(spec.kind));
       continue;
     }
     std::vector<std::pair<std::string, std::string>> one{{spec.name, value}};

@@ -11,7 +11,9 @@
 //             localisation is perfect).
 // Parameters: ~world (open | room | FILE.toml), ~noise (low | high | none),
 //             ~seed (1), ~start ("x,y,yaw_deg"; default the Open world's right
-//             start 3,-6,90), ~camera_rate (2.0 Hz, the paper's mapping rate),
+//             start 3,-6,90), ~camera_rate (4.0 Hz: the mapper integrates at
+//             the paper's 2 Hz whatever the camera's rate, and a camera
+//             exactly at 2 Hz would lose every frame that comes early),
 //             ~cloud_stride (2: every second pixel in both directions),
 //             ~control_rate (20 Hz), ~cmd_timeout (0.5 s: a silent
 //             cmd_vel stops the robot), ~map_frame, ~odom_frame,
@@ -195,7 +197,7 @@ class SimNode {
   NbvSimHandle* sim_ = nullptr;
   NbvSimCamera camera_{};
   NbvPose pose_{};
-  double camera_rate_ = 2.0, control_rate_ = 20.0, cmd_timeout_ = 0.5;
+  double camera_rate_ = 4.0, control_rate_ = 20.0, cmd_timeout_ = 0.5;
   int cloud_stride_ = 2;
   double v_cmd_ = 0, w_cmd_ = 0;
   ros::Time last_cmd_, last_stamp_;

@@ -148,12 +148,18 @@ pub struct Params {
     pub camera: CameraParams,
     /// The motion primitives of both RRTs.
     pub primitives: PrimitiveParams,
+    /// Only RRT nodes reached by a forward arc are candidate NBV poses (not
+    /// those reached by a turn in place). A robot that passes through the
+    /// NBV pose under a local planner faces along its path there, so only
+    /// then is the view it takes the one the objective scored. Not in the
+    /// paper; off by default, on in the plugin's configuration.
+    pub nbv_reached_driving: bool,
     /// Radius of the goal region X_goal around the goal position (m).
     pub goal_tolerance_m: f64,
-    /// Stage 2: the NBV pose counts as reached within this distance (m). It
-    /// must be wider than the local planner's goal tolerance so that the
-    /// planner switches plans before move_base declares the goal reached
-    /// at the end of the NBV segment (READING-THE-PAPER.md, point 10).
+    /// Stage 2: a map update taken with the robot within this distance (m)
+    /// of the NBV pose, and within `nbv_yaw_tolerance_deg` of its heading,
+    /// is the view Stage 2 decides on (docs/DESIGN.md, "Stage 2 in
+    /// move_base").
     pub nbv_position_tolerance_m: f64,
     /// Stage 2: heading tolerance at the NBV pose (degrees).
     pub nbv_yaw_tolerance_deg: f64,
@@ -194,6 +200,7 @@ impl Default for Params {
             footprint_radius_m: 0.34,
             camera: CameraParams::default(),
             primitives: PrimitiveParams::default(),
+            nbv_reached_driving: false,
             goal_tolerance_m: 0.3,
             nbv_position_tolerance_m: 0.35,
             nbv_yaw_tolerance_deg: 30.0,

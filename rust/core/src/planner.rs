@@ -196,10 +196,18 @@ struct ToNbv {
     calls: u32,
     /// Index of the plan pose the robot was last closest to.
     progress: usize,
+    /// The robot has come within twice the position tolerance of the NBV
+    /// pose (at a call or in a reported view). Until then progress stops at
+    /// the NBV pose: a route that doubles back past the robot must not make
+    /// the NBV pose look passed.
+    near: bool,
     /// Whether the caller reports map viewpoints ([`GlobalPlanner::observe`]).
     views_reported: bool,
     /// Stamp of the first map update taken within the NBV tolerances.
     seen_stamp: Option<u64>,
+    /// The reported viewpoint nearest to the NBV pose: distance (m) and
+    /// heading difference (rad), for the reason given when none qualified.
+    nearest_view: Option<(f64, f64)>,
     /// Without reported viewpoints: the map stamp on the first call made
     /// within the NBV tolerances.
     arrived_stamp: Option<u64>,
@@ -222,8 +230,10 @@ impl ToNbv {
             nbv_index,
             calls: 0,
             progress: 0,
+            near: false,
             views_reported: false,
             seen_stamp: None,
+            nearest_view: None,
             arrived_stamp: None,
         }
     }
@@ -396,6 +406,7 @@ impl NbvPlanner {
         let region = self.region(&req.goal);
         let settings = self.settings();
         let max_calls = self.params.nbv_max_calls;
+        let position_tol = self.params.nbv_position_tolerance_m;
         let within = self.nbv_tolerances();
         let State::ToNbv(nbv) = &mut self.state else {
             return Ok(None);
@@ -404,9 +415,15 @@ impl NbvPlanner {
         describe_stage1(&nbv.stage1, report);
         let target = nbv.choice.pose;
         let robot = req.start;
-        nbv.progress = advance(&nbv.plan, nbv.progress, &robot);
+        nbv.near |= robot.distance(&target) <= 2.0 * position_tol;
+        let reach = if nbv.near {
+            nbv.plan.len()
+        } else {
+            nbv.nbv_index + 1
+        };
+        nbv.progress = advance(&nbv.plan[..reach], nbv.progress, &robot);
         let progress = nbv.progress;
-        let passed = progress > nbv.nbv_index && !within(&target, &robot, false);
+        let passed = nbv.near && progress > nbv.nbv_index && !within(&target, &robot, false);
         let blocked = nbv.plan[progress.min(nbv.nbv_index)..=nbv.nbv_index]
             .iter()
             .any(|p| snap.footprint.counts_at(&snap.classes, p.x, p.y).obstacle > 0);
@@ -453,8 +470,14 @@ impl NbvPlanner {
             .collect();
         let decision = stage2::decide(snap, &mut self.astar, robot, &region, &routes, settings);
         report.timings.decision_ms = ms(t);
+        let nearest = match nbv.nearest_view {
+            Some((d, yaw)) if nbv.seen_stamp.is_none() => {
+                format!("; nearest view {d:.2} m and {:.0}° off", yaw.to_degrees())
+            }
+            _ => String::new(),
+        };
         let reason = format!(
-            "Stage 2 ({why}): {}",
+            "Stage 2 ({why}{nearest}): {}",
             decision.commitment.reason(decision.dropped)
         );
         let State::ToNbv(nbv) = std::mem::replace(&mut self.state, State::Fresh) else {
@@ -640,6 +663,15 @@ impl GlobalPlanner for NbvPlanner {
         let within = self.nbv_tolerances();
         if let State::ToNbv(nbv) = &mut self.state {
             nbv.views_reported = true;
+            let target = nbv.choice.pose;
+            let off = (
+                view.pose.distance(&target),
+                angle_diff(view.pose.yaw, target.yaw),
+            );
+            if nbv.nearest_view.is_none_or(|(d, _)| off.0 < d) {
+                nbv.nearest_view = Some(off);
+            }
+            nbv.near |= off.0 <= 2.0 * self.params.nbv_position_tolerance_m;
             if nbv.seen_stamp.is_none() && within(&nbv.choice.pose, &view.pose, true) {
                 nbv.seen_stamp = Some(view.stamp);
             }

@@ -156,7 +156,14 @@ pub fn run(
     let t = Instant::now();
     let ranked = hypotheses.ranked();
     let targets = target_cells(snap, &ranked, &start, params.beta);
-    let poses: Vec<Pose2> = tree.nodes.iter().skip(1).map(|n| n.pose).collect();
+    // The candidates: every node but the root, or with `nbv_reached_driving`
+    // only those reached by a forward arc.
+    let nodes: Vec<usize> = (1..tree.nodes.len())
+        .filter(|&k| {
+            !params.nbv_reached_driving || tree.nodes[k].primitive.is_some_and(|p| p.length_m > 0.0)
+        })
+        .collect();
+    let poses: Vec<Pose2> = nodes.iter().map(|&k| tree.nodes[k].pose).collect();
     let scores = evaluate(
         snap,
         &targets,
@@ -223,7 +230,7 @@ pub fn run(
                 pose: poses[i],
                 score: scores[i],
                 rank,
-                segment: tree.branch_poses(i + 1, step),
+                segment: tree.branch_poses(nodes[i], step),
                 relinked,
                 routes,
             }))

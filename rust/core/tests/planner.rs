@@ -648,7 +648,67 @@ fn a_plan_to_a_goal_beside_a_wall_still_ends_on_the_goal() {
             (req.goal.x, req.goal.y, -0.4)
         );
         // From the start (beside the bottom wall) to the rim, every pose is collision-free.
-        assert!(collision_free(&m.grid, &out.plan[1..n - 1]), "{:?}", out.plan);
+        assert!(
+            collision_free(&m.grid, &out.plan[1..n - 1]),
+            "{:?}",
+            out.plan
+        );
         assert!(out.plan[n - 2].distance_to(req.goal.x, req.goal.y) <= 0.3 + 1e-9);
     }
+}
+
+#[test]
+fn with_nbv_reached_driving_the_nbv_pose_is_reached_along_its_heading() {
+    let m = ascii(GAPS);
+    let params = Params {
+        nbv_reached_driving: true,
+        ..Params::default()
+    };
+    let mut p = NbvPlanner::new(params).unwrap();
+    let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+    assert_eq!(out.stage, Stage::NavigateToNbv);
+    let nbv = p.last_report().unwrap().nbv.as_ref().unwrap();
+    // The segment's last step moves, and along the NBV heading: a robot
+    // driving the plan faces where the objective looked.
+    let [.., a, b] = nbv.segment[..] else {
+        panic!("short segment")
+    };
+    assert!(a.distance(&b) > 1e-6, "reached by a turn in place");
+    let along = (b.y - a.y).atan2(b.x - a.x);
+    assert!(nbv_core::geometry::angle_diff(along, nbv.pose.yaw) < 0.2);
+}
+
+#[test]
+fn a_robot_that_never_came_near_the_nbv_pose_has_not_passed_it() {
+    // The robot shows up beside the route beyond the NBV pose without ever
+    // having been near the pose (a route that doubles back past the robot
+    // looks like that): Stage 2 goes on.
+    let (mut p, req, nbv, plan) = stage1_on_gaps();
+    let i = plan.iter().position(|q| *q == nbv).unwrap();
+    let tol = Params::default().nbv_position_tolerance_m;
+    let beside = *plan[i..]
+        .iter()
+        .find(|q| q.distance(&nbv) > 3.0 * tol)
+        .expect("the route goes on past the NBV pose");
+    p.observe(MapView {
+        stamp: 1,
+        pose: req.start,
+    });
+    let m = ascii(GAPS);
+    let out = p
+        .plan(
+            &m.grid,
+            &PlanRequest {
+                start: beside,
+                map_stamp: 1,
+                ..req
+            },
+        )
+        .unwrap();
+    assert_eq!(
+        out.stage,
+        Stage::NavigateToNbv,
+        "{}",
+        p.last_report().unwrap().reason
+    );
 }
