@@ -26,12 +26,10 @@ TrajectoryPlannerROS:
   yaw_goal_tolerance: 0.3
   # Upstream defect: meter_scoring is never initialised (noetic); set it.
   meter_scoring: true
-  # Track the plan closely (it already keeps the footprint clear of
-  # obstacle cells, and in Stage 2 it runs through the NBV pose): with
-  # meter_scoring the biases are per metre of the 0.05 m local costmap.
+  # With meter_scoring the biases are per metre of the 0.05 m local costmap.
   path_distance_bias: 32.0
-  goal_distance_bias: 12.0
+  goal_distance_bias: 24.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
-  # footprint: 0.02 makes a cell of the inflation gradient 0.3 m beyond the
-  # robot's inscribed radius cost about as much as 0.3 m off the path.
-  occdist_scale: 0.02
+  # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
+  # robot clear of walls instead of grazing them.
+  occdist_scale: 0.1

@@ -187,6 +187,25 @@ pub unsafe fn opt_str<'a>(s: *const c_char) -> Result<Option<&'a str>, NbvStatus
         .map_err(|_| fail(NbvStatus::InvalidArgument, "string is not UTF-8"))
 }
 
+/// The `n` items at `ptr` as a slice; NULL is allowed only with `n` 0.
+///
+/// # Safety
+/// `ptr` must be NULL or point to `n` readable, initialised items that
+/// outlive the returned slice.
+unsafe fn slice_arg<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], NbvStatus> {
+    if n == 0 {
+        Ok(&[])
+    } else if ptr.is_null() {
+        Err(fail(
+            NbvStatus::InvalidArgument,
+            format!("null {what} with a non-zero length"),
+        ))
+    } else {
+        // SAFETY: forwarded from the caller.
+        Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+    }
+}
+
 #[doc(hidden)]
 pub fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     // A panic inside a guarded call may poison the lock; the state it
@@ -353,16 +372,10 @@ pub unsafe extern "C" fn nbv_planner_set_map(
             Ok(None) => return fail(NbvStatus::InvalidArgument, "null map id"),
             Err(s) => return s,
         };
-        let bytes: &[u8] = if len == 0 {
-            &[]
-        } else if data.is_null() {
-            return fail(
-                NbvStatus::InvalidArgument,
-                "null map data with a non-zero length",
-            );
-        } else {
-            // SAFETY: the caller passes `len` readable bytes.
-            unsafe { std::slice::from_raw_parts(data, len) }
+        // SAFETY: the caller passes `len` readable bytes or NULL with 0.
+        let bytes = match unsafe { slice_arg(data, len, "map data") } {
+            Ok(b) => b,
+            Err(s) => return s,
         };
         let tree = match OcTree::from_message(id, resolution, binary, bytes, None) {
             Ok(t) => t,
@@ -409,16 +422,10 @@ pub unsafe extern "C" fn nbv_planner_set_obstacles(
             Ok(h) => h,
             Err(s) => return s,
         };
-        let pts: &[NbvPoint] = if n == 0 {
-            &[]
-        } else if points.is_null() {
-            return fail(
-                NbvStatus::InvalidArgument,
-                "null points with a non-zero count",
-            );
-        } else {
-            // SAFETY: the caller passes `n` readable points.
-            unsafe { std::slice::from_raw_parts(points, n) }
+        // SAFETY: the caller passes `n` readable points or NULL with 0.
+        let pts = match unsafe { slice_arg(points, n, "obstacle points") } {
+            Ok(p) => p,
+            Err(s) => return s,
         };
         if let Some(p) = pts.iter().find(|p| !(p.x.is_finite() && p.y.is_finite())) {
             return fail(
