@@ -28,7 +28,7 @@ TrajectoryPlannerROS:
   meter_scoring: true
   # With meter_scoring the biases are per metre of the 0.05 m local costmap.
   path_distance_bias: 32.0
-  goal_distance_bias: 16.0
+  goal_distance_bias: 24.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
   # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
   # robot clear of walls instead of grazing them.
