@@ -23,12 +23,15 @@ import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from std_msgs.msg import String
 
 # The robot's body never comes closer to a box than this (centre to box
 # edge, m): the Jackal's half width (0.215 m) plus a margin.
 MIN_CLEARANCE_M = 0.25
+
+# The planners' goal region (goal_tolerance_m in config/nbv_planner.yaml).
+PLANNER_GOAL_REGION_M = 0.3 + 1e-6
 
 # TrajectoryPlannerROS's xy_goal_tolerance (config/move_base.yaml) and a
 # margin for the robot's last control step.
@@ -45,6 +48,8 @@ class Navigation:
         self.stages = []  # (t, text)
         self.nbv = []  # (t, x, y)
         self.maps = []  # t
+        self.plans = []  # (t, x, y) of each plan's last pose
+        rospy.Subscriber("/move_base/%s/plan" % planner, Path, self.on_plan, queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
         rospy.Subscriber("/move_base/%s/stage" % planner, String, self.on_stage, queue_size=100)
         rospy.Subscriber("/move_base/%s/nbv_pose" % planner, PoseStamped, self.on_nbv, queue_size=10)
@@ -66,6 +71,12 @@ class Navigation:
         if m.header.frame_id:
             with self.lock:
                 self.nbv.append((time.time(), m.pose.position.x, m.pose.position.y))
+
+    def on_plan(self, m):
+        if m.poses:
+            p = m.poses[-1].pose.position
+            with self.lock:
+                self.plans.append((time.time(), p.x, p.y))
 
     def on_map(self, _):
         with self.lock:
@@ -159,6 +170,12 @@ class MoveBaseTest(unittest.TestCase):
             x, y, time.time() - t0, travelled, off, clearance,
         )
         self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed a box")
+        # Every plan move_base got ends in the goal region, so the local
+        # planner can only end the goal at the goal.
+        with self.nav.lock:
+            ends = [math.hypot(px - x, py - y) for t, px, py in self.nav.plans if t >= t0]
+        self.assertTrue(ends, "no plan was published")
+        self.assertLessEqual(max(ends), PLANNER_GOAL_REGION_M, "a plan ended %.2f m from the goal" % max(ends))
         return poses, stages, nbv
 
     def check_nbv_run(self, poses, stages, nbv, view_required=True):
