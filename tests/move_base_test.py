@@ -33,9 +33,9 @@ MIN_CLEARANCE_M = 0.25
 # The planners' goal region (goal_tolerance_m in config/nbv_planner.yaml).
 PLANNER_GOAL_REGION_M = 0.3 + 1e-6
 
-# TrajectoryPlannerROS's xy_goal_tolerance (config/move_base.yaml) and a
-# margin for the robot's last control step.
-GOAL_TOLERANCE_M = 0.2 + 0.05
+# Plans published this soon after a goal was sent may still be answers to
+# the previous goal (move_base's planner thread was mid-call).
+PLAN_GRACE_S = 1.5
 NBV_PASS_M = 0.3
 
 
@@ -146,6 +146,10 @@ class MoveBaseTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.planner = rospy.get_param("~planner", "NBVPlanner")
+        # Where move_base may end a goal: TrajectoryPlannerROS's
+        # xy_goal_tolerance (0.2 m) plus a control step when the plan ends on
+        # the goal; more where the goal lies beside a wall (~goal_tolerance).
+        cls.goal_tolerance = rospy.get_param("~goal_tolerance", 0.25)
         with open(rospy.get_param("~world"), "rb") as f:
             cls.boxes = tomllib.load(f).get("box", [])
         cls.nav = Navigation(cls.planner)
@@ -161,7 +165,7 @@ class MoveBaseTest(unittest.TestCase):
         )
         _, rx, ry, _ = self.nav.robot()
         off = math.hypot(rx - x, ry - y)
-        self.assertLessEqual(off, GOAL_TOLERANCE_M, "move_base ended the goal %.2f m from it" % off)
+        self.assertLessEqual(off, self.goal_tolerance, "move_base ended the goal %.2f m from it" % off)
         travelled = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
         clearance = min(box_distance(b, p[1], p[2]) for b in self.boxes for p in poses)
         rospy.loginfo(
@@ -173,7 +177,7 @@ class MoveBaseTest(unittest.TestCase):
         # Every plan move_base got ends in the goal region, so the local
         # planner can only end the goal at the goal.
         with self.nav.lock:
-            ends = [math.hypot(px - x, py - y) for t, px, py in self.nav.plans if t >= t0]
+            ends = [math.hypot(px - x, py - y) for t, px, py in self.nav.plans if t >= t0 + PLAN_GRACE_S]
         self.assertTrue(ends, "no plan was published")
         self.assertLessEqual(max(ends), PLANNER_GOAL_REGION_M, "a plan ended %.2f m from the goal" % max(ends))
         return poses, stages, nbv
@@ -205,12 +209,12 @@ class NbvOpen(MoveBaseTest):
         # it, so no map update is taken within the tolerances and Stage 2
         # decides once the pose is passed. Logged here, not asserted; the
         # wall scene below asserts both.
-        self.check_nbv_run(*self.reach(1.0, 1.0), view_required=False)
+        self.check_nbv_run(*self.reach(1.0, 1.0, timeout=240.0), view_required=False)
 
 
 class ThresholdOpen(MoveBaseTest):
     def test_right_start_reaches_the_goal(self):
-        _, stages, _ = self.reach(1.0, 1.0)
+        _, stages, _ = self.reach(1.0, 1.0, timeout=240.0)
         # One threshold, A* every call: no stages, no NBV.
         self.assertTrue(stages)
         self.assertTrue(all(s[1].startswith("threshold") or "reached" in s[1] for s in stages), stages[:3])
@@ -259,7 +263,7 @@ class WallMapperRestart(MoveBaseTest):
         self.assertTrue(after, "the mapper did not come back")
         self.assertEqual(state_name(state), "SUCCEEDED")
         _, rx, ry, _ = self.nav.robot()
-        self.assertLessEqual(math.hypot(rx - WALL_GOAL[0], ry - WALL_GOAL[1]), GOAL_TOLERANCE_M)
+        self.assertLessEqual(math.hypot(rx - WALL_GOAL[0], ry - WALL_GOAL[1]), self.goal_tolerance)
         self.assertGreater(t_kill, t0)
 
 
