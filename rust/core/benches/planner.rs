@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the planner core (issue 3).
+//! Criterion benchmarks of the planner core.
 //!
 //! * `astar/open80`: A* hypothesis 1 on the 80 × 80 Open-world first view,
 //!   footprint checks included (classification, footprint counts, A*).

@@ -118,7 +118,7 @@ pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     cells
 }
 
-/// The D_HYP mask (READING-THE-PAPER.md, point 4): cells within Manhattan
+/// The D_HYP mask (docs/DESIGN.md, open point 4): cells within Manhattan
 /// distance `d_hyp` of any seed cell, except those whose centres lie within
 /// `protect_radius_m` of one of the `protected` points (start and goal).
 ///

@@ -76,7 +76,7 @@ impl CameraParams {
 
 /// The kinematic motion primitives the RRTs of Sec. IV-A are grown with:
 /// forward arcs of curvature {−1/r, 0, +1/r} of one length, plus turns in
-/// place (READING-THE-PAPER.md, point 5). A Jackal is a skid-steer robot
+/// place (docs/DESIGN.md, open point 5). A Jackal is a skid-steer robot
 /// that can turn in place, so the turns are kinematically feasible.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

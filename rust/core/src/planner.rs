@@ -1,4 +1,4 @@
-//! The stateful NBV planner that move_base drives (READING-THE-PAPER.md,
+//! The stateful NBV planner that move_base drives (docs/DESIGN.md, open
 //! point 15): each call takes the current map, the robot pose and the goal
 //! and returns a plan; the three stages are a state machine across calls,
 //! reset by a new goal.

@@ -48,7 +48,7 @@ impl Primitive {
     }
 }
 
-/// The primitive set of READING-THE-PAPER.md point 5: arcs of curvature
+/// The primitive set of docs/DESIGN.md, open point 5: arcs of curvature
 /// {−1/r, 0, +1/r} and, if enabled, turns in place to either side.
 pub fn primitive_set(p: &PrimitiveParams) -> Vec<Primitive> {
     let k = 1.0 / p.turn_radius_m;

@@ -86,7 +86,7 @@ pub fn first_view(
     grid
 }
 
-/// The benchmark map of issue 3: 80 × 80 cells (20 m × 20 m at 0.25 m)
+/// The benchmark map: 80 × 80 cells (20 m × 20 m at 0.25 m)
 /// around the Open world, as first seen from the right start (3, −6, 90°).
 pub fn open_world_right_start() -> (DenseGrid, Pose2, (f64, f64)) {
     let g = GridGeometry {

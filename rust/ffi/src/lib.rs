@@ -946,6 +946,17 @@ pub unsafe extern "C" fn nbv_mapper_full_data(
 mod tests {
     use super::*;
 
+    /// nbv_planner_set_map() of a 0.25 m map without a viewpoint.
+    unsafe fn set_map(
+        h: *mut NbvPlannerHandle,
+        id: *const c_char,
+        binary: bool,
+        data: *const u8,
+        len: usize,
+    ) -> NbvStatus {
+        unsafe { nbv_planner_set_map(h, id, 0.25, binary, data, len, 1, std::ptr::null()) }
+    }
+
     fn err() -> String {
         // SAFETY: nbv_last_error returns a valid NUL-terminated string.
         unsafe { CStr::from_ptr(nbv_last_error()) }
@@ -975,16 +986,7 @@ mod tests {
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    c"OcTree".as_ptr(),
-                    0.25,
-                    true,
-                    std::ptr::null(),
-                    0,
-                    1,
-                    std::ptr::null()
-                ),
+                set_map(h, c"OcTree".as_ptr(), true, std::ptr::null(), 0),
                 NbvStatus::BinaryMap
             );
             assert!(err().contains("octomap_full"));
@@ -1002,42 +1004,15 @@ mod tests {
                 NbvStatus::InvalidMap
             );
             assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    c"ColorOcTree".as_ptr(),
-                    0.25,
-                    false,
-                    std::ptr::null(),
-                    0,
-                    1,
-                    std::ptr::null()
-                ),
+                set_map(h, c"ColorOcTree".as_ptr(), false, std::ptr::null(), 0),
                 NbvStatus::InvalidMap
             );
             assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    std::ptr::null(),
-                    0.25,
-                    false,
-                    std::ptr::null(),
-                    0,
-                    1,
-                    std::ptr::null()
-                ),
+                set_map(h, std::ptr::null(), false, std::ptr::null(), 0),
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    c"OcTree".as_ptr(),
-                    0.25,
-                    false,
-                    std::ptr::null(),
-                    4,
-                    1,
-                    std::ptr::null()
-                ),
+                set_map(h, c"OcTree".as_ptr(), false, std::ptr::null(), 4),
                 NbvStatus::InvalidArgument
             );
             assert_eq!(
@@ -1098,16 +1073,7 @@ mod tests {
         unsafe {
             let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
             assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    c"OcTree".as_ptr(),
-                    0.25,
-                    false,
-                    data.as_ptr(),
-                    data.len(),
-                    1,
-                    std::ptr::null()
-                ),
+                set_map(h, c"OcTree".as_ptr(), false, data.as_ptr(), data.len()),
                 NbvStatus::Ok
             );
             let start = NbvPose {
@@ -1225,19 +1191,7 @@ mod tests {
             assert_eq!(nbv_mapper_full_data(m, &mut p, &mut n), NbvStatus::Ok);
             assert!(n > 10);
             let h = nbv_planner_new(NbvPlannerKind::Threshold, std::ptr::null());
-            assert_eq!(
-                nbv_planner_set_map(
-                    h,
-                    c"OcTree".as_ptr(),
-                    0.25,
-                    false,
-                    p,
-                    n,
-                    1,
-                    std::ptr::null()
-                ),
-                NbvStatus::Ok
-            );
+            assert_eq!(set_map(h, c"OcTree".as_ptr(), false, p, n), NbvStatus::Ok);
             nbv_planner_free(h);
             nbv_mapper_free(m);
         }

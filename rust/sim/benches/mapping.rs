@@ -1,4 +1,4 @@
-//! Benchmarks of the OctoMap bridge (issue 4) on Open-world maps made by
+//! Benchmarks of the OctoMap bridge on Open-world maps made by
 //! the simulator's camera.
 //!
 //! * `extract/20m`: the 2-D planning grid of a 20 m × 20 m window at 0.25 m
