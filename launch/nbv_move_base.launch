@@ -13,6 +13,12 @@
   <arg name="mapper_respawn" default="false"/>
   <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
   <arg name="max_range" default="7.0"/>
+  <!-- Map updates per second (nbv_mapper). The paper integrates at 2 Hz;
+       under move_base the robot passes the NBV pose without stopping, and
+       Stage 2 needs a map update taken inside the NBV tolerances (0.35 m):
+       at 0.8 m/s, 4 Hz puts one every 0.2 m. 0 integrates every cloud, as
+       octomap_server does. -->
+  <arg name="map_rate" default="4.0"/>
 
   <node if="$(eval mapper == 'nbv')" pkg="nbv_planner" type="nbv_mapper" name="nbv_mapper" output="screen" respawn="$(arg mapper_respawn)">
     <remap from="cloud_in" to="$(arg cloud_topic)"/>
@@ -20,7 +26,7 @@
     <param name="max_range" value="$(arg max_range)"/>
     <param name="reliable_range" value="3.5"/>
     <param name="resolution" value="0.25"/>
-    <param name="rate" value="2.0"/>
+    <param name="rate" value="$(arg map_rate)"/>
   </node>
   <node if="$(eval mapper == 'octomap_server')" pkg="octomap_server" type="octomap_server_node" name="octomap_server" output="screen">
     <remap from="cloud_in" to="$(arg cloud_topic)"/>

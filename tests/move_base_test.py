@@ -182,9 +182,9 @@ class MoveBaseTest(unittest.TestCase):
         self.assertLessEqual(max(ends), PLANNER_GOAL_REGION_M, "a plan ended %.2f m from the goal" % max(ends))
         return poses, stages, nbv
 
-    def check_nbv_run(self, poses, stages, nbv, view_required=True):
-        """Stages 1 -> 2 -> 3, and the robot passed by the NBV pose (and
-        Stage 2 decided on a view taken there, when `view_required`)."""
+    def check_nbv_run(self, poses, stages, nbv):
+        """Stages 1 -> 2 -> 3, the robot passed by the NBV pose, and Stage 2
+        decided on a map update taken there."""
         numbers = stage_numbers(stages)
         self.assertIn(1, numbers, [s[1] for s in stages])
         first = {k: numbers.index(k) for k in (1, 2, 3) if k in numbers}
@@ -197,19 +197,21 @@ class MoveBaseTest(unittest.TestCase):
         decided = [s[1] for s in stages if s[1].startswith("Stage 2 (")]
         self.assertTrue(decided, "no Stage-2 decision")
         rospy.loginfo("move_base_test: NBV pose passed at %.2f m; %s", closest, decided[0])
-        if view_required:
-            self.assertLessEqual(closest, NBV_PASS_M, "the robot passed %.2f m from the NBV pose" % closest)
-            self.assertIn("within the NBV tolerances", decided[0])
+        self.assertLessEqual(closest, NBV_PASS_M, "the robot passed %.2f m from the NBV pose" % closest)
+        # Stage 2 decided on the view taken there, or (the paper's other
+        # Stage-2 rule) earlier, when a map update showed the rest of the
+        # segment blocked.
+        self.assertTrue(
+            "within the NBV tolerances" in decided[0] or "segment now collides" in decided[0], decided[0]
+        )
 
 
 class NbvOpen(MoveBaseTest):
     def test_right_start_goes_through_the_stages_to_the_goal(self):
-        # Known limitation: in the Open world the robot passes the NBV pose
-        # at 0.13-0.55 m and the mapper's 2 Hz frames fall about 0.55 m from
-        # it, so no map update is taken within the tolerances and Stage 2
-        # decides once the pose is passed. Logged here, not asserted; the
-        # wall scene below asserts both.
-        self.check_nbv_run(*self.reach(1.0, 1.0, timeout=240.0), view_required=False)
+        # The NBV pose looks up the gap beside the pocket; the shortest
+        # hypothesis at that time runs back into the pocket, so the plan
+        # continues up the gap, where the robot can drive on from the pose.
+        self.check_nbv_run(*self.reach(1.0, 1.0, timeout=240.0))
 
 
 class ThresholdOpen(MoveBaseTest):

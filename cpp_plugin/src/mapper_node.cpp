@@ -6,8 +6,9 @@
 // Subscribes: cloud_in (sensor_msgs/PointCloud2), tf.
 // Publishes:  octomap_full (octomap_msgs/Octomap, latched).
 // Parameters: ~frame_id (map), ~resolution (0.25), ~max_range (7.0),
-//             ~reliable_range (3.5), ~ground_z (0.0), ~rate (2.0 Hz: clouds
-//             arriving faster are skipped, as the paper integrates at 2 Hz).
+//             ~reliable_range (3.5), ~ground_z (0.0), ~rate (2.0 Hz, the
+//             paper's: clouds arriving faster are thinned to this rate; 0
+//             integrates every cloud).
 #include <nbv_planner/nbv_planner_ffi.h>
 #include <nbv_planner/octomap_message.h>
 #include <ros/ros.h>
@@ -50,7 +51,10 @@ class Mapper {
 
  private:
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
-    if (rate_ > 0 && !last_.isZero() && (cloud->header.stamp - last_).toSec() < 1.0 / rate_ - 1e-3) return;
+    // At most `rate` clouds a second; one up to a quarter period early is
+    // taken, so a camera publishing at exactly `rate` (with timer jitter)
+    // loses none and a faster one is thinned evenly.
+    if (rate_ > 0 && !last_.isZero() && (cloud->header.stamp - last_).toSec() < 0.75 / rate_) return;
     geometry_msgs::TransformStamped t;
     try {
       t = tf_.lookupTransform(frame_, cloud->header.frame_id, cloud->header.stamp, ros::Duration(0.2));

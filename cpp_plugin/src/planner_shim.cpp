@@ -345,9 +345,10 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   auto t0 = std::chrono::steady_clock::now();
   NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  // The core stops Stage 1's search at the budget and says so in its
-  // reason; grid extraction and A* are not cut, so say when the whole call
-  // still ran long.
+  // The core bounds the whole call by the budget: steps that can be cut
+  // (the RRT, the objective, relinking) stop and the reason says so; a step
+  // without which there is no plan ends the call with
+  // NBV_STATUS_TIME_BUDGET. Say also when the call still ran long.
   const std::string reason = nbv_planner_reason(handle_);
   if (reason.find("time budget") != std::string::npos) {
     ROS_WARN("%s: %s", class_name_.c_str(), reason.c_str());

@@ -11,9 +11,8 @@
 //             localisation is perfect).
 // Parameters: ~world (open | room | FILE.toml), ~noise (low | high | none),
 //             ~seed (1), ~start ("x,y,yaw_deg"; default the Open world's right
-//             start 3,-6,90), ~camera_rate (4.0 Hz: the mapper integrates at
-//             the paper's 2 Hz whatever the camera's rate, and a camera
-//             exactly at 2 Hz would lose every frame that comes early),
+//             start 3,-6,90), ~camera_rate (4.0 Hz: as fast as the
+//             mapper integrates under move_base, see nbv_move_base.launch),
 //             ~cloud_stride (2: every second pixel in both directions),
 //             ~control_rate (20 Hz), ~cmd_timeout (0.5 s: a silent
 //             cmd_vel stops the robot), ~map_frame, ~odom_frame,

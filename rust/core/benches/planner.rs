@@ -58,6 +58,7 @@ fn bench_open80(c: &mut Criterion) {
                 params.footprint_radius_m,
                 params.c_n,
                 Some((start.x, start.y)),
+                &nbv_core::budget::Deadline::none(),
             )
             .unwrap();
             let g = snap.geometry();

@@ -102,13 +102,12 @@ impl GoalRegion {
     /// containing the goal position).
     pub fn cells(&self, g: &GridGeometry) -> Vec<usize> {
         let mut out = Vec::new();
-        let reach = (self.radius_m / g.resolution).ceil() as i64 + 1;
+        // Clamped to the grid, so a huge radius costs the grid, not the disc.
+        let reach =
+            ((self.radius_m / g.resolution).ceil() + 1.0).min((g.width + g.height) as f64) as i64;
         let (cx, cy) = g.cell_of_signed(self.x, self.y);
-        for iy in cy - reach..=cy + reach {
-            for ix in cx - reach..=cx + reach {
-                if ix < 0 || iy < 0 || ix as usize >= g.width || iy as usize >= g.height {
-                    continue;
-                }
+        for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
+            for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
                 let (x, y) = g.center(ix as usize, iy as usize);
                 if self.contains(x, y) || (ix == cx && iy == cy) {
                     out.push(g.index(ix as usize, iy as usize));
@@ -136,6 +135,8 @@ pub enum SearchFailure {
     GoalBlocked,
     /// Every reachable cell was expanded without meeting the goal region.
     NoPath,
+    /// The planning call's time budget ran out during the search.
+    OutOfTime,
 }
 
 /// How successors are generated.
@@ -162,6 +163,8 @@ pub struct AStar {
     generation: u32,
     heap: BinaryHeap<(u64, u32)>,
     expansions: usize,
+    /// Searches give up at this instant (the planning call's budget).
+    until: Option<std::time::Instant>,
 }
 
 impl AStar {
@@ -175,6 +178,12 @@ impl AStar {
             method,
             ..Self::default()
         }
+    }
+
+    /// Searches from now on give up with [`SearchFailure::OutOfTime`] at
+    /// `until` (None: never).
+    pub fn limit(&mut self, until: Option<std::time::Instant>) {
+        self.until = until;
     }
 
     /// Cells expanded by the last search.
@@ -288,6 +297,13 @@ impl AStar {
             }
             self.stamp[p] = closed;
             self.expansions += 1;
+            // A jump-point expansion scans at most a few grid lines, so 256
+            // expansions stay well under a millisecond between looks.
+            if self.expansions % 256 == 0
+                && self.until.is_some_and(|u| std::time::Instant::now() >= u)
+            {
+                return Err(SearchFailure::OutOfTime);
+            }
             if self.goal_stamp[p] == self.generation {
                 return Ok(self.reconstruct(g, p, pw));
             }
@@ -526,11 +542,6 @@ mod jps {
             (at(1, 0) && !at(1, -dy)) || (at(-1, 0) && !at(-1, -dy))
         }
     }
-}
-
-/// Whether a grid is small enough for the packed (x, y) heap entries.
-pub fn fits(g: &GridGeometry) -> bool {
-    g.width < 1 << 16 && g.height < 1 << 16
 }
 
 #[cfg(test)]

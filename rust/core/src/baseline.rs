@@ -5,15 +5,15 @@
 
 use crate::astar::AStar;
 use crate::astar::GoalRegion;
+use crate::budget::Deadline;
 use crate::cells::Thresholds;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
 use crate::planner::{
-    cells_report, check_finite, check_request, end_on_goal, search_error, timings, GlobalPlanner,
-    PlanError, PlanRequest, Planned,
+    cells_report, check_finite, check_request, end_on_goal, search_error, snapshot, timings,
+    GlobalPlanner, PlanError, PlanRequest, Planned,
 };
 use crate::report::{HypothesisReport, Report, Stage};
-use crate::snapshot::Snapshot;
 use crate::stage3;
 use std::time::Instant;
 
@@ -39,18 +39,14 @@ impl ThresholdPlanner {
 impl GlobalPlanner for ThresholdPlanner {
     fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
         let t0 = Instant::now();
+        let deadline = Deadline::after_ms(self.params.time_budget_ms);
+        self.astar.limit(deadline.at(1.0));
         check_finite(req)?;
         // With one threshold there are no N cells, so C_N plays no part.
-        let snap = Snapshot::new(
-            map,
-            Thresholds::Single {
-                threshold: self.params.baseline_threshold,
-            },
-            self.params.footprint_radius_m,
-            0,
-            Some((req.start.x, req.start.y)),
-        )
-        .map_err(PlanError::InvalidMap)?;
+        let thresholds = Thresholds::Single {
+            threshold: self.params.baseline_threshold,
+        };
+        let snap = snapshot(map, thresholds, &self.params, 0, req, &deadline)?;
         check_request(&snap, req)?;
         let snapshot_ms = t0.elapsed().as_secs_f64() * 1e3;
         let region = GoalRegion {

@@ -15,14 +15,26 @@
 //!
 //! Cells off the grid count as unknown.
 
+use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, ClassGrid};
 use crate::map::GridGeometry;
+
+/// The most cells one footprint may cover. Every planning step costs a
+/// multiple of |c(p)| — the counts below O(|M|·√|c(p)|), each collision
+/// check and each pose of a path O(|c(p)|) — so this bounds the work of a
+/// call on a given map: 4 096 cells is a disc of about 36 cells radius
+/// (9 m at 0.25 m, 1.8 m at 0.05 m), far more than a ground robot on a
+/// map fine enough to plan for it needs.
+pub const MAX_FOOTPRINT_CELLS: usize = 4096;
 
 /// The cell offsets of a disc footprint.
 #[derive(Debug, Clone)]
 pub struct Footprint {
     radius_m: f64,
     offsets: Vec<(i32, i32)>,
+    /// The same cells as one span per row: (dy, lowest dx, highest dx).
+    /// A disc touches a contiguous run of squares in every row.
+    rows: Vec<(i32, i32, i32)>,
     reach: i32,
 }
 
@@ -70,11 +82,51 @@ impl Footprint {
             .map(|&(dx, dy)| dx.abs().max(dy.abs()))
             .max()
             .unwrap_or(0);
+        let mut rows: Vec<(i32, i32, i32)> = Vec::new();
+        for &(dx, dy) in &offsets {
+            match rows.last_mut() {
+                Some(r) if r.0 == dy => {
+                    r.1 = r.1.min(dx);
+                    r.2 = r.2.max(dx);
+                }
+                _ => rows.push((dy, dx, dx)),
+            }
+        }
+        debug_assert_eq!(
+            rows.iter().map(|r| (r.2 - r.1 + 1) as usize).sum::<usize>(),
+            offsets.len()
+        );
         Self {
             radius_m,
             offsets,
+            rows,
             reach,
         }
+    }
+
+    /// Cells covered by one footprint, |c(p)|.
+    pub fn cells(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// The footprint of a disc of `radius_m` on a grid of `resolution`, or
+    /// an error when it covers more than [`MAX_FOOTPRINT_CELLS`] cells
+    /// (checked before the offsets are built, so no radius allocates more).
+    pub fn bounded(radius_m: f64, resolution: f64) -> Result<Self, String> {
+        let side = 2.0 * (radius_m / resolution).floor() + 3.0;
+        // The disc holds at most its bounding square and at least ~π/4 of it.
+        if !(side.is_finite() && side * side * 0.7 <= MAX_FOOTPRINT_CELLS as f64 * 1.1) {
+            return Err(footprint_too_large(
+                radius_m,
+                resolution,
+                side * side * 0.785,
+            ));
+        }
+        let f = Self::new(radius_m, resolution);
+        if f.cells() > MAX_FOOTPRINT_CELLS {
+            return Err(footprint_too_large(radius_m, resolution, f.cells() as f64));
+        }
+        Ok(f)
     }
 
     pub fn radius_m(&self) -> f64 {
@@ -212,58 +264,118 @@ fn touches(gap_x: f64, gap_y: f64, radius: f64) -> bool {
     gap_x * gap_x + gap_y * gap_y <= radius * radius + 1e-9
 }
 
+fn footprint_too_large(radius_m: f64, resolution: f64, cells: f64) -> String {
+    format!(
+        "footprint_radius_m {radius_m} m covers about {cells:.0} cells of {resolution} m; \
+         the planner takes footprints of at most {MAX_FOOTPRINT_CELLS} cells \
+         (use a coarser map or a smaller radius)"
+    )
+}
+
+/// For every cell, how many marked cells the footprint of a pose at its
+/// centre holds (cells off the grid are never marked).
+///
+/// Row prefix sums make each count a sum over the footprint's rows,
+/// O(√|c(p)|), and a summed-area table answers 0 in O(1) for a cell whose
+/// footprint's bounding square holds no mark — most cells of a map. The
+/// budget is checked once per grid row.
+pub fn disc_counts(
+    g: &GridGeometry,
+    footprint: &Footprint,
+    marked: impl Fn(usize) -> bool,
+    deadline: &Deadline,
+) -> Result<Vec<u32>, OutOfTime> {
+    let (w, h) = (g.width, g.height);
+    let stride = w + 1;
+    // row[y·(w+1) + x]: marks in row y left of column x.
+    // sat[y·(w+1) + x]: marks in rows < y and columns < x.
+    let mut row = vec![0u32; h * stride];
+    let mut sat = vec![0u32; (h + 1) * stride];
+    let mut any = false;
+    for y in 0..h {
+        let mut acc = 0u32;
+        for x in 0..w {
+            if marked(y * w + x) {
+                acc += 1;
+                any = true;
+            }
+            row[y * stride + x + 1] = acc;
+            sat[(y + 1) * stride + x + 1] = sat[y * stride + x + 1] + acc;
+        }
+    }
+    let mut out = vec![0u32; w * h];
+    if !any {
+        return Ok(out);
+    }
+    let reach = footprint.reach as i64;
+    let clamp_x = |x: i64| x.clamp(0, w as i64) as usize;
+    let clamp_y = |y: i64| y.clamp(0, h as i64) as usize;
+    for y in 0..h {
+        if deadline.expired() {
+            return Err(OutOfTime("footprint counts"));
+        }
+        let (y0, y1) = (clamp_y(y as i64 - reach), clamp_y(y as i64 + reach + 1));
+        for x in 0..w {
+            let (x0, x1) = (clamp_x(x as i64 - reach), clamp_x(x as i64 + reach + 1));
+            let boxed = sat[y1 * stride + x1] + sat[y0 * stride + x0]
+                - sat[y0 * stride + x1]
+                - sat[y1 * stride + x0];
+            if boxed == 0 {
+                continue;
+            }
+            let mut n = 0u32;
+            for &(dy, lo, hi) in &footprint.rows {
+                let yy = y as i64 + i64::from(dy);
+                if yy < 0 || yy >= h as i64 {
+                    continue;
+                }
+                let base = yy as usize * stride;
+                let a = clamp_x(x as i64 + i64::from(lo));
+                let b = clamp_x(x as i64 + i64::from(hi) + 1);
+                n += row[base + b] - row[base + a];
+            }
+            out[y * w + x] = n;
+        }
+    }
+    Ok(out)
+}
+
 /// For every cell, how many O and N cells the footprint of a pose at its
 /// centre holds: what A\* needs to test validity in O(1).
-///
-/// Built by stamping the footprint around each O and N cell (the disc is
-/// symmetric), which costs O((|O| + |N|)·|c(p)|) rather than O(|M|·|c(p)|):
-/// obstacles and uncertain cells are a small part of a map.
 #[derive(Debug, Clone)]
 pub struct FootprintStats {
-    obstacle: Vec<u16>,
-    uncertain: Vec<u16>,
+    obstacle: Vec<u32>,
+    uncertain: Vec<u32>,
 }
 
 impl FootprintStats {
-    pub fn compute(grid: &ClassGrid, footprint: &Footprint) -> Self {
-        let g = *grid.geometry();
-        let mut obstacle = vec![0u16; g.len()];
-        let mut uncertain = vec![0u16; g.len()];
-        for (i, &class) in grid.classes().iter().enumerate() {
-            let target = match class {
-                CellClass::Obstacle => &mut obstacle,
-                CellClass::Uncertain => &mut uncertain,
-                _ => continue,
-            };
-            let (ix, iy) = g.coords(i);
-            stamp(&g, footprint, ix, iy, target);
-        }
-        Self {
-            obstacle,
-            uncertain,
-        }
+    pub fn compute(
+        grid: &ClassGrid,
+        footprint: &Footprint,
+        deadline: &Deadline,
+    ) -> Result<Self, OutOfTime> {
+        let g = grid.geometry();
+        let classes = grid.classes();
+        Ok(Self {
+            obstacle: disc_counts(
+                g,
+                footprint,
+                |i| classes[i] == CellClass::Obstacle,
+                deadline,
+            )?,
+            uncertain: disc_counts(
+                g,
+                footprint,
+                |i| classes[i] == CellClass::Uncertain,
+                deadline,
+            )?,
+        })
     }
 
     /// A\* validity of a pose at the centre of cell `index`.
     pub fn passable(&self, index: usize, c_n: u32) -> bool {
-        self.obstacle[index] == 0 && u32::from(self.uncertain[index]) <= c_n
+        self.obstacle[index] == 0 && self.uncertain[index] <= c_n
     }
-
-    /// Adds obstacles to the counts (the D_HYP mask of hypothesis 2).
-    pub fn add_obstacles(&mut self, grid: &GridGeometry, footprint: &Footprint, cells: &[usize]) {
-        for &i in cells {
-            let (ix, iy) = grid.coords(i);
-            stamp(grid, footprint, ix, iy, &mut self.obstacle);
-        }
-    }
-}
-
-fn stamp(g: &GridGeometry, footprint: &Footprint, ix: usize, iy: usize, target: &mut [u16]) {
-    footprint.for_each_at_cell(g, ix, iy, |cell| {
-        if let Some(j) = cell {
-            target[j] = target[j].saturating_add(1);
-        }
-    });
 }
 
 #[cfg(test)]
@@ -309,11 +421,11 @@ mod tests {
             ",
         );
         let f = Footprint::new(0.36, 0.25);
-        let stats = FootprintStats::compute(&grid, &f);
+        let stats = FootprintStats::compute(&grid, &f, &Deadline::none()).unwrap();
         for i in 0..grid.geometry().len() {
             let c = f.counts_at_cell(&grid, i);
-            assert_eq!(u32::from(stats.obstacle[i]), c.obstacle, "cell {i}");
-            assert_eq!(u32::from(stats.uncertain[i]), c.uncertain, "cell {i}");
+            assert_eq!(stats.obstacle[i], c.obstacle, "cell {i}");
+            assert_eq!(stats.uncertain[i], c.uncertain, "cell {i}");
             let (x, y) = grid.geometry().center_of_index(i);
             assert_eq!(f.counts_at(&grid, x, y), c, "continuous at centre of {i}");
             for (ox, oy) in [(0.0, 0.0), (0.07, -0.11), (-0.12, 0.03)] {

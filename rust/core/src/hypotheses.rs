@@ -3,7 +3,9 @@
 //! U and N cells are marked as obstacles (the D_HYP mask).
 
 use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
+use crate::budget::Deadline;
 use crate::cells::CellClass;
+use crate::footprint::disc_counts;
 use crate::geometry::{path_length, Pose2};
 use crate::snapshot::Snapshot;
 use serde::Serialize;
@@ -135,28 +137,52 @@ pub fn mask_cells(
     protect_radius_m: f64,
 ) -> Vec<usize> {
     let g = snap.geometry();
-    let d = i64::from(d_hyp);
     let protects = |i: usize| {
         let (x, y) = g.center_of_index(i);
         protected
             .iter()
             .any(|&(px, py)| (x - px).hypot(y - py) <= protect_radius_m)
     };
-    let mut hit = vec![false; g.len()];
+    // A breadth-first search in 4-connectivity from all seeds at once
+    // reaches each cell of the (convex) grid at its Manhattan distance from
+    // the nearest seed, and visits every cell at most once: O(|M|) however
+    // large D_HYP is.
+    let mut dist = vec![u32::MAX; g.len()];
+    let mut queue = std::collections::VecDeque::new();
     for &s in seeds.iter().filter(|&&s| !protects(s)) {
-        let (sx, sy) = g.coords(s);
-        for dy in -d..=d {
-            let rem = d - dy.abs();
-            for dx in -rem..=rem {
-                let x = sx as i64 + dx;
-                let y = sy as i64 + dy;
-                if x >= 0 && y >= 0 && (x as usize) < g.width && (y as usize) < g.height {
-                    hit[g.index(x as usize, y as usize)] = true;
-                }
-            }
+        if dist[s] == u32::MAX {
+            dist[s] = 0;
+            queue.push_back(s);
         }
     }
-    (0..g.len()).filter(|&i| hit[i] && !protects(i)).collect()
+    while let Some(i) = queue.pop_front() {
+        let d = dist[i];
+        if d >= d_hyp {
+            continue;
+        }
+        let (x, y) = g.coords(i);
+        let mut visit = |j: usize| {
+            if dist[j] == u32::MAX {
+                dist[j] = d + 1;
+                queue.push_back(j);
+            }
+        };
+        if x > 0 {
+            visit(i - 1);
+        }
+        if x + 1 < g.width {
+            visit(i + 1);
+        }
+        if y > 0 {
+            visit(i - g.width);
+        }
+        if y + 1 < g.height {
+            visit(i + g.width);
+        }
+    }
+    (0..g.len())
+        .filter(|&i| dist[i] != u32::MAX && !protects(i))
+        .collect()
 }
 
 /// The outcome of hypothesis generation.
@@ -195,6 +221,7 @@ pub fn generate(
     start: Pose2,
     goal: &GoalRegion,
     settings: HypothesisSettings,
+    deadline: &Deadline,
 ) -> Result<HypothesisSet, SearchFailure> {
     let g = snap.geometry();
     let start_cell = g
@@ -228,7 +255,7 @@ pub fn generate(
         &[(start.x, start.y), (goal.x, goal.y)],
         settings.protect_radius_m,
     );
-    let masked = masked_passable(snap, passable, &mask);
+    let masked = masked_passable(snap, passable, &mask, deadline)?;
     let second = astar
         .search(g, &masked, start_cell, goal)
         .ok()
@@ -240,18 +267,27 @@ pub fn generate(
     })
 }
 
-/// The A\* validity bitmap of the map copy with the masked cells as obstacles.
-fn masked_passable(snap: &Snapshot, base: &Passable, mask: &[usize]) -> Passable {
+/// The A\* validity bitmap of the map copy with the masked cells as
+/// obstacles: a pose is blocked when its footprint holds a masked cell.
+fn masked_passable(
+    snap: &Snapshot,
+    base: &Passable,
+    mask: &[usize],
+    deadline: &Deadline,
+) -> Result<Passable, SearchFailure> {
     let g = snap.geometry();
     let mut passable = base.clone();
+    let mut masked = vec![false; g.len()];
     for &m in mask {
-        let (ix, iy) = g.coords(m);
-        snap.footprint.for_each_at_cell(g, ix, iy, |c| {
-            if let Some(i) = c {
-                let (x, y) = g.coords(i);
-                passable.block(x, y);
-            }
-        });
+        masked[m] = true;
     }
-    passable
+    let counts = disc_counts(g, &snap.footprint, |i| masked[i], deadline)
+        .map_err(|_| SearchFailure::OutOfTime)?;
+    for (i, &n) in counts.iter().enumerate() {
+        if n > 0 {
+            let (x, y) = g.coords(i);
+            passable.block(x, y);
+        }
+    }
+    Ok(passable)
 }

@@ -21,6 +21,7 @@
 //! | Stage 1, Stage 2, Stage 3 (Sec. IV-A–C) | [`stage1`], [`stage2`], [`stage3`] |
 //! | the state machine move_base drives | [`planner`] |
 //! | the traditional planner (Sec. V-C) | [`baseline`] |
+//! | the time budget of a call (move_base holds its costmap lock) | [`budget`] |
 //!
 //! ```
 //! use nbv_core::{DenseGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2};
@@ -38,6 +39,7 @@
 
 pub mod astar;
 pub mod baseline;
+pub mod budget;
 pub mod cells;
 pub mod footprint;
 pub mod geometry;

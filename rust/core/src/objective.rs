@@ -24,6 +24,7 @@ use crate::snapshot::Snapshot;
 use crate::visibility::{visibility, Camera};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::time::Instant;
 
 /// A cell the NBV should look at.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,7 +97,9 @@ pub struct Score {
     pub cells_in_view: u32,
 }
 
-/// Scores every candidate (Eqs. 1, 3–5). Output order = input order.
+/// Scores every candidate (Eqs. 1, 3–5). Output order = input order; a
+/// candidate not scored by `until` (the call's time budget) is None, and
+/// η_H, η_d are taken over the scored ones.
 pub fn evaluate(
     snap: &Snapshot,
     targets: &[TargetCell],
@@ -104,14 +107,15 @@ pub fn evaluate(
     camera: &CameraParams,
     alpha: f64,
     gamma: f64,
-) -> Vec<Score> {
-    let mut scores: Vec<Score> = candidates
+    until: Option<Instant>,
+) -> Vec<Option<Score>> {
+    let mut scores: Vec<Option<Score>> = candidates
         .par_iter()
-        .map(|pose| raw_terms(snap, targets, pose, camera, gamma))
+        .map(|pose| raw_terms(snap, targets, pose, camera, gamma, until))
         .collect();
-    let eta_h = scores.iter().map(|s| s.j_h).fold(0.0, f64::max);
-    let eta_d = scores.iter().map(|s| s.j_d).fold(0.0, f64::max);
-    for s in &mut scores {
+    let eta_h = scores.iter().flatten().map(|s| s.j_h).fold(0.0, f64::max);
+    let eta_d = scores.iter().flatten().map(|s| s.j_d).fold(0.0, f64::max);
+    for s in scores.iter_mut().flatten() {
         let h = if eta_h > 0.0 { s.j_h / eta_h } else { 0.0 };
         let d = if eta_d > 0.0 { s.j_d / eta_d } else { 0.0 };
         s.j = alpha * h + (1.0 - alpha) * d;
@@ -125,10 +129,15 @@ fn raw_terms(
     pose: &Pose2,
     model: &CameraParams,
     gamma: f64,
-) -> Score {
+    until: Option<Instant>,
+) -> Option<Score> {
     let cam = Camera::at(pose, model);
     let mut s = Score::default();
-    for c in targets {
+    for (k, c) in targets.iter().enumerate() {
+        // Each target costs one ray cast: look at the clock every 64.
+        if k % 64 == 0 && until.is_some_and(|u| Instant::now() >= u) {
+            return None;
+        }
         if !cam.sees_ground(c.x, c.y) {
             continue;
         }
@@ -141,7 +150,7 @@ fn raw_terms(
             s.j_d += (c.robot_distance_m - pose.distance_to(c.x, c.y)).max(0.0) * c.rank_weight;
         }
     }
-    s
+    Some(s)
 }
 
 #[cfg(test)]

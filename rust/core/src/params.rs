@@ -151,8 +151,10 @@ pub struct Params {
     /// Only RRT nodes reached by a forward arc are candidate NBV poses (not
     /// those reached by a turn in place). A robot that passes through the
     /// NBV pose under a local planner faces along its path there, so only
-    /// then is the view it takes the one the objective scored. Not in the
-    /// paper; off by default, on in the plugin's configuration.
+    /// then is the view it takes the one the objective scored. Also, the
+    /// plan continues from the NBV pose along the shortest route the robot
+    /// can drive into forward, not along one that doubles back there. Not
+    /// in the paper; off by default, on in the plugin's configuration.
     pub nbv_reached_driving: bool,
     /// Radius of the goal region X_goal around the goal position (m).
     pub goal_tolerance_m: f64,
@@ -223,22 +225,6 @@ fn finite(field: &str, v: f64) -> Result<f64, ParamError> {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), ParamError> {
-    if finite(field, v)? > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::new(field, format!("must be > 0, got {v}")))
-    }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), ParamError> {
-    if finite(field, v)? >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::new(field, format!("must be >= 0, got {v}")))
-    }
-}
-
 fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
     if (lo..=hi).contains(&finite(field, v)?) {
         Ok(())
@@ -250,16 +236,99 @@ fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
     }
 }
 
-fn at_least(field: &str, v: u32, lo: u32) -> Result<(), ParamError> {
-    if v >= lo {
+fn in_open_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
+    if finite(field, v)? > lo && v <= hi {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be >= {lo}, got {v}")))
+        Err(ParamError::new(
+            field,
+            format!("must lie in ({lo}, {hi}], got {v}"),
+        ))
     }
 }
 
+fn in_open(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
+    if finite(field, v)? > lo && v < hi {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            field,
+            format!("must lie in ({lo}, {hi}), got {v}"),
+        ))
+    }
+}
+
+fn count_in(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ParamError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            field,
+            format!("must lie in [{lo}, {hi}], got {v}"),
+        ))
+    }
+}
+
+/// Largest length parameter (m): a kilometre is beyond any planning window
+/// (at most 32 768 cells a side), and lengths stay far from overflow.
+const MAX_LENGTH_M: f64 = 1000.0;
+/// Largest footprint radius (m); the footprint's cell count is checked
+/// against the map when a call starts.
+const MAX_FOOTPRINT_M: f64 = 10.0;
+/// The Manhattan diameter of the largest grid (2 · 32 768 cells): a larger
+/// D_HYP masks nothing more.
+const MAX_D_HYP: u32 = 65_536;
+/// Largest tree (nodes): 500 times the paper's 200 candidates.
+const MAX_TREE_NODES: u32 = 100_000;
+/// Largest number of extension attempts per requested node.
+const MAX_TRIES_PER_NODE: u32 = 1000;
+/// Rank weights are 1/k^β with k ∈ {1, 2}; beyond 64, 2^−β is already
+/// below 10^−19 of the first hypothesis' weight.
+const MAX_BETA: f64 = 64.0;
+/// Largest image side (pixels); only the aspect ratio is used.
+const MAX_PIXELS: u32 = 1 << 16;
+/// Largest time budget (ms): one hour. A call that may take longer is
+/// not bounded in any useful sense (0 means no budget).
+const MAX_BUDGET_MS: f64 = 3_600_000.0;
+
+/// The dotted key (`camera.width_px`) of the `key = value` line holding
+/// byte `at` of a TOML document: what a TOML error points into.
+fn toml_key_at(text: &str, at: usize) -> Option<String> {
+    let start = text.get(..at)?.rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let key = line.split('=').next()?.trim().trim_matches('"');
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && l.ends_with(']'))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
+    if key.is_empty() || key.starts_with('[') {
+        return table.map(str::to_owned);
+    }
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_owned(),
+    })
+}
+
 impl Params {
-    /// Checks every field; the error names the first offending one.
+    /// Checks every field; the error names the first offending one, its
+    /// value and its valid range.
+    ///
+    /// The ranges follow from what the planner can do with a value, so that
+    /// no valid configuration can hang, abort or exhaust a planning call
+    /// (docs/DESIGN.md, "Bounded work"):
+    /// * sizes that set how much work a call does (`num_candidates`,
+    ///   `rrt_tries_per_node`, `relink_max_nodes`) have a ceiling far above
+    ///   any useful value, and `time_budget_ms` bounds the time they take;
+    /// * lengths the work scales with (`r_rrt_m`, the primitives) are
+    ///   clipped to the map where they are used, and the footprint is
+    ///   checked against the map's resolution when a call starts
+    ///   ([`crate::footprint::MAX_FOOTPRINT_CELLS`]);
+    /// * `d_hyp` is bounded by the largest grid's Manhattan diameter, and
+    ///   `c_n` by the cells one footprint can hold: beyond both, a larger
+    ///   value changes nothing.
     pub fn validate(&self) -> Result<(), ParamError> {
         in_closed("p_l", self.p_l, 0.0, 1.0)?;
         in_closed("p_h", self.p_h, 0.0, 1.0)?;
@@ -269,70 +338,92 @@ impl Params {
                 format!("must be below p_h ({}), got {}", self.p_h, self.p_l),
             ));
         }
-        non_negative("mask_protect_radius_m", self.mask_protect_radius_m)?;
-        at_least("num_candidates", self.num_candidates, 1)?;
-        if self.num_candidates > 100_000 {
-            return Err(ParamError::new("num_candidates", "must be <= 100000"));
-        }
-        positive("r_rrt_m", self.r_rrt_m)?;
-        at_least("rrt_tries_per_node", self.rrt_tries_per_node, 1)?;
-        at_least("n_rel", self.n_rel, 1)?;
-        at_least("relink_max_nodes", self.relink_max_nodes, 1)?;
-        positive("relink_tolerance_m", self.relink_tolerance_m)?;
+        count_in(
+            "c_n",
+            self.c_n,
+            0,
+            crate::footprint::MAX_FOOTPRINT_CELLS as u32,
+        )?;
+        count_in("d_hyp", self.d_hyp, 0, MAX_D_HYP)?;
+        in_closed(
+            "mask_protect_radius_m",
+            self.mask_protect_radius_m,
+            0.0,
+            MAX_LENGTH_M,
+        )?;
+        count_in("num_candidates", self.num_candidates, 1, MAX_TREE_NODES)?;
+        in_open_closed("r_rrt_m", self.r_rrt_m, 0.0, MAX_LENGTH_M)?;
+        count_in(
+            "rrt_tries_per_node",
+            self.rrt_tries_per_node,
+            1,
+            MAX_TRIES_PER_NODE,
+        )?;
+        count_in("n_rel", self.n_rel, 1, self.num_candidates)?;
+        count_in("relink_max_nodes", self.relink_max_nodes, 1, MAX_TREE_NODES)?;
+        in_open_closed(
+            "relink_tolerance_m",
+            self.relink_tolerance_m,
+            0.0,
+            self.r_rrt_m,
+        )?;
         in_closed("alpha", self.alpha, 0.0, 1.0)?;
-        non_negative("beta", self.beta)?;
+        in_closed("beta", self.beta, 0.0, MAX_BETA)?;
         in_closed("gamma", self.gamma, 0.0, 1.0)?;
-        non_negative("footprint_radius_m", self.footprint_radius_m)?;
-        if self.footprint_radius_m > 10.0 {
-            return Err(ParamError::new("footprint_radius_m", "must be <= 10 m"));
-        }
+        in_closed(
+            "footprint_radius_m",
+            self.footprint_radius_m,
+            0.0,
+            MAX_FOOTPRINT_M,
+        )?;
         let c = &self.camera;
-        positive("camera.hfov_deg", c.hfov_deg)?;
-        if c.hfov_deg >= 180.0 {
-            return Err(ParamError::new(
-                "camera.hfov_deg",
-                format!(
-                    "a pinhole camera needs a FOV below 180°, got {}",
-                    c.hfov_deg
-                ),
-            ));
-        }
-        at_least("camera.width_px", c.width_px, 1)?;
-        at_least("camera.height_px", c.height_px, 1)?;
-        non_negative("camera.height_m", c.height_m)?;
-        positive("camera.range_m", c.range_m)?;
+        in_open("camera.hfov_deg", c.hfov_deg, 0.0, 180.0)?;
+        count_in("camera.width_px", c.width_px, 1, MAX_PIXELS)?;
+        count_in("camera.height_px", c.height_px, 1, MAX_PIXELS)?;
+        in_closed("camera.height_m", c.height_m, 0.0, MAX_LENGTH_M)?;
+        in_open_closed("camera.range_m", c.range_m, 0.0, MAX_LENGTH_M)?;
         let m = &self.primitives;
-        positive("primitives.length_m", m.length_m)?;
-        positive("primitives.turn_radius_m", m.turn_radius_m)?;
+        in_open_closed("primitives.length_m", m.length_m, 0.0, self.r_rrt_m)?;
+        in_open_closed(
+            "primitives.turn_radius_m",
+            m.turn_radius_m,
+            0.0,
+            MAX_LENGTH_M,
+        )?;
         in_closed(
             "primitives.turn_in_place_deg",
             m.turn_in_place_deg,
             0.0,
             180.0,
         )?;
-        non_negative("goal_tolerance_m", self.goal_tolerance_m)?;
-        positive("nbv_position_tolerance_m", self.nbv_position_tolerance_m)?;
+        in_closed("goal_tolerance_m", self.goal_tolerance_m, 0.0, MAX_LENGTH_M)?;
+        in_open_closed(
+            "nbv_position_tolerance_m",
+            self.nbv_position_tolerance_m,
+            0.0,
+            MAX_LENGTH_M,
+        )?;
         in_closed(
             "nbv_yaw_tolerance_deg",
             self.nbv_yaw_tolerance_deg,
             0.0,
             180.0,
         )?;
-        at_least("nbv_max_calls", self.nbv_max_calls, 1)?;
+        count_in("nbv_max_calls", self.nbv_max_calls, 1, u32::MAX)?;
         in_closed("baseline_threshold", self.baseline_threshold, 0.0, 1.0)?;
-        non_negative("time_budget_ms", self.time_budget_ms)?;
+        in_closed("time_budget_ms", self.time_budget_ms, 0.0, MAX_BUDGET_MS)?;
         Ok(())
     }
 
     /// Parses a TOML document (any subset of the fields; the rest keep the
     /// paper's defaults) and validates the result.
     pub fn from_toml(text: &str) -> Result<Self, ParamError> {
-        let p: Params = toml::from_str(text).map_err(|e| {
-            let field = e.message().split('`').nth(1).unwrap_or("<toml>").to_owned();
-            ParamError {
-                field,
-                reason: e.to_string().trim().replace('\n', " "),
-            }
+        let p: Params = toml::from_str(text).map_err(|e| ParamError {
+            field: e
+                .span()
+                .and_then(|span| toml_key_at(text, span.start))
+                .unwrap_or_else(|| "<toml>".to_owned()),
+            reason: e.message().trim().replace('\n', " "),
         })?;
         p.validate()?;
         Ok(p)
@@ -405,5 +496,94 @@ mod tests {
         assert!(e.to_string().contains("alpah"), "{e}");
         let e = Params::from_toml("gamma = 2.0\n").unwrap_err();
         assert_eq!(e.field, "gamma");
+    }
+
+    #[test]
+    fn toml_type_errors_name_the_field_not_the_value() {
+        let e = Params::from_toml("alpha = 0.5\nc_n = -1\n").unwrap_err();
+        assert_eq!(e.field, "c_n", "{e}");
+        let e = Params::from_toml("[camera]\nwidth_px = \"wide\"\n").unwrap_err();
+        assert_eq!(e.field, "camera.width_px", "{e}");
+        let e = Params::from_toml("[primitives]\nlength_m = 0.5\nbogus = 1\n").unwrap_err();
+        assert!(e.field.contains("bogus"), "{e}");
+    }
+
+    #[test]
+    fn values_that_would_hang_or_exhaust_a_call_are_rejected_with_their_range() {
+        let cases: Vec<(&str, Params)> = vec![
+            (
+                "time_budget_ms",
+                Params {
+                    time_budget_ms: 1e22,
+                    ..Params::default()
+                },
+            ),
+            (
+                "r_rrt_m",
+                Params {
+                    r_rrt_m: 1e5,
+                    ..Params::default()
+                },
+            ),
+            (
+                "r_rrt_m",
+                Params {
+                    r_rrt_m: 1e9,
+                    ..Params::default()
+                },
+            ),
+            (
+                "d_hyp",
+                Params {
+                    d_hyp: 4_000_000_000,
+                    ..Params::default()
+                },
+            ),
+            (
+                "relink_max_nodes",
+                Params {
+                    relink_max_nodes: 4_000_000_000,
+                    ..Params::default()
+                },
+            ),
+            (
+                "num_candidates",
+                Params {
+                    num_candidates: 100_001,
+                    ..Params::default()
+                },
+            ),
+            (
+                "footprint_radius_m",
+                Params {
+                    footprint_radius_m: 10.5,
+                    ..Params::default()
+                },
+            ),
+            (
+                "n_rel",
+                Params {
+                    n_rel: 300,
+                    ..Params::default()
+                },
+            ),
+        ];
+        for (field, p) in cases {
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.field, field, "{e}");
+            assert!(e.reason.contains("must lie in"), "{e}");
+        }
+        // The edges of the ranges are valid.
+        Params {
+            num_candidates: 100_000,
+            relink_max_nodes: 100_000,
+            d_hyp: 65_536,
+            r_rrt_m: 1000.0,
+            time_budget_ms: 3_600_000.0,
+            footprint_radius_m: 10.0,
+            ..Params::default()
+        }
+        .validate()
+        .unwrap();
     }
 }

@@ -31,6 +31,7 @@
 //! `nbv_max_calls` calls.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
+use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
 use crate::geometry::{angle_diff, Pose2};
 use crate::hypotheses::HypothesisSettings;
@@ -39,7 +40,7 @@ use crate::params::{ParamError, Params};
 use crate::report::{
     edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Report, Stage, Timings,
 };
-use crate::snapshot::Snapshot;
+use crate::snapshot::{Snapshot, SnapshotError};
 use crate::stage1::{self, NbvChoice, Stage1, Stage1Result};
 use crate::stage2::{self, Commitment};
 use crate::stage3;
@@ -96,6 +97,10 @@ pub enum PlanError {
     GoalBlocked(String),
     #[error("goal unreachable: {0}")]
     Unreachable(String),
+    /// The call's `time_budget_ms` ran out before a step without which
+    /// there is no plan (named) was done.
+    #[error("time budget reached: {0}")]
+    TimeBudget(String),
 }
 
 impl PlanError {
@@ -169,7 +174,38 @@ pub(crate) fn search_error(f: SearchFailure, goal: &Goal) -> PlanError {
             goal.x, goal.y
         )),
         SearchFailure::StartOffGrid => PlanError::InvalidInput("start is off the map".into()),
+        SearchFailure::OutOfTime => PlanError::TimeBudget(format!(
+            "A* towards ({:.2}, {:.2}) cut short",
+            goal.x, goal.y
+        )),
     }
+}
+
+/// The snapshot of a call, or the error it gives.
+pub(crate) fn snapshot(
+    map: &dyn OccupancyMap,
+    thresholds: Thresholds,
+    params: &Params,
+    c_n: u32,
+    req: &PlanRequest,
+    deadline: &Deadline,
+) -> Result<Snapshot, PlanError> {
+    Snapshot::new(
+        map,
+        thresholds,
+        params.footprint_radius_m,
+        c_n,
+        Some((req.start.x, req.start.y)),
+        deadline,
+    )
+    .map_err(|e| match e {
+        SnapshotError::Map(m) => PlanError::InvalidMap(m),
+        SnapshotError::Footprint(m) => PlanError::InvalidInput(m),
+        SnapshotError::Budget(OutOfTime(step)) => PlanError::TimeBudget(format!(
+            "{step} cut short ({} ms budget)",
+            params.time_budget_ms
+        )),
+    })
 }
 
 pub(crate) fn cells_report(snap: &Snapshot) -> Arc<CellsReport> {
@@ -214,10 +250,10 @@ struct ToNbv {
 }
 
 impl ToNbv {
-    fn new(stage1: Stage1, choice: NbvChoice, goal_yaw: Option<f64>) -> Self {
+    fn new(stage1: Stage1, choice: NbvChoice, goal_yaw: Option<f64>, driving: bool) -> Self {
         let mut plan = choice.segment.clone();
         let nbv_index = plan.len() - 1;
-        if let Some(route) = choice.routes.first() {
+        if let Some(route) = continuation(&choice.routes, &choice.pose, driving) {
             plan.extend_from_slice(route.get(1..).unwrap_or_default());
         }
         if let (Some(last), Some(yaw)) = (plan.last_mut(), goal_yaw) {
@@ -237,6 +273,49 @@ impl ToNbv {
             arrived_stamp: None,
         }
     }
+}
+
+/// Path length (m) over which a route must move away from the NBV pose in
+/// the NBV heading's half-plane to count as driven into forward.
+const FORWARD_CHECK_M: f64 = 1.0;
+
+/// The route the plan follows after the NBV pose (docs/DESIGN.md, "Stage 2
+/// in move_base"). It only keeps the plan ending at the goal — Stage 2
+/// decides on the view, not on the route — so it is the shortest
+/// hypothesis's, unless the robot passes NBV poses driving (`driving`):
+/// then it is the shortest route the robot can drive into forward from the
+/// NBV pose. A local planner that cannot turn on the spot mid-plan cuts
+/// across a route that doubles back at the NBV pose and never gets there.
+/// `routes` are shortest first and start at `nbv`.
+fn continuation<'a>(
+    routes: &'a [Vec<Pose2>],
+    nbv: &Pose2,
+    driving: bool,
+) -> Option<&'a Vec<Pose2>> {
+    if driving {
+        if let Some(route) = routes.iter().find(|r| leaves_forward(r, nbv)) {
+            return Some(route);
+        }
+    }
+    routes.first()
+}
+
+/// Whether `route` (starting at `from`) stays in front of `from`'s heading
+/// for its first [`FORWARD_CHECK_M`] of length.
+fn leaves_forward(route: &[Pose2], from: &Pose2) -> bool {
+    let (c, s) = (from.yaw.cos(), from.yaw.sin());
+    let mut along = 0.0;
+    for w in route.windows(2) {
+        along += w[0].distance(&w[1]);
+        let ahead = (w[1].x - from.x) * c + (w[1].y - from.y) * s;
+        if ahead < -1e-9 {
+            return false;
+        }
+        if along >= FORWARD_CHECK_M {
+            break;
+        }
+    }
+    true
 }
 
 /// How far ahead of the last progress index the robot is looked for (m of
@@ -327,6 +406,7 @@ impl NbvPlanner {
         snap: &Snapshot,
         req: &PlanRequest,
         report: &mut Report,
+        deadline: &Deadline,
     ) -> Result<Vec<Pose2>, PlanError> {
         let region = self.region(&req.goal);
         let s1 = stage1::run(
@@ -336,6 +416,7 @@ impl NbvPlanner {
             &region,
             &self.params,
             self.epoch,
+            deadline,
         )
         .map_err(|f| search_error(f, &req.goal))?;
         let t = &s1.timings;
@@ -345,7 +426,7 @@ impl NbvPlanner {
         report.timings.relink_ms = t.relink_ms;
         describe_stage1(&s1, report);
         let shortest = s1.ranked()[0].clone();
-        let budget_hit = s1.budget_hit;
+        let cut_short = s1.cut_short.join(", ");
         let (state, plan, reason) = match &s1.result {
             Stage1Result::Nbv(choice) => {
                 let reason = format!(
@@ -357,7 +438,7 @@ impl NbvPlanner {
                     s1.candidates.len()
                 );
                 let choice = (**choice).clone();
-                let to_nbv = ToNbv::new(s1, choice, req.goal.yaw);
+                let to_nbv = ToNbv::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
                 let plan = to_nbv.plan.clone();
                 (State::ToNbv(Box::new(to_nbv)), plan, reason)
             }
@@ -378,13 +459,13 @@ impl NbvPlanner {
             ),
         };
         let mut plan = plan;
-        let reason = if budget_hit {
+        let reason = if cut_short.is_empty() {
+            reason
+        } else {
             format!(
-                "{reason} (time budget of {} ms reached: search cut short)",
+                "{reason} (time budget of {} ms reached, cut short: {cut_short})",
                 self.params.time_budget_ms
             )
-        } else {
-            reason
         };
         if matches!(state, State::Replanning(_)) {
             // Heading to the goal: the plan ends with the goal's yaw, if any.
@@ -402,6 +483,7 @@ impl NbvPlanner {
         snap: &Snapshot,
         req: &PlanRequest,
         report: &mut Report,
+        deadline: &Deadline,
     ) -> Result<Option<Vec<Pose2>>, PlanError> {
         let region = self.region(&req.goal);
         let settings = self.settings();
@@ -468,7 +550,15 @@ impl NbvPlanner {
             .iter()
             .map(|r| r[advance(r, 0, &robot)..].to_vec())
             .collect();
-        let decision = stage2::decide(snap, &mut self.astar, robot, &region, &routes, settings);
+        let decision = stage2::decide(
+            snap,
+            &mut self.astar,
+            robot,
+            &region,
+            &routes,
+            settings,
+            deadline,
+        );
         report.timings.decision_ms = ms(t);
         let nearest = match nbv.nearest_view {
             Some((d, yaw)) if nbv.seen_stamp.is_none() => {
@@ -595,18 +685,21 @@ fn describe_stage1(s1: &Stage1, report: &mut Report) {
 impl GlobalPlanner for NbvPlanner {
     fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
         let t0 = Instant::now();
+        let deadline = Deadline::after_ms(self.params.time_budget_ms);
+        self.astar.limit(deadline.at(1.0));
         check_finite(req)?;
-        let snap = Snapshot::new(
+        let thresholds = Thresholds::Uncertainty {
+            p_l: self.params.p_l,
+            p_h: self.params.p_h,
+        };
+        let snap = snapshot(
             map,
-            Thresholds::Uncertainty {
-                p_l: self.params.p_l,
-                p_h: self.params.p_h,
-            },
-            self.params.footprint_radius_m,
+            thresholds,
+            &self.params,
             self.params.c_n,
-            Some((req.start.x, req.start.y)),
-        )
-        .map_err(PlanError::InvalidMap)?;
+            req,
+            &deadline,
+        )?;
         check_request(&snap, req)?;
         let snapshot_ms = ms(t0);
         if self.goal != Some(req.goal) {
@@ -623,8 +716,8 @@ impl GlobalPlanner for NbvPlanner {
             Ok(vec![req.start, Pose2::new(req.goal.x, req.goal.y, yaw)])
         } else {
             match self.state {
-                State::Fresh => self.run_stage1(&snap, req, &mut report),
-                State::ToNbv(_) => match self.stage2(&snap, req, &mut report) {
+                State::Fresh => self.run_stage1(&snap, req, &mut report, &deadline),
+                State::ToNbv(_) => match self.stage2(&snap, req, &mut report, &deadline) {
                     Ok(Some(plan)) => Ok(plan),
                     Ok(None) => self.stage3(&snap, req, &mut report),
                     Err(e) => Err(e),
@@ -686,5 +779,46 @@ pub(crate) fn timings(snapshot_ms: f64, astar_ms: f64, total_ms: f64) -> Timings
         astar_ms,
         total_ms,
         ..Timings::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(from: (f64, f64), to: (f64, f64), n: usize) -> Vec<Pose2> {
+        let yaw = (to.1 - from.1).atan2(to.0 - from.0);
+        (0..=n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                Pose2::new(
+                    from.0 + t * (to.0 - from.0),
+                    from.1 + t * (to.1 - from.1),
+                    yaw,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_driving_robot_continues_along_the_route_in_front_of_the_nbv_pose() {
+        // NBV pose at the origin facing +y; the shorter route doubles back
+        // (a dead end seen from its mouth), the longer one carries on.
+        let nbv = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let mut back = line((0.0, 0.0), (0.0, 0.2), 2);
+        back.extend(line((0.0, 0.2), (1.0, -2.0), 10).into_iter().skip(1));
+        let ahead = line((0.0, 0.0), (0.5, 6.0), 30);
+        let routes = vec![back, ahead];
+        assert!(!leaves_forward(&routes[0], &nbv));
+        assert!(leaves_forward(&routes[1], &nbv));
+        assert_eq!(continuation(&routes, &nbv, true), Some(&routes[1]));
+        // As in the paper, the plan follows the shortest hypothesis.
+        assert_eq!(continuation(&routes, &nbv, false), Some(&routes[0]));
+        // With no route in front, the shortest it is.
+        assert_eq!(continuation(&routes[..1], &nbv, true), Some(&routes[0]));
+        // A turn on the spot at the NBV pose is not doubling back.
+        let mut turn = vec![nbv, Pose2::new(0.0, 0.0, 1.0)];
+        turn.extend(line((0.0, 0.0), (2.0, 2.0), 10).into_iter().skip(1));
+        assert!(leaves_forward(&turn, &nbv));
     }
 }

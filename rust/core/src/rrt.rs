@@ -178,7 +178,7 @@ impl Tree {
             if added >= limits.max_nodes {
                 break;
             }
-            if attempt % 32 == 0
+            if attempt % 8 == 0
                 && limits
                     .deadline
                     .is_some_and(|d| std::time::Instant::now() >= d)
@@ -290,6 +290,8 @@ const DUPLICATE_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
 struct Buckets {
     x0: f64,
     y0: f64,
+    /// Bucket side (m).
+    size: f64,
     side: i64,
     /// Per bucket: node index, position and heading unit vector.
     cells: Vec<Vec<Entry>>,
@@ -304,14 +306,20 @@ struct Entry {
     sin: f64,
 }
 
+/// Bucket side (m) of the nearest-node index, and the most buckets along
+/// one side: a larger disc gets larger buckets, so the index never holds
+/// more than `MAX_BUCKETS_PER_SIDE`² lists whatever the radius.
 const BUCKET_M: f64 = 0.5;
+const MAX_BUCKETS_PER_SIDE: f64 = 512.0;
 
 impl Buckets {
     fn new(cx: f64, cy: f64, radius: f64) -> Self {
-        let side = ((2.0 * radius) / BUCKET_M).ceil().max(1.0) as i64 + 2;
+        let size = BUCKET_M.max(2.0 * radius / MAX_BUCKETS_PER_SIDE);
+        let side = ((2.0 * radius) / size).ceil().max(1.0) as i64 + 2;
         Self {
-            x0: cx - radius - BUCKET_M,
-            y0: cy - radius - BUCKET_M,
+            x0: cx - radius - size,
+            y0: cy - radius - size,
+            size,
             side,
             cells: vec![Vec::new(); (side * side) as usize],
         }
@@ -319,8 +327,8 @@ impl Buckets {
 
     fn key(&self, x: f64, y: f64) -> (i64, i64) {
         (
-            ((x - self.x0) / BUCKET_M).floor() as i64,
-            ((y - self.y0) / BUCKET_M).floor() as i64,
+            ((x - self.x0) / self.size).floor() as i64,
+            ((y - self.y0) / self.size).floor() as i64,
         )
     }
 
@@ -351,7 +359,7 @@ impl Buckets {
         let far = (kx.abs().max(ky.abs()) + self.side) * 2;
         for ring in 0..=far {
             if let Some((b, _)) = best {
-                if (ring - 1) as f64 * BUCKET_M > b {
+                if (ring - 1) as f64 * self.size > b {
                     break;
                 }
             }

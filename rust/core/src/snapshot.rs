@@ -2,9 +2,21 @@
 //! A\* validity bitmap, computed once and shared by every step of the call.
 
 use crate::astar::{GoalRegion, Passable};
+use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, ClassGrid, Thresholds};
 use crate::footprint::{Footprint, FootprintStats};
 use crate::map::{GridGeometry, OccupancyMap};
+
+/// Why no snapshot could be made.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SnapshotError {
+    /// The map itself is unusable.
+    Map(String),
+    /// The footprint is too large for the map's resolution.
+    Footprint(String),
+    /// The time budget ran out.
+    Budget(OutOfTime),
+}
 
 /// The map as one planning call sees it.
 #[derive(Debug, Clone)]
@@ -24,10 +36,12 @@ impl Snapshot {
         footprint_radius_m: f64,
         c_n: u32,
         robot: Option<(f64, f64)>,
-    ) -> Result<Self, String> {
-        let mut classes = ClassGrid::classify(map, thresholds)?;
+        deadline: &Deadline,
+    ) -> Result<Self, SnapshotError> {
+        let mut classes = ClassGrid::classify(map, thresholds).map_err(SnapshotError::Map)?;
         let g = *classes.geometry();
-        let footprint = Footprint::new(footprint_radius_m, g.resolution);
+        let footprint = Footprint::bounded(footprint_radius_m, g.resolution)
+            .map_err(SnapshotError::Footprint)?;
         // The robot's own footprint holds no unknown or uncertain space: the
         // robot stands there. Without this rule the unknown cells behind a
         // robot that has just started (its camera looks ahead) would make
@@ -43,7 +57,8 @@ impl Snapshot {
                 }
             });
         }
-        let stats = FootprintStats::compute(&classes, &footprint);
+        let stats = FootprintStats::compute(&classes, &footprint, deadline)
+            .map_err(SnapshotError::Budget)?;
         let mut passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
         // A robot whose footprint touches an obstacle cell (passing a
         // narrow gap, or pushed against a wall by its local planner) must
@@ -87,13 +102,6 @@ impl Snapshot {
         self.footprint.safe_at(&self.classes, x, y, self.c_n)
     }
 
-    /// A\* validity of a pose at an arbitrary position.
-    pub fn passable_at(&self, x: f64, y: f64) -> bool {
-        self.footprint
-            .counts_at(&self.classes, x, y)
-            .passable(self.c_n)
-    }
-
     /// The A\* bitmap with the goal region's poses valid whenever no
     /// obstacle cell lies in their footprint, however many uncertain cells
     /// it holds (docs/DESIGN.md, "Uncertain goal regions"). Everywhere else
@@ -109,14 +117,5 @@ impl Snapshot {
             }
         }
         passable
-    }
-
-    /// Whether any cell of the goal region is passable.
-    pub fn goal_open(&self, goal: &GoalRegion) -> bool {
-        let g = self.geometry();
-        goal.cells(g).into_iter().any(|c| {
-            let (ix, iy) = g.coords(c);
-            self.passable.get(ix, iy)
-        })
     }
 }

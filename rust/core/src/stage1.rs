@@ -11,6 +11,7 @@
 //!    it is the common segment handed to move_base. None → Stage 3.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
+use crate::budget::Deadline;
 use crate::geometry::Pose2;
 use crate::hypotheses::{generate, Hypothesis, HypothesisSet, HypothesisSettings};
 use crate::objective::{evaluate, target_cells, Score};
@@ -20,6 +21,13 @@ use crate::rrt::{primitive_set, rng_for, sample_disc, Growth, Tree};
 use crate::snapshot::Snapshot;
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// Shares of the call's time budget after which the candidate RRT stops
+/// growing and the objective stops scoring; relinking may use the rest.
+/// The RRT gets half: candidates are what the rest works on. Scoring is
+/// cheap next to relinking's trees for the usual few hundred candidates.
+const RRT_SHARE: f64 = 0.5;
+const OBJECTIVE_SHARE: f64 = 0.75;
 
 /// A scored candidate NBV pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,8 +81,8 @@ pub struct Stage1 {
     pub tree: Option<Tree>,
     pub result: Stage1Result,
     pub timings: Stage1Timings,
-    /// The time budget ran out during the RRT or relinking.
-    pub budget_hit: bool,
+    /// The steps the time budget cut short, each with what it got done.
+    pub cut_short: Vec<String>,
 }
 
 impl Stage1 {
@@ -97,17 +105,15 @@ pub fn run(
     goal: &GoalRegion,
     params: &Params,
     stream: u64,
+    deadline: &Deadline,
 ) -> Result<Stage1, SearchFailure> {
     let mut timings = Stage1Timings::default();
     let t = Instant::now();
-    let budget = (params.time_budget_ms > 0.0)
-        .then(|| std::time::Duration::from_secs_f64(params.time_budget_ms * 1e-3));
-    let deadline = |fraction: f64| budget.map(|b| t + b.mul_f64(fraction));
     let settings = HypothesisSettings {
         d_hyp: params.d_hyp,
         protect_radius_m: params.mask_protect_radius_m,
     };
-    let hypotheses = generate(snap, astar, start, goal, settings)?;
+    let hypotheses = generate(snap, astar, start, goal, settings, deadline)?;
     timings.hypotheses_ms = ms(t);
     let done = |hypotheses, result, timings| {
         Ok(Stage1 {
@@ -116,7 +122,7 @@ pub fn run(
             tree: None,
             result,
             timings,
-            budget_hit: false,
+            cut_short: Vec::new(),
         })
     };
     if hypotheses.first.is_certain() {
@@ -131,12 +137,18 @@ pub fn run(
     let primitives = primitive_set(&params.primitives);
     let step = 0.5 * snap.geometry().resolution;
     let n = params.num_candidates as usize;
+    // A disc wider than the map's diagonal holds nothing more of it: the
+    // trees' work and index are bounded by the map, not by R_RRT.
+    let g = snap.geometry();
+    let radius = params
+        .r_rrt_m
+        .min((g.width as f64).hypot(g.height as f64) * g.resolution);
     let growth = Growth {
         max_nodes: n,
         max_tries: n * params.rrt_tries_per_node as usize,
-        radius_m: params.r_rrt_m,
+        radius_m: radius,
         check_step_m: step,
-        deadline: deadline(0.5),
+        deadline: deadline.at(RRT_SHARE),
     };
     let mut tree = Tree::new(start);
     let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20));
@@ -145,7 +157,7 @@ pub fn run(
         &primitives,
         growth,
         &mut rng,
-        |r| sample_disc(r, start.x, start.y, params.r_rrt_m),
+        |r| sample_disc(r, start.x, start.y, radius),
         safe,
         |_| false,
     );
@@ -164,14 +176,45 @@ pub fn run(
         })
         .collect();
     let poses: Vec<Pose2> = nodes.iter().map(|&k| tree.nodes[k].pose).collect();
-    let scores = evaluate(
+    let scored = evaluate(
         snap,
         &targets,
         &poses,
         &params.camera,
         params.alpha,
         params.gamma,
+        deadline.at(OBJECTIVE_SHARE),
     );
+    let mut cut_short = Vec::new();
+    if tree.nodes.len() <= n && deadline.at(RRT_SHARE).is_some_and(|d| t_rrt_end >= d) {
+        cut_short.push(format!(
+            "RRT ({} of {n} candidate nodes)",
+            tree.nodes.len() - 1
+        ));
+    }
+    let unscored = scored.iter().filter(|s| s.is_none()).count();
+    if unscored > 0 {
+        cut_short.push(format!(
+            "objective ({} of {} candidates scored)",
+            scored.len() - unscored,
+            scored.len()
+        ));
+    }
+    // Candidates the budget left unscored are dropped.
+    let (nodes, poses, scores): (Vec<usize>, Vec<Pose2>, Vec<Score>) = nodes
+        .iter()
+        .zip(&poses)
+        .zip(&scored)
+        .filter_map(|((&k, &p), s)| s.map(|s| (k, p, s)))
+        .fold(
+            (Vec::new(), Vec::new(), Vec::new()),
+            |mut acc, (k, p, s)| {
+                acc.0.push(k);
+                acc.1.push(p);
+                acc.2.push(s);
+                acc
+            },
+        );
     let mut order: Vec<usize> = (0..poses.len()).collect();
     order.sort_by(|&a, &b| scores[b].j.total_cmp(&scores[a].j).then(a.cmp(&b)));
     let candidates: Vec<Candidate> = order
@@ -191,9 +234,9 @@ pub fn run(
         growth: Growth {
             max_nodes: params.relink_max_nodes as usize,
             max_tries: params.relink_max_nodes as usize * params.rrt_tries_per_node as usize,
-            radius_m: params.r_rrt_m,
+            radius_m: radius,
             check_step_m: step,
-            deadline: deadline(1.0),
+            deadline: deadline.at(1.0),
         },
         tolerance_m: params.relink_tolerance_m,
     };
@@ -202,7 +245,7 @@ pub fn run(
         .par_iter()
         .enumerate()
         .find_map_first(|(rank, &i)| {
-            if deadline(1.0).is_some_and(|d| Instant::now() >= d) {
+            if deadline.expired() {
                 return None;
             }
             let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
@@ -236,14 +279,18 @@ pub fn run(
             }))
         }
     };
-    let budget_hit = deadline(1.0).is_some_and(|d| Instant::now() >= d)
-        || (tree.nodes.len() <= n && deadline(0.5).is_some_and(|d| t_rrt_end >= d));
+    if deadline.expired() {
+        cut_short.push(match &result {
+            Stage1Result::Nbv(c) => format!("relinking (candidate #{} linked)", c.rank + 1),
+            _ => "relinking (no candidate linked)".to_string(),
+        });
+    }
     Ok(Stage1 {
         hypotheses,
         candidates,
         tree: Some(tree),
         result,
         timings,
-        budget_hit,
+        cut_short,
     })
 }

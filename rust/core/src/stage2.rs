@@ -15,6 +15,7 @@
 //! of the hypothesis).
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
+use crate::budget::Deadline;
 use crate::geometry::Pose2;
 use crate::hypotheses::{generate, poses_from_cells, Hypothesis, HypothesisSettings};
 use crate::snapshot::Snapshot;
@@ -78,6 +79,7 @@ pub fn decide(
     goal: &GoalRegion,
     routes: &[Vec<Pose2>],
     settings: HypothesisSettings,
+    deadline: &Deadline,
 ) -> Decision {
     let hyps: Vec<Hypothesis> = routes
         .iter()
@@ -152,7 +154,7 @@ pub fn decide(
     let old_unsure: usize = survivors.iter().map(Hypothesis::unsure_cells).sum();
     let mut set = survivors.clone();
     let mut replaced = false;
-    if let Ok(new) = generate(snap, astar, robot, goal, settings) {
+    if let Ok(new) = generate(snap, astar, robot, goal, settings, deadline) {
         let fresh: Vec<Hypothesis> = std::iter::once(new.first).chain(new.second).collect();
         let new_unsure: usize = fresh.iter().map(Hypothesis::unsure_cells).sum();
         if new_unsure < old_unsure {

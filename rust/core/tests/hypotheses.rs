@@ -42,7 +42,15 @@ fn the_mask_spares_cells_near_start_and_goal() {
         d_hyp: params.d_hyp,
         protect_radius_m: params.mask_protect_radius_m,
     };
-    let set = generate(&snap, &mut AStar::new(), req.start, &goal, settings).unwrap();
+    let set = generate(
+        &snap,
+        &mut AStar::new(),
+        req.start,
+        &goal,
+        settings,
+        &nbv_core::budget::Deadline::none(),
+    )
+    .unwrap();
     assert!(set.first.unknown_cells > 10);
     let g = snap.geometry();
     let dist = |i: usize, (x, y): (f64, f64)| {

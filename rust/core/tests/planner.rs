@@ -133,6 +133,7 @@ fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
             d_hyp: 4,
             protect_radius_m: 0.84,
         },
+        &nbv_core::budget::Deadline::none(),
     )
     .unwrap();
     let ranked = set.ranked();
@@ -151,7 +152,9 @@ fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
         &params.camera,
         params.alpha,
         params.gamma,
+        None,
     );
+    let scores: Vec<_> = scores.into_iter().map(Option::unwrap).collect();
     assert!(scores[0].j > scores[1].j, "{:?}", scores);
     assert!(scores[0].j_h > 0.0);
     assert_eq!(
@@ -400,18 +403,34 @@ fn a_new_goal_resets_the_stages() {
 #[test]
 fn a_time_budget_cuts_stage_1_short_and_says_so() {
     let m = ascii(GAPS);
+    // 100 000 candidates cannot be grown in half of 40 ms (each node costs
+    // microseconds of collision checks), while the footprint counts and the
+    // hypotheses of this small map take well under a millisecond.
     let mut p = NbvPlanner::new(Params {
-        time_budget_ms: 1e-6,
+        time_budget_ms: 40.0,
+        num_candidates: 100_000,
         ..Params::default()
     })
     .unwrap();
     let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
     let r = p.last_report().unwrap();
-    assert!(r.reason.contains("time budget"), "{}", r.reason);
-    // Out of time before any relinking: Stage 3 on the shortest hypothesis.
-    assert_eq!(out.stage, Stage::Replanning);
-    assert!(r.candidates.len() < Params::default().num_candidates as usize);
+    assert!(r.reason.contains("cut short: RRT ("), "{}", r.reason);
+    assert!(r.candidates.len() < 100_000);
     assert!(collision_free(&m.grid, &out.plan));
+
+    // A budget too small for the footprint counts: an error that names the
+    // step, and the call changes nothing.
+    let mut p = NbvPlanner::new(Params {
+        time_budget_ms: 1e-6,
+        ..Params::default()
+    })
+    .unwrap();
+    let e = p.plan(&m.grid, &request(&m, 0)).unwrap_err();
+    assert!(
+        matches!(&e, PlanError::TimeBudget(s) if s.contains("footprint counts")),
+        "{e}"
+    );
+    assert_eq!(p.stage(), Stage::Hypotheses);
     assert_eq!(
         NbvPlanner::new(Params {
             time_budget_ms: -1.0,

@@ -50,6 +50,9 @@ pub enum NbvStatus {
     Unreachable = 6,
     /// A bug: a panic was caught. The handle stays usable.
     Internal = 7,
+    /// The time budget (time_budget_ms) ran out before a step without which
+    /// there is no plan; nbv_last_error() names the step.
+    TimeBudget = 8,
 }
 
 /// Which planner a handle runs.
@@ -527,6 +530,7 @@ pub unsafe extern "C" fn nbv_planner_plan(
                     PlanError::InvalidMap(_) => NbvStatus::InvalidMap,
                     PlanError::GoalBlocked(_) => NbvStatus::GoalBlocked,
                     PlanError::Unreachable(_) => NbvStatus::Unreachable,
+                    PlanError::TimeBudget(_) => NbvStatus::TimeBudget,
                 };
                 fail(status, e.to_string())
             }

@@ -85,6 +85,7 @@ pub fn snapshot(m: &AsciiMap, params: &Params, req: &PlanRequest) -> Snapshot {
         params.footprint_radius_m,
         params.c_n,
         Some((req.start.x, req.start.y)),
+        &nbv_core::budget::Deadline::none(),
     )
     .expect("valid test map")
 }
