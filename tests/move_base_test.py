@@ -233,7 +233,10 @@ class WallNbv(MoveBaseTest):
 class WallBox(MoveBaseTest):
     def test_a_goal_in_a_closed_box_is_aborted_and_the_next_goal_reached(self):
         t0 = self.nav.send(4.85, 0.85)
-        state = self.nav.wait(200.0)
+        # move_base aborts only once its controller can no longer follow
+        # the last valid plan (each valid velocity command resets its
+        # recovery sequence), which takes 2-5 minutes here.
+        state = self.nav.wait(330.0)
         _, stages, _ = self.nav.since(t0)
         self.assertEqual(state_name(state), "ABORTED", [s[1] for s in stages[-3:]])
         self.assertTrue(any("unreachable" in s[1] for s in stages), [s[1] for s in stages[-3:]])

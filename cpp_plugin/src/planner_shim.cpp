@@ -213,12 +213,14 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
     params.clear();
     handle_ = nbv_planner_new(kind_, nullptr);
   }
-  double ground_z = 0.0, band_min = 0.2, band_max = 0.8, margin = 6.0;
-  pnh.param("ground_z_m", ground_z, ground_z);
-  pnh.param("band_min_z_m", band_min, band_min);
-  pnh.param("band_max_z_m", band_max, band_max);
-  pnh.param("window_margin_m", margin, margin);
-  if (nbv_planner_set_grid(handle_, ground_z, band_min, band_max, margin) != NBV_STATUS_OK) {
+  // Defaults from the core, so they are written once.
+  NbvGridSettings grid = nbv_grid_defaults();
+  pnh.param("ground_z_m", grid.ground_z_m, grid.ground_z_m);
+  pnh.param("band_min_z_m", grid.band_min_z_m, grid.band_min_z_m);
+  pnh.param("band_max_z_m", grid.band_max_z_m, grid.band_max_z_m);
+  pnh.param("window_margin_m", grid.window_margin_m, grid.window_margin_m);
+  pnh.param("max_window_m", grid.max_window_m, grid.max_window_m);
+  if (nbv_planner_set_grid(handle_, grid) != NBV_STATUS_OK) {
     ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
   }
   std::string map_topic = "octomap_full";

@@ -3,9 +3,10 @@
 mod maps;
 mod sim;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nbv_core::{scenes, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, ThresholdPlanner};
+use nbv_octomap::GridExtraction;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,15 +55,61 @@ enum Command {
     Map(maps::MapArgs),
 }
 
-pub(crate) fn load_params(path: &Option<PathBuf>) -> Result<Params> {
-    match path {
-        None => Ok(Params::default()),
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            Params::from_toml(&text).with_context(|| format!("in {}", p.display()))
+/// What a `--params` TOML file holds.
+pub(crate) struct Config {
+    pub params: Params,
+    /// Its `[grid]` table: how the planning grid is read off a saved map.
+    pub grid: Option<GridExtraction>,
+    /// Whether it sets `time_budget_ms` (else `nbv plan` applies its own default).
+    pub sets_budget: bool,
+}
+
+/// The planner parameters of a TOML file (the paper's without one).
+pub(crate) fn load_config(path: &Option<PathBuf>) -> Result<Config> {
+    let Some(p) = path else {
+        return Ok(Config {
+            params: Params::default(),
+            grid: None,
+            sets_budget: false,
+        });
+    };
+    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+    let context = || format!("in {}", p.display());
+    let mut table: toml::Table = text.parse().with_context(context)?;
+    let grid = match table.remove("grid") {
+        None => None,
+        Some(g) => {
+            let g: GridExtraction = g
+                .try_into()
+                .with_context(|| format!("in the [grid] table of {}", p.display()))?;
+            g.validate().with_context(context)?;
+            Some(g)
         }
+    };
+    // Parsed again from the file's own text when there is no [grid] table,
+    // so errors point at its lines.
+    let params = if grid.is_none() {
+        Params::from_toml(&text)
+    } else {
+        Params::from_toml(&toml::to_string(&table)?)
     }
+    .with_context(context)?;
+    Ok(Config {
+        params,
+        grid,
+        sets_budget: table.contains_key("time_budget_ms"),
+    })
+}
+
+/// The planner parameters of a TOML file, for the simulator's commands
+/// (their grid is the simulated mapper's, so a `[grid]` table is refused
+/// rather than silently ignored).
+pub(crate) fn load_params(path: &Option<PathBuf>) -> Result<Params> {
+    let c = load_config(path)?;
+    if c.grid.is_some() {
+        bail!("a [grid] table applies to `nbv plan` and `nbv inspect` only");
+    }
+    Ok(c.params)
 }
 
 fn demo(params: Params) -> Result<serde_json::Value> {
@@ -98,6 +145,14 @@ fn main() -> ExitCode {
         }),
         Command::Params => {
             print!("{}", Params::default().to_toml());
+            // The grid settings of `nbv plan` and `nbv inspect`, commented
+            // out so that the output stays valid for the simulator's commands.
+            let grid = toml::to_string(&GridExtraction::default()).unwrap_or_default();
+            println!("\n# How `nbv plan` and `nbv inspect` read the planning grid off a map:");
+            println!("# [grid]");
+            for line in grid.lines() {
+                println!("# {line}");
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Inspect(a) => maps::inspect(&a).map(|()| ExitCode::SUCCESS),

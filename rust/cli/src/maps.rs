@@ -14,29 +14,44 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// How the planning grid is read off the 3-D map.
+/// How the planning grid is read off the 3-D map. Each flag overrides the
+/// `[grid]` table of the `--params` file, which overrides the defaults
+/// (`nbv params` prints them).
 #[derive(Args, Debug, Clone)]
 pub struct GridArgs {
-    /// Height of the ground in the map frame (m).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    ground_z: f64,
-    /// Obstacle band above the ground, MIN,MAX (m): voxel centres in it make a column's occupancy.
-    #[arg(long, default_value = "0.2,0.8", value_parser = parse_pair)]
-    band: (f64, f64),
-    /// Margin around start and goal of the planning window (m).
-    #[arg(long, default_value_t = 6.0)]
-    margin: f64,
+    /// Height of the ground in the map frame (m) [default: 0].
+    #[arg(long, allow_hyphen_values = true)]
+    ground_z: Option<f64>,
+    /// Obstacle band above the ground, MIN,MAX (m): voxel centres in it make a column's
+    /// occupancy [default: 0.2,0.8].
+    #[arg(long, value_parser = parse_pair)]
+    band: Option<(f64, f64)>,
+    /// Margin around start and goal of the planning window (m) [default: 6].
+    #[arg(long)]
+    margin: Option<f64>,
+    /// Largest side of the planning window (m); start and goal farther apart are an
+    /// error [default: 60].
+    #[arg(long)]
+    max_window: Option<f64>,
 }
 
 impl GridArgs {
-    fn extraction(&self) -> GridExtraction {
-        GridExtraction {
-            ground_z_m: self.ground_z,
-            band_min_z_m: self.band.0,
-            band_max_z_m: self.band.1,
-            window_margin_m: self.margin,
-            ..GridExtraction::default()
+    fn extraction(&self, base: Option<GridExtraction>) -> Result<GridExtraction> {
+        let mut g = base.unwrap_or_default();
+        if let Some(z) = self.ground_z {
+            g.ground_z_m = z;
         }
+        if let Some((lo, hi)) = self.band {
+            (g.band_min_z_m, g.band_max_z_m) = (lo, hi);
+        }
+        if let Some(m) = self.margin {
+            g.window_margin_m = m;
+        }
+        if let Some(w) = self.max_window {
+            g.max_window_m = w;
+        }
+        g.validate()?;
+        Ok(g)
     }
 }
 
@@ -69,6 +84,10 @@ pub struct PlanArgs {
     /// `nbv` (the paper's planner) or `baseline` (single threshold).
     #[arg(long, default_value = "nbv", value_parser = ["nbv", "baseline"])]
     planner: String,
+    /// Time budget of the planning call (ms; 0 for none) [default: the params file's
+    /// `time_budget_ms` if it sets one, else 1000].
+    #[arg(long)]
+    time_budget: Option<f64>,
     /// Also write the JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -158,7 +177,8 @@ fn read_map(path: &Path) -> Result<OcTree> {
 }
 
 pub fn inspect(a: &InspectArgs) -> Result<()> {
-    let params = crate::load_params(&a.params)?;
+    let config = crate::load_config(&a.params)?;
+    let params = config.params;
     let tree = read_map(&a.map)?;
     let (lo, hi) = tree.bounds();
     println!("map:        {}", a.map.display());
@@ -172,7 +192,7 @@ pub fn inspect(a: &InspectArgs) -> Result<()> {
         println!("grid:       (empty map)");
         return Ok(());
     }
-    let cfg = a.grid.extraction();
+    let cfg = a.grid.extraction(config.grid)?;
     let grid = extract(&tree, [lo[0], lo[1], hi[0], hi[1]], &cfg)?;
     let classes = nbv_core::ClassGrid::classify(
         &grid,
@@ -232,10 +252,22 @@ pub fn decision_json(result: &Result<Planned, PlanError>, report: Option<&Report
     })
 }
 
+/// `nbv plan`'s time budget when neither `--time-budget` nor the params
+/// file sets one (ms): a call on a large map with extreme parameters ends
+/// within a second and says what it cut short; the paper's settings on
+/// its maps take a few milliseconds and are never cut.
+const PLAN_BUDGET_MS: f64 = 1000.0;
+
 pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
-    let params = crate::load_params(&a.params)?;
+    let config = crate::load_config(&a.params)?;
+    let mut params = config.params;
+    params.time_budget_ms = match a.time_budget {
+        Some(ms) => ms,
+        None if config.sets_budget => params.time_budget_ms,
+        None => PLAN_BUDGET_MS,
+    };
     let tree = read_map(&a.map)?;
-    let cfg = a.grid.extraction();
+    let cfg = a.grid.extraction(config.grid)?;
     let t = Instant::now();
     let window = cfg.window_around(&[(a.start.x, a.start.y), (a.goal.x, a.goal.y)])?;
     let grid = extract(&tree, window, &cfg)?;

@@ -299,19 +299,47 @@ unsafe fn handle<'a>(h: *const NbvPlannerHandle) -> Result<&'a NbvPlannerHandle,
     unsafe { h.as_ref() }.ok_or_else(|| fail(NbvStatus::InvalidArgument, "null planner handle"))
 }
 
-/// How the 2-D planning grid is read off the OctoMap: ground height, the
-/// obstacle band above it, and the margin of the planning window around
-/// robot and goal (metres).
+/// How the 2-D planning grid is read off the OctoMap (metres): the ground
+/// height, the obstacle band above it, the margin of the planning window
+/// around robot and goal, and the window's largest side.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NbvGridSettings {
+    pub ground_z_m: f64,
+    pub band_min_z_m: f64,
+    pub band_max_z_m: f64,
+    pub window_margin_m: f64,
+    pub max_window_m: f64,
+}
+
+impl From<GridExtraction> for NbvGridSettings {
+    fn from(g: GridExtraction) -> Self {
+        Self {
+            ground_z_m: g.ground_z_m,
+            band_min_z_m: g.band_min_z_m,
+            band_max_z_m: g.band_max_z_m,
+            window_margin_m: g.window_margin_m,
+            max_window_m: g.max_window_m,
+        }
+    }
+}
+
+/// The default grid settings: callers read their overrides on top of these,
+/// so the defaults live in one place.
+#[no_mangle]
+pub extern "C" fn nbv_grid_defaults() -> NbvGridSettings {
+    GridExtraction::default().into()
+}
+
+/// Sets how the planning grid is read off the map. Invalid settings are
+/// refused (status and nbv_last_error()) and the previous ones kept.
 ///
 /// # Safety
 /// `h` must be a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn nbv_planner_set_grid(
     h: *mut NbvPlannerHandle,
-    ground_z_m: f64,
-    band_min_z_m: f64,
-    band_max_z_m: f64,
-    window_margin_m: f64,
+    settings: NbvGridSettings,
 ) -> NbvStatus {
     guarded(|| {
         // SAFETY: forwarded from the caller.
@@ -320,11 +348,11 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
             Err(s) => return s,
         };
         let cfg = GridExtraction {
-            ground_z_m,
-            band_min_z_m,
-            band_max_z_m,
-            window_margin_m,
-            ..GridExtraction::default()
+            ground_z_m: settings.ground_z_m,
+            band_min_z_m: settings.band_min_z_m,
+            band_max_z_m: settings.band_max_z_m,
+            window_margin_m: settings.window_margin_m,
+            max_window_m: settings.max_window_m,
         };
         if let Err(e) = cfg.validate() {
             return fail(NbvStatus::InvalidArgument, e.to_string());

@@ -44,40 +44,65 @@ impl Default for GridExtraction {
 }
 
 impl GridExtraction {
+    /// Checks the settings; the error names the field, its value and what
+    /// it must be.
     pub fn validate(&self) -> Result<()> {
-        let all = [
-            self.ground_z_m,
-            self.band_min_z_m,
-            self.band_max_z_m,
-            self.window_margin_m,
-            self.max_window_m,
-        ];
-        if !all.iter().all(|v| v.is_finite()) {
-            return Err(OctomapError::InvalidInput(
-                "grid extraction parameters must be finite".into(),
-            ));
+        let bad = |field: &str, v: f64, want: &str| {
+            Err(OctomapError::InvalidInput(format!(
+                "invalid grid setting `{field}`: {want}, got {v}"
+            )))
+        };
+        for (field, v) in [
+            ("ground_z_m", self.ground_z_m),
+            ("band_min_z_m", self.band_min_z_m),
+            ("band_max_z_m", self.band_max_z_m),
+            ("window_margin_m", self.window_margin_m),
+            ("max_window_m", self.max_window_m),
+        ] {
+            if !v.is_finite() {
+                return bad(field, v, "must be a finite number");
+            }
         }
         if self.band_min_z_m >= self.band_max_z_m {
-            return Err(OctomapError::InvalidInput(
-                "band_min_z_m must be below band_max_z_m".into(),
-            ));
+            return bad(
+                "band_min_z_m",
+                self.band_min_z_m,
+                &format!("must be below band_max_z_m ({})", self.band_max_z_m),
+            );
         }
-        if self.window_margin_m < 0.0 || self.max_window_m <= 0.0 {
-            return Err(OctomapError::InvalidInput(
-                "window sizes must be positive".into(),
-            ));
+        if self.window_margin_m < 0.0 {
+            return bad("window_margin_m", self.window_margin_m, "must be >= 0");
+        }
+        if self.max_window_m <= 0.0 {
+            return bad("max_window_m", self.max_window_m, "must be > 0");
         }
         Ok(())
     }
 
     /// The window `[x_min, y_min, x_max, y_max]` around some points (robot
     /// and goal) with the margin, each side at most `max_window_m`
-    /// (centred on the points when it would be larger).
+    /// (centred on the points, the margin shrunk, when it would be larger).
+    /// Points farther apart than `max_window_m` along an axis do not fit in
+    /// any window: that is an error naming the setting to raise, not a
+    /// window that leaves one of them off the map.
     pub fn window_around(&self, points: &[(f64, f64)]) -> Result<[f64; 4]> {
         if points.is_empty() || !points.iter().all(|p| p.0.is_finite() && p.1.is_finite()) {
             return Err(OctomapError::InvalidInput(
                 "window points must be finite".into(),
             ));
+        }
+        let span = |f: fn(&(f64, f64)) -> f64| {
+            let lo = points.iter().map(f).fold(f64::INFINITY, f64::min);
+            let hi = points.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+            hi - lo
+        };
+        let widest = span(|p| p.0).max(span(|p| p.1));
+        if widest > self.max_window_m {
+            return Err(OctomapError::InvalidInput(format!(
+                "start and goal are {widest:.1} m apart along an axis, too far for the planning \
+                 window of {} m; raise max_window_m",
+                self.max_window_m
+            )));
         }
         let lo_x = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) - self.window_margin_m;
         let hi_x =

@@ -279,3 +279,24 @@ fn cast_ray_finds_the_wall() {
     assert!((hit[0] - 3.125).abs() < 1e-6, "{hit:?}");
     assert_eq!(t.cast_ray(EYE, [-1.0, 0.0, 0.0], true, 10.0).unwrap(), None);
 }
+
+#[test]
+fn a_start_and_goal_too_far_apart_name_the_window_setting() {
+    let cfg = GridExtraction::default();
+    // 48 m apart fits a 60 m window once the margin is shrunk: both inside.
+    let w = cfg.window_around(&[(0.0, 0.0), (48.0, 0.0)]).unwrap();
+    assert!(w[0] <= 0.0 && w[2] >= 48.0, "{w:?}");
+    assert!(w[2] - w[0] <= cfg.max_window_m + 1e-9);
+    // 70 m apart fits none: an error that says what to raise.
+    let e = cfg
+        .window_around(&[(0.0, 0.0), (0.0, 70.0)])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("too far") && e.contains("max_window_m"), "{e}");
+    let wide = GridExtraction {
+        max_window_m: 100.0,
+        ..cfg
+    };
+    let w = wide.window_around(&[(0.0, 0.0), (0.0, 70.0)]).unwrap();
+    assert!(w[1] <= 0.0 && w[3] >= 70.0);
+}
