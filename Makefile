@@ -1,5 +1,5 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build bench protocol
+.PHONY: demo test deps build bench protocol fuzz
 
 deps:
 	scripts/install-deps.sh
@@ -26,3 +26,11 @@ bench:
 protocol: build
 	target/release/nbv experiment --world open --noise both --runs 20 --seed 1 --out out/protocol/open
 	target/release/nbv experiment --world room --noise both --runs 20 --seed 1 --out out/protocol/room
+
+# Fuzzing (nightly toolchain and cargo-fuzz; not part of `make test`): seed
+# corpora from maps the project's own mapper writes and from its scenes,
+# then each target for FUZZ_SECONDS. Findings land in fuzz/artifacts/.
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?= ot_reader octomap_message c_abi planner
+fuzz: build
+	scripts/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)

@@ -10,6 +10,12 @@
 //!   plain A*, to show what jump-point search buys).
 //! * `stage1_candidates/N` and `stage1_map/W`: Stage 1 against |P| and
 //!   against the map's side (cells).
+//! * `budget1000/*`: whole planning calls with `time_budget_ms` = 100 on a
+//!   1000 × 1000 map at 0.05 m (blocks on 1 % of the cells, the far half unknown) with
+//!   the largest valid sizes — 10^5 candidates and relinking nodes, 1000
+//!   tries per node, D_HYP and R_RRT at their ceilings, the largest
+//!   footprint the map takes — and prints each call's time against the
+//!   budget (the aim: within 10 % of it).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nbv_core::astar::{AStar, GoalRegion, Method, Passable};
@@ -90,9 +96,9 @@ fn bench_open80(c: &mut Criterion) {
     });
 }
 
-/// The 1000 × 1000 grid: random 5 × 5 blocks until 10 % of the cells are
-/// blocked, corners kept free.
-fn random_blocks(side: usize, seed: u64) -> Vec<bool> {
+/// The 1000 × 1000 grid: random 5 × 5 blocks until `1/per` of the cells
+/// are blocked, corners kept free.
+fn random_blocks(side: usize, seed: u64, per: usize) -> Vec<bool> {
     let mut free = vec![true; side * side];
     let mut state = seed | 1;
     let mut next = || {
@@ -101,7 +107,7 @@ fn random_blocks(side: usize, seed: u64) -> Vec<bool> {
         state ^= state << 17;
         state
     };
-    let target = side * side / 10;
+    let target = side * side / per;
     let mut blocked = 0;
     while blocked < target {
         let x0 = (next() % (side as u64 - 5)) as usize;
@@ -123,7 +129,7 @@ fn random_blocks(side: usize, seed: u64) -> Vec<bool> {
 
 fn bench_astar1000(c: &mut Criterion) {
     const SIDE: usize = 1000;
-    let free = random_blocks(SIDE, 42);
+    let free = random_blocks(SIDE, 42, 10);
     let g = GridGeometry {
         origin_x: 0.0,
         origin_y: 0.0,
@@ -265,5 +271,108 @@ fn bench_scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_open80, bench_astar1000, bench_scaling);
+fn bench_budget(c: &mut Criterion) {
+    const SIDE: usize = 1000;
+    const BUDGET_MS: f64 = 100.0;
+    // 1 % blocked: a robot of 0.34 m radius fits between the blocks.
+    let free = random_blocks(SIDE, 7, 100);
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.05,
+        width: SIDE,
+        height: SIDE,
+    };
+    // Observed free/occupied in the lower half, unknown above: Stage 1 has
+    // two hypotheses to tell apart.
+    let cells: Vec<f32> = (0..g.len())
+        .map(|i| match (i / SIDE < SIDE / 2, free[i]) {
+            (false, _) => f32::NAN,
+            (true, true) => 0.05,
+            (true, false) => 0.97,
+        })
+        .collect();
+    let map = DenseGrid::from_cells(g, cells).unwrap();
+    // The largest radius whose footprint the planner takes at 0.05 m.
+    let radius = (1..200)
+        .map(|k| f64::from(k) * 0.05)
+        .take_while(|&r| {
+            nbv_core::footprint::Footprint::new(r, 0.05).cells()
+                <= nbv_core::footprint::MAX_FOOTPRINT_CELLS
+        })
+        .last()
+        .unwrap();
+    let worst = Params {
+        num_candidates: 100_000,
+        relink_max_nodes: 100_000,
+        rrt_tries_per_node: 1000,
+        n_rel: 100_000,
+        d_hyp: 65_536,
+        r_rrt_m: 1000.0,
+        time_budget_ms: BUDGET_MS,
+        ..Params::default()
+    };
+    let req = PlanRequest {
+        start: Pose2::new(2.0, 2.0, 0.8),
+        goal: Goal {
+            x: 48.0,
+            y: 48.0,
+            yaw: None,
+        },
+        map_stamp: 0,
+    };
+    let mut group = c.benchmark_group("budget1000");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    for (name, params) in [
+        ("worst_sizes_jackal", worst.clone()),
+        (
+            "worst_sizes_largest_footprint",
+            Params {
+                footprint_radius_m: radius,
+                ..worst.clone()
+            },
+        ),
+    ] {
+        let mut planner = NbvPlanner::new(params).unwrap();
+        let mut times = Vec::new();
+        for _ in 0..10 {
+            planner.reset();
+            let t = std::time::Instant::now();
+            let out = planner.plan(&map, &req);
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+            black_box(out.map(|p| p.plan.len()).ok());
+        }
+        times.sort_by(f64::total_cmp);
+        let reason = planner
+            .last_report()
+            .map_or(String::new(), |r| r.reason.clone());
+        println!(
+            "budget1000/{name}: {} ms budget, calls took {:.1} / {:.1} / {:.1} ms (min / median / max), \
+             max {:.0} % of the budget; last: {reason}",
+            BUDGET_MS,
+            times[0],
+            times[times.len() / 2],
+            times[times.len() - 1],
+            100.0 * times[times.len() - 1] / BUDGET_MS
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                planner.reset();
+                black_box(planner.plan(&map, &req).map(|p| p.plan.len()).ok())
+            })
+        });
+    }
+    println!("budget1000: largest footprint at 0.05 m: {radius:.2} m");
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_open80,
+    bench_astar1000,
+    bench_scaling,
+    bench_budget
+);
 criterion_main!(benches);

@@ -297,9 +297,9 @@ impl AStar {
             }
             self.stamp[p] = closed;
             self.expansions += 1;
-            // A jump-point expansion scans at most a few grid lines, so 256
-            // expansions stay well under a millisecond between looks.
-            if self.expansions % 256 == 0
+            // A jump-point expansion can scan whole grid lines (thousands of
+            // cells on an open map): look at the clock every 8 expansions.
+            if self.expansions % 8 == 0
                 && self.until.is_some_and(|u| std::time::Instant::now() >= u)
             {
                 return Err(SearchFailure::OutOfTime);
