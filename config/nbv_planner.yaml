@@ -67,7 +67,13 @@ ground_z_m: 0.0
 band_min_z_m: 0.2
 band_max_z_m: 0.8
 window_margin_m: 6.0
-# makePlan runs while move_base holds the costmap lock: Stage 1's search
-# stops at this budget (ms; the RRT at half of it) and the reason is logged
-# with ROS_WARN. 0 disables it (results then repeat exactly under a seed).
+# The window's largest side (m): a goal farther than this from the robot is
+# refused with an error saying to raise it.
+max_window_m: 60.0
+# makePlan runs while move_base holds the costmap lock: the whole call ends
+# within this budget (ms). The RRT stops at half of it, the objective at
+# three quarters, relinking at the end, and the reason (logged with
+# ROS_WARN) says what was cut short; without footprint counts or a first
+# hypothesis in time the call fails with a time-budget error. 0 disables
+# it (results then repeat exactly under a seed).
 time_budget_ms: 100.0

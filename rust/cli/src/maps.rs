@@ -220,6 +220,7 @@ pub fn decision_json(result: &Result<Planned, PlanError>, report: Option<&Report
     let status = match result {
         Ok(_) => "ok".to_string(),
         Err(e) if e.is_unreachable() => "unreachable".to_string(),
+        Err(PlanError::TimeBudget(_)) => "time_budget".to_string(),
         Err(_) => "invalid".to_string(),
     };
     let plan: Vec<[f64; 3]> = result
@@ -306,6 +307,8 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
     }
     Ok(if result.is_ok() {
         ExitCode::SUCCESS
+    } else if matches!(result, Err(PlanError::TimeBudget(_))) {
+        ExitCode::from(4)
     } else {
         ExitCode::from(3)
     })

@@ -196,3 +196,55 @@ fn an_unreachable_goal_exits_3() {
         assert!(j["plan"].as_array().unwrap().is_empty());
     }
 }
+
+#[test]
+fn far_goals_name_the_window_and_huge_searches_end_within_the_default_budget() {
+    let ot = tmp("bounds.ot");
+    make_map(&ot, "open", &["3,-6,90"], &[]);
+    // 70 m apart: more than the 60 m window.
+    let (code, j, err) = plan(&ot, "3,-6,90", "3,64", &[]);
+    assert_eq!(code, 2, "{err} {j}");
+    assert!(err.contains("max_window_m"), "{err}");
+    let (code, _, err) = plan(&ot, "3,-6,90", "3,64", &["--max-window", "90"]);
+    assert_ne!(code, 2, "{err}");
+    // The same setting from the params file's [grid] table, and an error
+    // there names its key.
+    let params = tmp("grid.toml");
+    std::fs::write(&params, "alpha = 0.5\n[grid]\nmax_window_m = 90.0\n").unwrap();
+    let (code, _, err) = plan(
+        &ot,
+        "3,-6,90",
+        "3,64",
+        &["--params", params.to_str().unwrap()],
+    );
+    assert_ne!(code, 2, "{err}");
+    std::fs::write(&params, "[grid]\nmax_window = 90.0\n").unwrap();
+    let (code, _, err) = plan(
+        &ot,
+        "3,-6,90",
+        "1,1",
+        &["--params", params.to_str().unwrap()],
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("max_window"), "{err}");
+    // 10^5 candidates and relinking nodes: without a budget this ran for
+    // tens of seconds; `nbv plan` bounds it by default and says so.
+    std::fs::write(
+        &params,
+        "num_candidates = 100000\nrelink_max_nodes = 100000\nrrt_tries_per_node = 1000\n",
+    )
+    .unwrap();
+    let (code, j, err) = plan(
+        &ot,
+        "3,-6,90",
+        "1,1",
+        &["--params", params.to_str().unwrap(), "--time-budget", "200"],
+    );
+    assert!(code == 0 || code == 4, "{err} {j}");
+    if code == 0 {
+        let reason = j["reason"].as_str().unwrap();
+        assert!(reason.contains("cut short"), "{reason}");
+    } else {
+        assert_eq!(j["status"], "time_budget");
+    }
+}
