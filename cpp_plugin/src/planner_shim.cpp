@@ -187,9 +187,9 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
     nbv_planner_free(probe);
     good.emplace_back(spec.name, value);
   }
-  // In move_base the search is bounded by default: the core cuts Stage 1
-  // short at the budget (the core's own default, for reproducible
-  // experiments, is no budget).
+  // In move_base every call is bounded by default: the core ends it within
+  // the budget (the core's own default, for reproducible experiments, is
+  // no budget).
   bool budget = false;
   for (const auto& g : good) budget |= g.first == "time_budget_ms";
   if (!budget) good.emplace_back("time_budget_ms", "100.0");

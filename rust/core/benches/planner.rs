@@ -10,12 +10,17 @@
 //!   plain A*, to show what jump-point search buys).
 //! * `stage1_candidates/N` and `stage1_map/W`: Stage 1 against |P| and
 //!   against the map's side (cells).
+//! * `baseline1000/*`: the whole baseline planning call (classification,
+//!   footprint counts with the Jackal's 0.34 m footprint, A\*) on the
+//!   1000 × 1000 map of `astar1000`, corner to corner: `first_call` with a
+//!   new planner each time (scratch buffers allocated inside), `repeated`
+//!   with one planner.
 //! * `budget1000/*`: whole planning calls with `time_budget_ms` = 100 on a
 //!   1000 × 1000 map at 0.05 m (blocks on 1 % of the cells, the far half unknown) with
 //!   the largest valid sizes — 10^5 candidates and relinking nodes, 1000
 //!   tries per node, D_HYP and R_RRT at their ceilings, the largest
 //!   footprint the map takes — and prints each call's time against the
-//!   budget (the aim: within 10 % of it).
+//!   budget (the aim: within 10 % of it); `_20ms` with a budget that bites.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nbv_core::astar::{AStar, GoalRegion, Method, Passable};
@@ -334,7 +339,16 @@ fn bench_budget(c: &mut Criterion) {
                 ..worst.clone()
             },
         ),
+        // A budget that bites in every step it can.
+        (
+            "worst_sizes_jackal_20ms",
+            Params {
+                time_budget_ms: 20.0,
+                ..worst.clone()
+            },
+        ),
     ] {
+        let budget_ms = params.time_budget_ms;
         let mut planner = NbvPlanner::new(params).unwrap();
         let mut times = Vec::new();
         for _ in 0..10 {
@@ -351,11 +365,11 @@ fn bench_budget(c: &mut Criterion) {
         println!(
             "budget1000/{name}: {} ms budget, calls took {:.1} / {:.1} / {:.1} ms (min / median / max), \
              max {:.0} % of the budget; last: {reason}",
-            BUDGET_MS,
+            budget_ms,
             times[0],
             times[times.len() / 2],
             times[times.len() - 1],
-            100.0 * times[times.len() - 1] / BUDGET_MS
+            100.0 * times[times.len() - 1] / budget_ms
         );
         group.bench_function(name, |b| {
             b.iter(|| {
@@ -368,11 +382,62 @@ fn bench_budget(c: &mut Criterion) {
     group.finish();
 }
 
+fn bench_baseline1000(c: &mut Criterion) {
+    const SIDE: usize = 1000;
+    let free = random_blocks(SIDE, 42, 10);
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.05,
+        width: SIDE,
+        height: SIDE,
+    };
+    // A fully observed map: free cells at 0.05, blocks at 0.97.
+    let cells: Vec<f32> = free.iter().map(|&f| if f { 0.05 } else { 0.97 }).collect();
+    let map = DenseGrid::from_cells(g, cells).unwrap();
+    let (gx, gy) = g.center(SIDE - 1, SIDE - 1);
+    let req = PlanRequest {
+        start: Pose2::new(0.025, 0.025, 0.8),
+        goal: Goal {
+            x: gx,
+            y: gy,
+            yaw: None,
+        },
+        map_stamp: 0,
+    };
+    let mut planner = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+    let out = planner.plan(&map, &req);
+    let r = planner.last_report().unwrap();
+    println!(
+        "baseline1000: {} ({:?})",
+        match &out {
+            Ok(p) => format!("a plan of {} poses", p.plan.len()),
+            Err(e) => e.to_string(),
+        },
+        r.timings
+    );
+    let mut group = c.benchmark_group("baseline1000");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    group.bench_function("first_call", |b| {
+        b.iter(|| {
+            let mut fresh = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+            black_box(fresh.plan(&map, &req).is_ok())
+        })
+    });
+    group.bench_function("repeated", |b| {
+        b.iter(|| black_box(planner.plan(&map, &req).is_ok()))
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_open80,
     bench_astar1000,
     bench_scaling,
+    bench_baseline1000,
     bench_budget
 );
 criterion_main!(benches);

@@ -32,9 +32,9 @@ pub const MAX_FOOTPRINT_CELLS: usize = 4096;
 pub struct Footprint {
     radius_m: f64,
     offsets: Vec<(i32, i32)>,
-    /// The same cells as one span per row: (dy, lowest dx, highest dx).
-    /// A disc touches a contiguous run of squares in every row.
-    rows: Vec<(i32, i32, i32)>,
+    /// The same cells as one span per row, (dy, lowest dx, highest dx),
+    /// widest first. A disc touches a contiguous run of squares in every row.
+    rows_by_width: Vec<(i32, i32, i32)>,
     reach: i32,
 }
 
@@ -96,10 +96,11 @@ impl Footprint {
             rows.iter().map(|r| (r.2 - r.1 + 1) as usize).sum::<usize>(),
             offsets.len()
         );
+        rows.sort_by_key(|r| (-(r.2 - r.1), r.0.abs(), r.0));
         Self {
             radius_m,
             offsets,
-            rows,
+            rows_by_width: rows,
             reach,
         }
     }
@@ -273,16 +274,20 @@ fn footprint_too_large(radius_m: f64, resolution: f64, cells: f64) -> String {
 }
 
 /// For every cell, how many marked cells the footprint of a pose at its
-/// centre holds (cells off the grid are never marked).
+/// centre holds (cells off the grid are never marked), counted up to
+/// `cap + 1`: a count above `cap` is reported as `cap + 1`.
 ///
 /// Row prefix sums make each count a sum over the footprint's rows,
-/// O(√|c(p)|), and a summed-area table answers 0 in O(1) for a cell whose
-/// footprint's bounding square holds no mark — most cells of a map. The
-/// budget is checked once per grid row.
+/// O(√|c(p)|), that stops as soon as it passes `cap`, and a summed-area
+/// table answers 0 in O(1) for a cell whose footprint's bounding square
+/// holds no mark — most cells of a map. A\* only asks "no O cell" and "at
+/// most C_N N cells", so the caps are 0 and C_N, and near obstacles most
+/// counts end after a row or two. The budget is checked once per grid row.
 pub fn disc_counts(
     g: &GridGeometry,
     footprint: &Footprint,
     marked: impl Fn(usize) -> bool,
+    cap: u32,
     deadline: &Deadline,
 ) -> Result<Vec<u32>, OutOfTime> {
     let (w, h) = (g.width, g.height);
@@ -324,7 +329,9 @@ pub fn disc_counts(
                 continue;
             }
             let mut n = 0u32;
-            for &(dy, lo, hi) in &footprint.rows {
+            // Widest rows first: a count that passes the cap tends to do
+            // so early.
+            for &(dy, lo, hi) in &footprint.rows_by_width {
                 let yy = y as i64 + i64::from(dy);
                 if yy < 0 || yy >= h as i64 {
                     continue;
@@ -333,6 +340,10 @@ pub fn disc_counts(
                 let a = clamp_x(x as i64 + i64::from(lo));
                 let b = clamp_x(x as i64 + i64::from(hi) + 1);
                 n += row[base + b] - row[base + a];
+                if n > cap {
+                    n = cap + 1;
+                    break;
+                }
             }
             out[y * w + x] = n;
         }
@@ -340,41 +351,41 @@ pub fn disc_counts(
     Ok(out)
 }
 
-/// For every cell, how many O and N cells the footprint of a pose at its
-/// centre holds: what A\* needs to test validity in O(1).
+/// For every cell, whether the footprint of a pose at its centre holds an
+/// O cell and how many N cells (counted up to C_N + 1): what A\* needs to
+/// test validity in O(1).
 #[derive(Debug, Clone)]
 pub struct FootprintStats {
     obstacle: Vec<u32>,
     uncertain: Vec<u32>,
+    c_n: u32,
 }
 
 impl FootprintStats {
     pub fn compute(
         grid: &ClassGrid,
         footprint: &Footprint,
+        c_n: u32,
         deadline: &Deadline,
     ) -> Result<Self, OutOfTime> {
         let g = grid.geometry();
         let classes = grid.classes();
+        let count = |class: CellClass, cap: u32| {
+            disc_counts(g, footprint, |i| classes[i] == class, cap, deadline)
+        };
         Ok(Self {
-            obstacle: disc_counts(
-                g,
-                footprint,
-                |i| classes[i] == CellClass::Obstacle,
-                deadline,
-            )?,
-            uncertain: disc_counts(
-                g,
-                footprint,
-                |i| classes[i] == CellClass::Uncertain,
-                deadline,
-            )?,
+            obstacle: count(CellClass::Obstacle, 0)?,
+            uncertain: count(CellClass::Uncertain, c_n)?,
+            c_n,
         })
     }
 
-    /// A\* validity of a pose at the centre of cell `index`.
+    /// A\* validity of a pose at the centre of cell `index` with at most
+    /// `c_n` N cells allowed; `c_n` must be at least the one the counts
+    /// were made for (they saturate above it).
     pub fn passable(&self, index: usize, c_n: u32) -> bool {
-        self.obstacle[index] == 0 && self.uncertain[index] <= c_n
+        debug_assert!(c_n >= self.c_n);
+        self.obstacle[index] == 0 && (c_n > self.c_n || self.uncertain[index] <= c_n)
     }
 }
 
@@ -421,11 +432,14 @@ mod tests {
             ",
         );
         let f = Footprint::new(0.36, 0.25);
-        let stats = FootprintStats::compute(&grid, &f, &Deadline::none()).unwrap();
+        let stats = FootprintStats::compute(&grid, &f, 3, &Deadline::none()).unwrap();
         for i in 0..grid.geometry().len() {
             let c = f.counts_at_cell(&grid, i);
-            assert_eq!(stats.obstacle[i], c.obstacle, "cell {i}");
-            assert_eq!(stats.uncertain[i], c.uncertain, "cell {i}");
+            assert_eq!(stats.obstacle[i], c.obstacle.min(1), "cell {i}");
+            assert_eq!(stats.uncertain[i], c.uncertain.min(4), "cell {i}");
+            for c_n in 3..6 {
+                assert_eq!(stats.passable(i, c_n), c.passable(c_n), "cell {i}");
+            }
             let (x, y) = grid.geometry().center_of_index(i);
             assert_eq!(f.counts_at(&grid, x, y), c, "continuous at centre of {i}");
             for (ox, oy) in [(0.0, 0.0), (0.07, -0.11), (-0.12, 0.03)] {

@@ -3,7 +3,7 @@
 //! U and N cells are marked as obstacles (the D_HYP mask).
 
 use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
-use crate::budget::Deadline;
+use crate::budget::{Deadline, OutOfTime};
 use crate::cells::CellClass;
 use crate::footprint::disc_counts;
 use crate::geometry::{path_length, Pose2};
@@ -135,7 +135,8 @@ pub fn mask_cells(
     d_hyp: u32,
     protected: &[(f64, f64)],
     protect_radius_m: f64,
-) -> Vec<usize> {
+    deadline: &Deadline,
+) -> Result<Vec<usize>, OutOfTime> {
     let g = snap.geometry();
     let protects = |i: usize| {
         let (x, y) = g.center_of_index(i);
@@ -155,7 +156,12 @@ pub fn mask_cells(
             queue.push_back(s);
         }
     }
+    let mut visited = 0usize;
     while let Some(i) = queue.pop_front() {
+        visited += 1;
+        if visited % 4096 == 0 && deadline.expired() {
+            return Err(OutOfTime("D_HYP mask"));
+        }
         let d = dist[i];
         if d >= d_hyp {
             continue;
@@ -180,9 +186,9 @@ pub fn mask_cells(
             visit(i + g.width);
         }
     }
-    (0..g.len())
+    Ok((0..g.len())
         .filter(|&i| dist[i] != u32::MAX && !protects(i))
-        .collect()
+        .collect())
 }
 
 /// The outcome of hypothesis generation.
@@ -194,6 +200,8 @@ pub struct HypothesisSet {
     /// The cells the D_HYP mask marked as obstacles (empty when no second
     /// hypothesis was attempted).
     pub mask: Vec<usize>,
+    /// The time budget ran out before hypothesis 2 was found or ruled out.
+    pub second_cut_short: bool,
 }
 
 impl HypothesisSet {
@@ -245,25 +253,44 @@ pub fn generate(
             first,
             second: None,
             mask: Vec::new(),
+            second_cut_short: false,
         });
     }
     let seeds = uncertain_cells_along(snap, &first.poses);
-    let mask = mask_cells(
+    // Hypothesis 1 is a plan already: when the budget runs out on the way
+    // to hypothesis 2, the call goes on without it and says so.
+    let protected = [(start.x, start.y), (goal.x, goal.y)];
+    let second = mask_cells(
         snap,
         &seeds,
         settings.d_hyp,
-        &[(start.x, start.y), (goal.x, goal.y)],
+        &protected,
         settings.protect_radius_m,
-    );
-    let masked = masked_passable(snap, passable, &mask, deadline)?;
-    let second = astar
-        .search(g, &masked, start_cell, goal)
-        .ok()
-        .map(|p| Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, goal, None)));
-    Ok(HypothesisSet {
-        first,
-        second,
-        mask,
+        deadline,
+    )
+    .and_then(|mask| {
+        let masked = masked_passable(snap, passable, &mask, deadline)?;
+        match astar.search(g, &masked, start_cell, goal) {
+            Ok(p) => Ok((mask, Some(p))),
+            Err(SearchFailure::OutOfTime) => Err(OutOfTime("hypothesis 2")),
+            Err(_) => Ok((mask, None)),
+        }
+    });
+    Ok(match second {
+        Ok((mask, path)) => HypothesisSet {
+            first,
+            second: path.map(|p| {
+                Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, goal, None))
+            }),
+            mask,
+            second_cut_short: false,
+        },
+        Err(_) => HypothesisSet {
+            first,
+            second: None,
+            mask: Vec::new(),
+            second_cut_short: true,
+        },
     })
 }
 
@@ -274,15 +301,14 @@ fn masked_passable(
     base: &Passable,
     mask: &[usize],
     deadline: &Deadline,
-) -> Result<Passable, SearchFailure> {
+) -> Result<Passable, OutOfTime> {
     let g = snap.geometry();
     let mut passable = base.clone();
     let mut masked = vec![false; g.len()];
     for &m in mask {
         masked[m] = true;
     }
-    let counts = disc_counts(g, &snap.footprint, |i| masked[i], deadline)
-        .map_err(|_| SearchFailure::OutOfTime)?;
+    let counts = disc_counts(g, &snap.footprint, |i| masked[i], 0, deadline)?;
     for (i, &n) in counts.iter().enumerate() {
         if n > 0 {
             let (x, y) = g.coords(i);

@@ -174,11 +174,14 @@ pub struct Params {
     pub baseline_threshold: f64,
     /// Seed of every random choice the planner makes.
     pub seed: u64,
-    /// Wall-clock budget of Stage 1 (ms); 0 for none. When it runs short the
-    /// candidate RRT stops growing (at half the budget) and no further
-    /// candidates are relinked, and the call's reason says so. move_base holds
-    /// its costmap lock during `makePlan`, so the plugin sets one; results
-    /// are reproducible only while the budget does not bite.
+    /// Wall-clock budget of a whole planning call (ms); 0 for none. The
+    /// candidate RRT stops at half of it, the objective at three quarters,
+    /// relinking at the end, and the reason says what was cut short; a call
+    /// that runs out before its footprint counts or first hypothesis are
+    /// done fails with [`crate::PlanError::TimeBudget`] (see
+    /// [`crate::budget`]). move_base holds its costmap lock during
+    /// `makePlan`, so the plugin sets one; results are reproducible only
+    /// while the budget does not bite.
     pub time_budget_ms: f64,
 }
 

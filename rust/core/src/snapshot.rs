@@ -57,7 +57,7 @@ impl Snapshot {
                 }
             });
         }
-        let stats = FootprintStats::compute(&classes, &footprint, deadline)
+        let stats = FootprintStats::compute(&classes, &footprint, c_n, deadline)
             .map_err(SnapshotError::Budget)?;
         let mut passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
         // A robot whose footprint touches an obstacle cell (passing a

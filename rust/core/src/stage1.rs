@@ -115,14 +115,19 @@ pub fn run(
     };
     let hypotheses = generate(snap, astar, start, goal, settings, deadline)?;
     timings.hypotheses_ms = ms(t);
-    let done = |hypotheses, result, timings| {
+    let done = |hypotheses: HypothesisSet, result, timings| {
+        let cut_short = if hypotheses.second_cut_short {
+            vec!["hypothesis 2 (not found in time)".to_string()]
+        } else {
+            Vec::new()
+        };
         Ok(Stage1 {
             hypotheses,
             candidates: Vec::new(),
             tree: None,
             result,
             timings,
-            cut_short: Vec::new(),
+            cut_short,
         })
     };
     if hypotheses.first.is_certain() {

@@ -230,6 +230,7 @@ proptest! {
     fn row_prefix_counts_equal_footprint_by_footprint_counts(
         map in grid_strategy(),
         radius in 0.0f64..1.2,
+        cap in 0u32..40,
     ) {
         let classes = ClassGrid::classify(
             &map,
@@ -242,10 +243,13 @@ proptest! {
                 classes.geometry(),
                 &f,
                 |i| classes.class(i) == class,
+                cap,
                 &Deadline::none(),
             )
             .unwrap();
-            prop_assert_eq!(fast, direct_counts(&classes, &f, class));
+            let direct: Vec<u32> =
+                direct_counts(&classes, &f, class).into_iter().map(|n| n.min(cap + 1)).collect();
+            prop_assert_eq!(fast, direct);
         }
     }
 
