@@ -36,9 +36,12 @@
 namespace {
 
 pluginlib::ClassLoader<nav_core::BaseGlobalPlanner>& loader() {
-  // Outlives every plugin instance, as in move_base.
-  static pluginlib::ClassLoader<nav_core::BaseGlobalPlanner> l("nav_core", "nav_core::BaseGlobalPlanner");
-  return l;
+  // Outlives every plugin instance, as in move_base, and is never
+  // destroyed: as a static object its destructor would run at exit after
+  // class_loader's own statics are gone and crash in unloadLibrary (seen
+  // under gdb: SIGSEGV in class_loader::impl::findLoadedLibrary).
+  static auto* l = new pluginlib::ClassLoader<nav_core::BaseGlobalPlanner>("nav_core", "nav_core::BaseGlobalPlanner");
+  return *l;
 }
 
 geometry_msgs::PoseStamped pose(double x, double y, double yaw, const std::string& frame = "map") {
