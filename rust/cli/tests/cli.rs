@@ -209,36 +209,24 @@ fn far_goals_name_the_window_and_huge_searches_end_within_the_default_budget() {
     assert_ne!(code, 2, "{err}");
     // The same setting from the params file's [grid] table, and an error
     // there names its key.
-    let params = tmp("grid.toml");
-    std::fs::write(&params, "alpha = 0.5\n[grid]\nmax_window_m = 90.0\n").unwrap();
-    let (code, _, err) = plan(
-        &ot,
-        "3,-6,90",
-        "3,64",
-        &["--params", params.to_str().unwrap()],
-    );
+    let with_params = |toml: &str, goal: &str, extra: &[&str]| {
+        let params = tmp("grid.toml");
+        std::fs::write(&params, toml).unwrap();
+        let mut args = vec!["--params", params.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        plan(&ot, "3,-6,90", goal, &args)
+    };
+    let (code, _, err) = with_params("alpha = 0.5\n[grid]\nmax_window_m = 90.0\n", "3,64", &[]);
     assert_ne!(code, 2, "{err}");
-    std::fs::write(&params, "[grid]\nmax_window = 90.0\n").unwrap();
-    let (code, _, err) = plan(
-        &ot,
-        "3,-6,90",
-        "1,1",
-        &["--params", params.to_str().unwrap()],
-    );
+    let (code, _, err) = with_params("[grid]\nmax_window = 90.0\n", "1,1", &[]);
     assert_eq!(code, 2);
     assert!(err.contains("max_window"), "{err}");
     // 10^5 candidates and relinking nodes: without a budget this ran for
     // tens of seconds; `nbv plan` bounds it by default and says so.
-    std::fs::write(
-        &params,
+    let (code, j, err) = with_params(
         "num_candidates = 100000\nrelink_max_nodes = 100000\nrrt_tries_per_node = 1000\n",
-    )
-    .unwrap();
-    let (code, j, err) = plan(
-        &ot,
-        "3,-6,90",
         "1,1",
-        &["--params", params.to_str().unwrap(), "--time-budget", "200"],
+        &["--time-budget", "200"],
     );
     assert!(code == 0 || code == 4, "{err} {j}");
     if code == 0 {

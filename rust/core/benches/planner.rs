@@ -132,16 +132,21 @@ fn random_blocks(side: usize, seed: u64, per: usize) -> Vec<bool> {
     free
 }
 
-fn bench_astar1000(c: &mut Criterion) {
-    const SIDE: usize = 1000;
-    let free = random_blocks(SIDE, 42, 10);
-    let g = GridGeometry {
+/// A `side` × `side` grid of 0.05 m cells at the origin.
+fn grid_0_05(side: usize) -> GridGeometry {
+    GridGeometry {
         origin_x: 0.0,
         origin_y: 0.0,
         resolution: 0.05,
-        width: SIDE,
-        height: SIDE,
-    };
+        width: side,
+        height: side,
+    }
+}
+
+fn bench_astar1000(c: &mut Criterion) {
+    const SIDE: usize = 1000;
+    let free = random_blocks(SIDE, 42, 10);
+    let g = grid_0_05(SIDE);
     let passable = Passable::from_fn(&g, |i| free[i]);
     let (gx, gy) = g.center(SIDE - 1, SIDE - 1);
     let goal = GoalRegion {
@@ -281,13 +286,7 @@ fn bench_budget(c: &mut Criterion) {
     const BUDGET_MS: f64 = 100.0;
     // 1 % blocked: a robot of 0.34 m radius fits between the blocks.
     let free = random_blocks(SIDE, 7, 100);
-    let g = GridGeometry {
-        origin_x: 0.0,
-        origin_y: 0.0,
-        resolution: 0.05,
-        width: SIDE,
-        height: SIDE,
-    };
+    let g = grid_0_05(SIDE);
     // Observed free/occupied in the lower half, unknown above: Stage 1 has
     // two hypotheses to tell apart.
     let cells: Vec<f32> = (0..g.len())
@@ -385,13 +384,7 @@ fn bench_budget(c: &mut Criterion) {
 fn bench_baseline1000(c: &mut Criterion) {
     const SIDE: usize = 1000;
     let free = random_blocks(SIDE, 42, 10);
-    let g = GridGeometry {
-        origin_x: 0.0,
-        origin_y: 0.0,
-        resolution: 0.05,
-        width: SIDE,
-        height: SIDE,
-    };
+    let g = grid_0_05(SIDE);
     // A fully observed map: free cells at 0.05, blocks at 0.97.
     let cells: Vec<f32> = free.iter().map(|&f| if f { 0.05 } else { 0.97 }).collect();
     let map = DenseGrid::from_cells(g, cells).unwrap();
