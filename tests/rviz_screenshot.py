@@ -6,6 +6,7 @@ rviz runs on $DISPLAY, or, where there is none (CI, `catkin_make run_tests`
 over ssh), on a virtual screen (Xvfb) that the test starts and stops."""
 import os
 import shutil
+import socket
 import subprocess
 import time
 import unittest
@@ -42,6 +43,19 @@ def start_display():
     os.close(write)
     number = os.read(read, 16).decode().strip()
     os.close(read)
+    # Xvfb names its display before every client can reach it: a client
+    # started at once sometimes fails with "could not connect to display".
+    # Wait until its socket accepts a connection.
+    path = "/tmp/.X11-unix/X" + number
+    end = time.time() + 10.0
+    while time.time() < end:
+        try:
+            with socket.socket(socket.AF_UNIX) as s:
+                s.connect(path)
+            break
+        except OSError:
+            time.sleep(0.1)
+    time.sleep(0.5)
     env["DISPLAY"] = ":" + number
     env["LIBGL_ALWAYS_SOFTWARE"] = "1"
     return env, xvfb
