@@ -6,7 +6,7 @@ rviz runs on $DISPLAY, or, where there is none (CI, `catkin_make run_tests`
 over ssh), on a virtual screen (Xvfb) that the test starts and stops."""
 import os
 import shutil
-import socket
+import tempfile
 import subprocess
 import time
 import unittest
@@ -28,37 +28,44 @@ TOPICS = [
 
 
 def start_display():
-    """A display for rviz: $DISPLAY, or a new Xvfb. Returns (env, process)."""
+    """A display for rviz: $DISPLAY, or a new Xvfb that a real X client
+    (ImageMagick's `import`) has reached. Returns (env, process)."""
     env = dict(os.environ)
     if env.get("DISPLAY"):
         return env, None
     if shutil.which("Xvfb") is None:
         raise unittest.SkipTest("no DISPLAY and no Xvfb")
-    read, write = os.pipe()
-    xvfb = subprocess.Popen(
-        ["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-        pass_fds=(write,),
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(write)
-    number = os.read(read, 16).decode().strip()
-    os.close(read)
-    # Xvfb names its display before every client can reach it: a client
-    # started at once sometimes fails with "could not connect to display".
-    # Wait until its socket accepts a connection.
-    path = "/tmp/.X11-unix/X" + number
-    end = time.time() + 10.0
-    while time.time() < end:
-        try:
-            with socket.socket(socket.AF_UNIX) as s:
-                s.connect(path)
-            break
-        except OSError:
-            time.sleep(0.1)
-    time.sleep(0.5)
-    env["DISPLAY"] = ":" + number
-    env["LIBGL_ALWAYS_SOFTWARE"] = "1"
-    return env, xvfb
+    log = os.path.join(tempfile.gettempdir(), "nbv_rviz_xvfb.log")
+    for attempt in range(3):
+        read, write = os.pipe()
+        with open(log, "a") as err:
+            xvfb = subprocess.Popen(
+                ["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                pass_fds=(write,),
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+            )
+        os.close(write)
+        number = os.read(read, 16).decode().strip()
+        os.close(read)
+        env["DISPLAY"] = ":" + number
+        env["LIBGL_ALWAYS_SOFTWARE"] = "1"
+        # Xvfb names its display before every client can use it: a client
+        # started at once sometimes failed with "could not connect to
+        # display". Wait until an X client gets a picture of the screen.
+        probe = os.path.join(tempfile.gettempdir(), "nbv_rviz_probe.png")
+        end = time.time() + 15.0
+        while time.time() < end and xvfb.poll() is None:
+            done = subprocess.run(
+                ["import", "-window", "root", probe], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+            if done.returncode == 0:
+                return env, xvfb
+            time.sleep(0.3)
+        rospy.logwarn("rviz test: Xvfb on :%s not reachable (attempt %d, see %s)", number, attempt + 1, log)
+        xvfb.terminate()
+        xvfb.wait(10)
+    raise AssertionError("no usable Xvfb display (see %s)" % log)
 
 
 class RvizScreenshot(unittest.TestCase):
