@@ -46,8 +46,17 @@ def start_display():
                 stderr=err,
             )
         os.close(write)
-        number = os.read(read, 16).decode().strip()
+        # Read the whole line before closing the pipe: Xvfb may write the
+        # number and the newline separately, and a pipe closed in between
+        # kills it ("Cannot write display number to fd").
+        line = b""
+        while not line.endswith(b"\n"):
+            chunk = os.read(read, 16)
+            if not chunk:
+                break
+            line += chunk
         os.close(read)
+        number = line.decode().strip()
         env["DISPLAY"] = ":" + number
         env["LIBGL_ALWAYS_SOFTWARE"] = "1"
         # Xvfb names its display before every client can use it: a client
