@@ -206,20 +206,10 @@ pub fn run(
         ));
     }
     // Candidates the budget left unscored are dropped.
-    let (nodes, poses, scores): (Vec<usize>, Vec<Pose2>, Vec<Score>) = nodes
-        .iter()
-        .zip(&poses)
-        .zip(&scored)
-        .filter_map(|((&k, &p), s)| s.map(|s| (k, p, s)))
-        .fold(
-            (Vec::new(), Vec::new(), Vec::new()),
-            |mut acc, (k, p, s)| {
-                acc.0.push(k);
-                acc.1.push(p);
-                acc.2.push(s);
-                acc
-            },
-        );
+    let kept: Vec<usize> = (0..scored.len()).filter(|&i| scored[i].is_some()).collect();
+    let nodes: Vec<usize> = kept.iter().map(|&i| nodes[i]).collect();
+    let poses: Vec<Pose2> = kept.iter().map(|&i| poses[i]).collect();
+    let scores: Vec<Score> = kept.iter().filter_map(|&i| scored[i]).collect();
     let mut order: Vec<usize> = (0..poses.len()).collect();
     order.sort_by(|&a, &b| scores[b].j.total_cmp(&scores[a].j).then(a.cmp(&b)));
     let candidates: Vec<Candidate> = order
