@@ -18,10 +18,11 @@
 //!   robot is there, and noise in its footprint must not freeze it.
 //!
 //! The validity of each pose (no O, at most C_N N in the footprint, U free)
-//! is decided beforehand and handed over as a [`Passable`] bitmap, so the
+//! is decided beforehand and handed over as a [`Passable`] bit grid, so the
 //! search itself does no footprint work. The scratch buffers are kept
 //! between calls (generation stamps avoid clearing them).
 
+use crate::bitgrid::BitGrid;
 use crate::map::GridGeometry;
 use std::collections::BinaryHeap;
 
@@ -29,43 +30,54 @@ const SQRT2: f32 = std::f32::consts::SQRT_2;
 /// max over directions of octile(v) / |v| = sqrt(4 − 2√2).
 const OCTILE_OVER_EUCLID: f64 = 1.082_392_200_292_394;
 
-/// Which cell centres a pose may occupy, padded with a blocked border so
-/// the search needs no bounds checks.
-#[derive(Debug, Clone)]
+/// Which cell centres a pose may occupy: a [`BitGrid`] (blocked border, so
+/// the search needs no bounds checks) and its transpose, kept in step, on
+/// which jump-point search scans columns as rows.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Passable {
-    width: usize,
-    height: usize,
-    bits: Vec<bool>,
+    rows: BitGrid,
+    cols: BitGrid,
 }
 
 impl Passable {
     /// `passable(index)` for every cell of `g` (row-major, unpadded index).
-    pub fn from_fn(g: &GridGeometry, mut passable: impl FnMut(usize) -> bool) -> Self {
-        let pw = g.width + 2;
-        let mut bits = vec![false; pw * (g.height + 2)];
-        for iy in 0..g.height {
-            let row = (iy + 1) * pw + 1;
-            for ix in 0..g.width {
-                bits[row + ix] = passable(iy * g.width + ix);
-            }
-        }
-        Self {
-            width: g.width,
-            height: g.height,
-            bits,
-        }
+    pub fn from_fn(g: &GridGeometry, passable: impl FnMut(usize) -> bool) -> Self {
+        Self::from_rows(BitGrid::from_fn(g.width, g.height, passable))
+    }
+
+    /// The cells set in `rows`.
+    pub fn from_rows(rows: BitGrid) -> Self {
+        let cols = rows.transpose();
+        Self { rows, cols }
+    }
+
+    /// [`Passable::from_rows`], transposing into `cols` (`height` ×
+    /// `width`, overwritten).
+    pub fn from_rows_into(rows: BitGrid, mut cols: BitGrid) -> Self {
+        rows.transpose_into(&mut cols);
+        Self { rows, cols }
+    }
+
+    /// The bit grids back (rows, columns), for reuse.
+    pub fn into_parts(self) -> (BitGrid, BitGrid) {
+        (self.rows, self.cols)
     }
 
     pub fn width(&self) -> usize {
-        self.width
+        self.rows.width()
     }
 
     pub fn height(&self) -> usize {
-        self.height
+        self.rows.height()
     }
 
     pub fn get(&self, ix: usize, iy: usize) -> bool {
-        ix < self.width && iy < self.height && self.bits[(iy + 1) * (self.width + 2) + ix + 1]
+        self.rows.get(ix, iy)
+    }
+
+    /// The passable cells as one bit grid.
+    pub fn rows(&self) -> &BitGrid {
+        &self.rows
     }
 
     /// Marks a cell blocked.
@@ -78,10 +90,15 @@ impl Passable {
         self.set(ix, iy, true);
     }
 
+    /// Blocks every cell set in `blocked`.
+    pub fn block_all(&mut self, blocked: &BitGrid) {
+        self.rows.subtract(blocked);
+        self.cols = self.rows.transpose();
+    }
+
     fn set(&mut self, ix: usize, iy: usize, value: bool) {
-        if ix < self.width && iy < self.height {
-            self.bits[(iy + 1) * (self.width + 2) + ix + 1] = value;
-        }
+        self.rows.set(ix, iy, value);
+        self.cols.set(iy, ix, value);
     }
 }
 
@@ -147,19 +164,23 @@ pub enum Method {
     /// Jump-point search (Harabor & Grastien 2011), the variant without
     /// corner cutting: the same shortest paths with far fewer heap
     /// operations, since straight and diagonal runs through open space are
-    /// scanned rather than queued. The default.
+    /// scanned rather than queued — 64 cells per step on the bit grids, as
+    /// in Harabor & Grastien's block-based JPS (2014). The default.
     #[default]
     JumpPoint,
 }
 
-/// Reusable A\* search state.
+/// Reusable A\* search state, indexed by the passable grid's padded index.
 #[derive(Debug, Default)]
 pub struct AStar {
     method: Method,
     g: Vec<f32>,
     parent: Vec<u32>,
     stamp: Vec<u32>,
-    goal_stamp: Vec<u32>,
+    /// The goal cells of the current search, as rows and as columns.
+    goal: Option<(BitGrid, BitGrid)>,
+    /// Padded indices set in `goal` (cleared at the next search).
+    goal_cells: Vec<usize>,
     generation: u32,
     heap: BinaryHeap<(u64, u32)>,
     expansions: usize,
@@ -191,6 +212,42 @@ impl AStar {
         self.expansions
     }
 
+    /// Sizes the scratch buffers for `passable` (once per map size) and
+    /// clears the previous search's goal cells.
+    fn prepare(&mut self, passable: &Passable) {
+        let n = passable.rows.bits();
+        let same = self
+            .goal
+            .as_ref()
+            .is_some_and(|(r, _)| (r.width(), r.height()) == (passable.width(), passable.height()));
+        if !same || self.stamp.len() != n {
+            self.g = vec![0.0; n];
+            self.parent = vec![0; n];
+            self.stamp = vec![0; n];
+            self.goal = Some((
+                BitGrid::new(passable.width(), passable.height()),
+                BitGrid::new(passable.height(), passable.width()),
+            ));
+            self.goal_cells.clear();
+            self.generation = 0;
+        }
+        let (rows, cols) = self.goal.as_mut().expect("sized above");
+        for &p in &self.goal_cells {
+            let (x, y) = rows.unpad(p);
+            rows.set_bit(p, false);
+            cols.set(y, x, false);
+        }
+        self.goal_cells.clear();
+        // Two stamps per generation: open (2k) and closed (2k + 1).
+        if self.generation >= u32::MAX / 2 - 1 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.generation = 0;
+        }
+        self.generation += 1;
+        self.heap.clear();
+        self.expansions = 0;
+    }
+
     /// Shortest 8-connected path from cell `start` (unpadded index) to the
     /// goal region.
     pub fn search(
@@ -200,33 +257,17 @@ impl AStar {
         start: usize,
         goal: &GoalRegion,
     ) -> Result<GridPath, SearchFailure> {
-        debug_assert_eq!((passable.width, passable.height), (g.width, g.height));
+        debug_assert_eq!((passable.width(), passable.height()), (g.width, g.height));
         if start >= g.len() {
             return Err(SearchFailure::StartOffGrid);
         }
-        let pw = g.width + 2;
-        let n = pw * (g.height + 2);
-        if self.stamp.len() != n {
-            self.g = vec![0.0; n];
-            self.parent = vec![0; n];
-            self.stamp = vec![0; n];
-            self.goal_stamp = vec![0; n];
-            self.generation = 0;
-        }
-        // Two stamps per generation: open (2k) and closed (2k + 1).
-        if self.generation >= u32::MAX / 2 - 1 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.goal_stamp.iter_mut().for_each(|s| *s = 0);
-            self.generation = 0;
-        }
-        self.generation += 1;
+        self.prepare(passable);
         let open = self.generation * 2;
         let closed = open + 1;
-        self.heap.clear();
-        self.expansions = 0;
+        let bits = &passable.rows;
+        let pw = bits.stride();
+        let pad = |i: usize| bits.pad(i % g.width, i / g.width);
 
-        let pad = |i: usize| (i / g.width + 1) * pw + i % g.width + 1;
-        let mut any_goal = false;
         // The goal's own cell, when a pose there is valid, is the only goal
         // cell: the path then ends on the goal rather than at the region's
         // rim, and a local planner's own goal tolerance does not come on top
@@ -234,20 +275,25 @@ impl AStar {
         let own = g
             .cell_of(goal.x, goal.y)
             .map(|(ix, iy)| pad(g.index(ix, iy)));
-        if let Some(p) = own.filter(|&p| passable.bits[p]) {
-            self.goal_stamp[p] = self.generation;
-            any_goal = true;
-        } else {
-            for c in goal.cells(g) {
-                let p = pad(c);
-                if passable.bits[p] {
-                    self.goal_stamp[p] = self.generation;
-                    any_goal = true;
-                }
-            }
+        match own.filter(|&p| bits.get_bit(p)) {
+            Some(p) => self.goal_cells.push(p),
+            None => self.goal_cells.extend(
+                goal.cells(g)
+                    .into_iter()
+                    .map(pad)
+                    .filter(|&p| bits.get_bit(p)),
+            ),
         }
-        if !any_goal {
+        if self.goal_cells.is_empty() {
             return Err(SearchFailure::GoalBlocked);
+        }
+        {
+            let (rows, cols) = self.goal.as_mut().expect("sized by prepare");
+            for &p in &self.goal_cells {
+                let (x, y) = rows.unpad(p);
+                rows.set_bit(p, true);
+                cols.set(y, x, true);
+            }
         }
 
         // Heuristic in cell units, from the goal position in cell coordinates.
@@ -287,11 +333,20 @@ impl AStar {
             (-1, -1, SQRT2),
         ];
         let pwi = pw as isize;
-        let bits = &passable.bits;
-        while let Some((_, xy)) = self.heap.pop() {
+        let goal_bits = self.goal.take().expect("sized by prepare");
+        let lines = jps::Lines {
+            rows: &passable.rows,
+            cols: &passable.cols,
+            goal_rows: &goal_bits.0,
+            goal_cols: &goal_bits.1,
+        };
+        let result = loop {
+            let Some((_, xy)) = self.heap.pop() else {
+                break Err(SearchFailure::NoPath);
+            };
             let ix = (xy & 0xffff) as usize;
             let iy = (xy >> 16) as usize;
-            let p = (iy + 1) * pw + ix + 1;
+            let p = bits.pad(ix, iy);
             if self.stamp[p] == closed {
                 continue;
             }
@@ -302,10 +357,10 @@ impl AStar {
             if self.expansions % 8 == 0
                 && self.until.is_some_and(|u| std::time::Instant::now() >= u)
             {
-                return Err(SearchFailure::OutOfTime);
+                break Err(SearchFailure::OutOfTime);
             }
-            if self.goal_stamp[p] == self.generation {
-                return Ok(self.reconstruct(g, p, pw));
+            if goal_bits.0.get_bit(p) {
+                break Ok(self.reconstruct(g, p, bits));
             }
             let gp = self.g[p];
             let relax = |this: &mut Self, q: usize, qx: usize, qy: usize, cost: f32| {
@@ -329,14 +384,14 @@ impl AStar {
                 Method::Plain => {
                     for &(dx, dy, cost) in &offsets {
                         let q = (p as isize + dx + dy * pwi) as usize;
-                        if !bits[q] {
+                        if !bits.get_bit(q) {
                             continue;
                         }
                         if dx != 0 && dy != 0 {
                             // No corner cutting.
                             let a = (p as isize + dx) as usize;
                             let b = (p as isize + dy * pwi) as usize;
-                            if !(bits[a] && bits[b]) {
+                            if !(bits.get_bit(a) && bits.get_bit(b)) {
                                 continue;
                             }
                         }
@@ -351,14 +406,12 @@ impl AStar {
                 }
                 Method::JumpPoint => {
                     let parent = self.parent[p] as usize;
-                    let (dirs, count) = jps::directions(bits, p, parent, pw);
+                    let (dirs, count) = jps::directions(bits, p, parent);
                     for &(dx, dy) in &dirs[..count] {
-                        let Some(q) =
-                            jps::jump(bits, &self.goal_stamp, self.generation, p, dx, dy, pw)
-                        else {
+                        let Some(q) = lines.jump(p, dx, dy) else {
                             continue;
                         };
-                        let (qx, qy) = (q % pw - 1, q / pw - 1);
+                        let (qx, qy) = bits.unpad(q);
                         let (ddx, ddy) = (qx.abs_diff(ix) as f32, qy.abs_diff(iy) as f32);
                         // Jump segments are straight or diagonal: octile = exact length.
                         let cost = ddx.max(ddy) + (SQRT2 - 1.0) * ddx.min(ddy);
@@ -366,15 +419,20 @@ impl AStar {
                     }
                 }
             }
-        }
-        Err(SearchFailure::NoPath)
+        };
+        self.goal = Some(goal_bits);
+        result
     }
 
-    fn reconstruct(&self, g: &GridGeometry, goal: usize, pw: usize) -> GridPath {
+    fn reconstruct(&self, g: &GridGeometry, goal: usize, bits: &BitGrid) -> GridPath {
         // Parents may be jump points several cells away: fill in the straight
         // or diagonal run between them cell by cell.
+        let pw = bits.stride();
         let mut cells = Vec::new();
-        let unpad = |p: usize| (p / pw - 1) * g.width + p % pw - 1;
+        let unpad = |p: usize| {
+            let (x, y) = bits.unpad(p);
+            g.index(x, y)
+        };
         let mut p = goal;
         cells.push(unpad(p));
         loop {
@@ -398,21 +456,23 @@ impl AStar {
     }
 }
 
-/// Jump-point search without corner cutting, on the padded bitmap (the
+/// Jump-point search without corner cutting, on the padded bit grids (the
 /// border is blocked, so no bounds checks are needed).
 mod jps {
+    use crate::bitgrid::BitGrid;
+
     /// Successor directions of `p` reached from `parent`: the natural ones
     /// and the forced ones (a neighbour is forced when the cell behind it,
     /// seen from the direction of travel, is blocked). All eight, subject to
     /// the corner rule, at the start.
     pub(super) fn directions(
-        bits: &[bool],
+        bits: &BitGrid,
         p: usize,
         parent: usize,
-        pw: usize,
     ) -> ([(isize, isize); 8], usize) {
+        let pw = bits.stride();
         let pwi = pw as isize;
-        let at = |dx: isize, dy: isize| bits[(p as isize + dx + dy * pwi) as usize];
+        let at = |dx: isize, dy: isize| bits.get_bit((p as isize + dx + dy * pwi) as usize);
         let diagonal_ok = |dx: isize, dy: isize| at(dx, 0) && at(0, dy);
         let mut out = [(0isize, 0isize); 8];
         let mut n = 0;
@@ -467,79 +527,88 @@ mod jps {
         (out, n)
     }
 
-    /// Scans from `p` in direction (dx, dy) and returns the first jump
-    /// point: a goal cell, a cell with a forced neighbour, or (diagonally)
-    /// a cell from which a straight scan finds one.
-    pub(super) fn jump(
-        bits: &[bool],
-        goal: &[u32],
-        generation: u32,
-        p: usize,
-        dx: isize,
-        dy: isize,
-        pw: usize,
-    ) -> Option<usize> {
-        let pwi = pw as isize;
-        let step = dx + dy * pwi;
-        let mut q = p as isize;
-        loop {
-            q += step;
-            let c = q as usize;
-            if !bits[c] {
-                return None;
+    /// The passable and goal cells, as rows and as columns.
+    pub(super) struct Lines<'a> {
+        pub rows: &'a BitGrid,
+        pub cols: &'a BitGrid,
+        pub goal_rows: &'a BitGrid,
+        pub goal_cols: &'a BitGrid,
+    }
+
+    impl Lines<'_> {
+        /// Scans from `p` (padded row index) in direction (dx, dy) and
+        /// returns the first jump point: a goal cell, a cell with a forced
+        /// neighbour, or (diagonally) a cell from which a straight scan
+        /// finds one.
+        pub(super) fn jump(&self, p: usize, dx: isize, dy: isize) -> Option<usize> {
+            let pw = self.rows.stride() as isize;
+            if dy == 0 {
+                return scan(self.rows, self.goal_rows, p as isize + dx, dx);
             }
-            if goal[c] == generation {
-                return Some(c);
+            if dx == 0 {
+                return self.vertical(p, dy);
             }
-            if dx != 0 && dy != 0 {
-                if straight(bits, goal, generation, c, dx, 0, pw).is_some()
-                    || straight(bits, goal, generation, c, 0, dy, pw).is_some()
+            let step = dx + dy * pw;
+            let mut q = p as isize;
+            loop {
+                q += step;
+                let c = q as usize;
+                if !self.rows.get_bit(c) {
+                    return None;
+                }
+                if self.goal_rows.get_bit(c) {
+                    return Some(c);
+                }
+                if scan(self.rows, self.goal_rows, q + dx, dx).is_some()
+                    || self.vertical(c, dy).is_some()
                 {
                     return Some(c);
                 }
                 // The corner rule for the next diagonal step.
-                if !(bits[(q + dx) as usize] && bits[(q + dy * pwi) as usize]) {
+                if !(self.rows.get_bit((q + dx) as usize)
+                    && self.rows.get_bit((q + dy * pw) as usize))
+                {
                     return None;
                 }
-            } else if forced(bits, c, dx, dy, pw) {
-                return Some(c);
             }
+        }
+
+        /// A straight scan along a column from the cell after `p`, done as a
+        /// row scan on the transposed grids.
+        fn vertical(&self, p: usize, dy: isize) -> Option<usize> {
+            let (x, y) = self.rows.unpad(p);
+            let q = self.cols.pad(y, x) as isize;
+            scan(self.cols, self.goal_cols, q + dy, dy).map(|c| {
+                let (cy, cx) = self.cols.unpad(c);
+                self.rows.pad(cx, cy)
+            })
         }
     }
 
-    fn straight(
-        bits: &[bool],
-        goal: &[u32],
-        generation: u32,
-        p: usize,
-        dx: isize,
-        dy: isize,
-        pw: usize,
-    ) -> Option<usize> {
-        // `p` itself was checked by the diagonal scan; start one step on.
-        let step = dx + dy * pw as isize;
-        let mut q = p as isize;
+    /// The first jump point of a straight scan along a stored row of
+    /// `bits`, from padded index `from` on in direction `d` (±1): the first
+    /// cell that is blocked (no jump point), a goal cell, or has a forced
+    /// neighbour (a passable cell beside it whose predecessor along the
+    /// scan is blocked). 64 cells per step: each condition is a word of
+    /// bits, and the first set bit of their union is where the scan stops.
+    fn scan(bits: &BitGrid, goal: &BitGrid, from: isize, d: isize) -> Option<usize> {
+        let s = bits.stride() as isize;
+        let mut c = from;
         loop {
-            q += step;
-            let c = q as usize;
-            if !bits[c] {
-                return None;
+            // Window of 64 cells starting at c (d = 1) or ending at c (d = −1).
+            let start = if d > 0 { c } else { c - 63 };
+            let open = bits.window(start);
+            let side = |o: isize| bits.window(start + o) & !bits.window(start + o - d);
+            let stop = !open | side(s) | side(-s) | goal.window(start);
+            if stop != 0 {
+                let q = if d > 0 {
+                    c + stop.trailing_zeros() as isize
+                } else {
+                    c - stop.leading_zeros() as isize
+                } as usize;
+                return bits.get_bit(q).then_some(q);
             }
-            if goal[c] == generation || forced(bits, c, dx, dy, pw) {
-                return Some(c);
-            }
-        }
-    }
-
-    /// A straight move into `c` along (dx, dy) has a forced neighbour.
-    #[inline]
-    fn forced(bits: &[bool], c: usize, dx: isize, dy: isize, pw: usize) -> bool {
-        let pwi = pw as isize;
-        let at = |ox: isize, oy: isize| bits[(c as isize + ox + oy * pwi) as usize];
-        if dy == 0 {
-            (at(0, 1) && !at(-dx, 1)) || (at(0, -1) && !at(-dx, -1))
-        } else {
-            (at(1, 0) && !at(1, -dy)) || (at(-1, 0) && !at(-1, -dy))
+            c += 64 * d;
         }
     }
 }
@@ -649,8 +718,10 @@ mod tests {
         let mut jps = AStar::with_method(Method::JumpPoint);
         let mut plain = AStar::with_method(Method::Plain);
         for case in 0..3000 {
-            let w = 5 + (rnd() % 40) as usize;
-            let h = 5 + (rnd() % 40) as usize;
+            // Some grids wider and taller than a word of the bit grids.
+            let side = if case % 5 == 0 { 150 } else { 40 };
+            let w = 5 + (rnd() % side) as usize;
+            let h = 5 + (rnd() % side) as usize;
             let density = rnd() % 45;
             let g = GridGeometry {
                 origin_x: 0.0,

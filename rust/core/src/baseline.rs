@@ -14,6 +14,7 @@ use crate::planner::{
     GlobalPlanner, PlanError, PlanRequest, Planned,
 };
 use crate::report::{HypothesisReport, Report, Stage};
+use crate::snapshot::Buffers;
 use crate::stage3;
 use std::time::Instant;
 
@@ -22,6 +23,8 @@ use std::time::Instant;
 pub struct ThresholdPlanner {
     params: Params,
     astar: AStar,
+    /// Allocations reused from call to call.
+    buffers: Buffers,
     report: Option<Report>,
 }
 
@@ -31,6 +34,7 @@ impl ThresholdPlanner {
         Ok(Self {
             params,
             astar: AStar::new(),
+            buffers: Buffers::default(),
             report: None,
         })
     }
@@ -46,8 +50,19 @@ impl GlobalPlanner for ThresholdPlanner {
         let thresholds = Thresholds::Single {
             threshold: self.params.baseline_threshold,
         };
-        let snap = snapshot(map, thresholds, &self.params, 0, req, &deadline)?;
-        check_request(&snap, req)?;
+        let snap = snapshot(
+            map,
+            thresholds,
+            &self.params,
+            0,
+            req,
+            &deadline,
+            &mut self.buffers,
+        )?;
+        if let Err(e) = check_request(&snap, req) {
+            self.buffers.recycle(snap);
+            return Err(e);
+        }
         let snapshot_ms = t0.elapsed().as_secs_f64() * 1e3;
         let region = GoalRegion {
             x: req.goal.x,
@@ -79,6 +94,7 @@ impl GlobalPlanner for ThresholdPlanner {
         };
         report.timings = timings(snapshot_ms, astar_ms, t0.elapsed().as_secs_f64() * 1e3);
         self.report = Some(report);
+        self.buffers.recycle(snap);
         result
     }
 

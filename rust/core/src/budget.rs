@@ -3,11 +3,11 @@
 //! move_base calls the planner while it holds the costmap lock, so a call
 //! must end in bounded time whatever the map and the parameters. The budget
 //! runs from the start of the call and every step that can take long — the
-//! footprint counts, the A\* searches, the RRT, the objective, relinking —
+//! footprint dilations, the A\* searches, the RRT, the objective, relinking —
 //! looks at the clock between bounded chunks of work. Steps that produce
 //! something usable when cut short (the RRT, the objective, relinking) stop
 //! and the call goes on with what they have; steps without which there is
-//! no plan (the footprint counts, A\*) end the call with
+//! no plan (the footprint dilations, A\*) end the call with
 //! [`crate::PlanError::TimeBudget`], which names the step.
 
 use std::time::{Duration, Instant};

@@ -6,6 +6,7 @@
 
 use crate::map::{GridGeometry, OccupancyMap};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// The class of one cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -21,7 +22,24 @@ pub enum CellClass {
     Uncertain = 3,
 }
 
+impl From<CellClass> for u8 {
+    fn from(c: CellClass) -> u8 {
+        c as u8
+    }
+}
+
 impl CellClass {
+    /// The class with discriminant `code & 3`.
+    #[inline]
+    pub fn from_code(code: u8) -> Self {
+        match code & 3 {
+            0 => CellClass::Unknown,
+            1 => CellClass::Obstacle,
+            2 => CellClass::Free,
+            _ => CellClass::Uncertain,
+        }
+    }
+
     /// One-letter name used in reports and ASCII dumps.
     pub fn letter(self) -> char {
         match self {
@@ -44,10 +62,13 @@ pub enum Thresholds {
 
 /// A snapshot of the map: each cell's class and the probability used in
 /// the entropy and visibility formulas (0.5 for unknown cells, Eq. 2).
+///
+/// The classes are shared (an [`Arc`]) with the call's report, which hands
+/// them to rviz and the drawings without a copy.
 #[derive(Debug, Clone)]
 pub struct ClassGrid {
     geometry: GridGeometry,
-    classes: Vec<CellClass>,
+    classes: Arc<Vec<CellClass>>,
     probs: Vec<f32>,
 }
 
@@ -78,59 +99,83 @@ impl ClassGrid {
         map: &M,
         thresholds: Thresholds,
     ) -> Result<Self, String> {
+        Self::classify_into(map, thresholds, Vec::new(), Vec::new())
+    }
+
+    /// [`ClassGrid::classify`] into the given buffers, reused as they are
+    /// when they have the map's size (every cell is overwritten).
+    pub fn classify_into<M: OccupancyMap + ?Sized>(
+        map: &M,
+        thresholds: Thresholds,
+        mut classes: Vec<CellClass>,
+        mut probs: Vec<f32>,
+    ) -> Result<Self, String> {
         let geometry = map.geometry();
         geometry.validate()?;
-        let n = geometry.len();
-        let mut classes = Vec::with_capacity(n);
-        let mut probs = Vec::with_capacity(n);
+        let (w, n) = (geometry.width, geometry.len());
+        // A cell's class is arithmetic on two comparisons, so that the loop
+        // below has no branches and compiles to vector code (the loop was
+        // most of a 1000 × 1000 call): with o = (p ≥ high), f = (p ≤ low),
+        // both false for NaN, the two-threshold class is
+        // known · (3 − 2o − f) ∈ {U 0, O 1, F 2, N 3}, and the single
+        // threshold's 2 − o ∈ {O 1, F 2} (unknown counts as free).
+        let (low, high, two) = match thresholds {
+            Thresholds::Uncertainty { p_l, p_h } => (p_l as f32, p_h as f32, true),
+            Thresholds::Single { threshold } => (threshold as f32, threshold as f32, false),
+        };
+        if classes.len() != n {
+            classes = vec![CellClass::Unknown; n];
+        }
+        if probs.len() != n {
+            probs = vec![0.0; n];
+        }
         for iy in 0..geometry.height {
-            for ix in 0..geometry.width {
-                let (class, p) = match map.occupancy(ix, iy) {
-                    None => {
-                        let class = match thresholds {
-                            Thresholds::Uncertainty { .. } => CellClass::Unknown,
-                            Thresholds::Single { .. } => CellClass::Free,
-                        };
-                        (class, 0.5)
-                    }
-                    Some(p) if (0.0..=1.0).contains(&p) => {
-                        // Compare in the map's own precision: 0.18 stored as
-                        // f32 must meet p_l = 0.18 exactly (p ≤ p_l is F).
-                        let class = match thresholds {
-                            Thresholds::Uncertainty { p_l, p_h } => {
-                                if p >= p_h as f32 {
-                                    CellClass::Obstacle
-                                } else if p <= p_l as f32 {
-                                    CellClass::Free
-                                } else {
-                                    CellClass::Uncertain
-                                }
-                            }
-                            Thresholds::Single { threshold } => {
-                                if p >= threshold as f32 {
-                                    CellClass::Obstacle
-                                } else {
-                                    CellClass::Free
-                                }
-                            }
-                        };
-                        (class, p)
-                    }
-                    Some(p) => {
-                        return Err(format!(
-                            "cell ({ix}, {iy}) has occupancy {p}, outside [0, 1]"
-                        ))
-                    }
+            let row = iy * w..(iy + 1) * w;
+            let ps = &mut probs[row.clone()];
+            map.read_row(iy, ps);
+            // Two comparisons, both false for NaN (unknown is valid), and no
+            // early exit, so that the scan vectorises.
+            #[allow(clippy::manual_range_contains)]
+            let bad = ps.iter().fold(false, |bad, &v| bad | (v < 0.0) | (v > 1.0));
+            if bad {
+                let ix = ps
+                    .iter()
+                    .position(|&v| !(v.is_nan() || (0.0..=1.0).contains(&v)));
+                let ix = ix.unwrap_or_default();
+                return Err(format!(
+                    "cell ({ix}, {iy}) has occupancy {}, outside [0, 1]",
+                    ps[ix]
+                ));
+            }
+            for (p, class) in ps.iter_mut().zip(&mut classes[row]) {
+                let v = *p;
+                let known = u8::from(!v.is_nan());
+                let o = u8::from(v >= high);
+                let code = if two {
+                    known * (3 - 2 * o - u8::from(v <= low))
+                } else {
+                    2 - o
                 };
-                classes.push(class);
-                probs.push(p);
+                *class = CellClass::from_code(code);
+                *p = if v.is_nan() { 0.5 } else { v };
             }
         }
         Ok(Self {
             geometry,
-            classes,
+            classes: Arc::new(classes),
             probs,
         })
+    }
+
+    /// The classes, shared.
+    pub fn shared_classes(&self) -> Arc<Vec<CellClass>> {
+        Arc::clone(&self.classes)
+    }
+
+    /// The buffers back, for the next [`ClassGrid::classify_into`]; the
+    /// classes only while nobody else shares them.
+    pub fn into_buffers(self) -> (Arc<Vec<CellClass>>, Vec<f32>) {
+        (self.classes, self.probs)
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -152,7 +197,7 @@ impl ClassGrid {
 
     pub fn counts(&self) -> ClassCounts {
         let mut c = ClassCounts::default();
-        for &k in &self.classes {
+        for &k in self.classes.iter() {
             c.add(k);
         }
         c
@@ -161,7 +206,7 @@ impl ClassGrid {
     /// Overrides one cell's class (used for the D_HYP mask, which marks
     /// cells as obstacles on a copy of the map).
     pub fn set_class(&mut self, index: usize, class: CellClass) {
-        self.classes[index] = class;
+        Arc::make_mut(&mut self.classes)[index] = class;
     }
 
     /// The grid as text, top row first, one letter per cell (U/O/F/N).

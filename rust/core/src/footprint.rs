@@ -15,13 +15,13 @@
 //!
 //! Cells off the grid count as unknown.
 
-use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, ClassGrid};
 use crate::map::GridGeometry;
 
 /// The most cells one footprint may cover. Every planning step costs a
-/// multiple of |c(p)| — the counts below O(|M|·√|c(p)|), each collision
-/// check and each pose of a path O(|c(p)|) — so this bounds the work of a
+/// multiple of |c(p)| — the footprint dilations of [`crate::bitgrid`]
+/// O(|M|·√|c(p)|/64), the N counts near N cells O(√|c(p)|) each, each
+/// collision check and each pose of a path O(|c(p)|) — so this bounds the work of a
 /// call on a given map: 4 096 cells is a disc of about 36 cells radius
 /// (9 m at 0.25 m, 1.8 m at 0.05 m), far more than a ground robot on a
 /// map fine enough to plan for it needs.
@@ -96,6 +96,7 @@ impl Footprint {
             rows.iter().map(|r| (r.2 - r.1 + 1) as usize).sum::<usize>(),
             offsets.len()
         );
+        debug_assert!(rows.iter().all(|r| r.1 == -r.2));
         rows.sort_by_key(|r| (-(r.2 - r.1), r.0.abs(), r.0));
         Self {
             radius_m,
@@ -103,6 +104,12 @@ impl Footprint {
             rows_by_width: rows,
             reach,
         }
+    }
+
+    /// The footprint's rows as (dy, lowest dx, highest dx), widest first.
+    /// A disc around a cell centre is symmetric: lowest dx = −highest dx.
+    pub fn row_spans(&self) -> &[(i32, i32, i32)] {
+        &self.rows_by_width
     }
 
     /// Cells covered by one footprint, |c(p)|.
@@ -167,6 +174,13 @@ impl Footprint {
     /// Calls `f` with every cell of the footprint of a pose at an arbitrary
     /// position: the cells whose squares the disc touches.
     pub fn for_each_at(&self, g: &GridGeometry, x: f64, y: f64, mut f: impl FnMut(Option<usize>)) {
+        // Path poses stand on cell centres: the precomputed offsets are the
+        // same cells in the same order, without a distance test per cell.
+        if let Some((ix, iy)) = g.cell_of(x, y) {
+            if g.center(ix, iy) == (x, y) {
+                return self.for_each_at_cell(g, ix, iy, f);
+            }
+        }
         let r = self.radius_m;
         let (lx, ly) = g.cell_of_signed(x - r, y - r);
         let (hx, hy) = g.cell_of_signed(x + r, y + r);
@@ -273,122 +287,6 @@ fn footprint_too_large(radius_m: f64, resolution: f64, cells: f64) -> String {
     )
 }
 
-/// For every cell, how many marked cells the footprint of a pose at its
-/// centre holds (cells off the grid are never marked), counted up to
-/// `cap + 1`: a count above `cap` is reported as `cap + 1`.
-///
-/// Row prefix sums make each count a sum over the footprint's rows,
-/// O(√|c(p)|), that stops as soon as it passes `cap`, and a summed-area
-/// table answers 0 in O(1) for a cell whose footprint's bounding square
-/// holds no mark — most cells of a map. A\* only asks "no O cell" and "at
-/// most C_N N cells", so the caps are 0 and C_N, and near obstacles most
-/// counts end after a row or two. The budget is checked once per grid row.
-pub fn disc_counts(
-    g: &GridGeometry,
-    footprint: &Footprint,
-    marked: impl Fn(usize) -> bool,
-    cap: u32,
-    deadline: &Deadline,
-) -> Result<Vec<u32>, OutOfTime> {
-    let (w, h) = (g.width, g.height);
-    let stride = w + 1;
-    // row[y·(w+1) + x]: marks in row y left of column x.
-    // sat[y·(w+1) + x]: marks in rows < y and columns < x.
-    let mut row = vec![0u32; h * stride];
-    let mut sat = vec![0u32; (h + 1) * stride];
-    let mut any = false;
-    for y in 0..h {
-        let mut acc = 0u32;
-        for x in 0..w {
-            if marked(y * w + x) {
-                acc += 1;
-                any = true;
-            }
-            row[y * stride + x + 1] = acc;
-            sat[(y + 1) * stride + x + 1] = sat[y * stride + x + 1] + acc;
-        }
-    }
-    let mut out = vec![0u32; w * h];
-    if !any {
-        return Ok(out);
-    }
-    let reach = footprint.reach as i64;
-    let clamp_x = |x: i64| x.clamp(0, w as i64) as usize;
-    let clamp_y = |y: i64| y.clamp(0, h as i64) as usize;
-    for y in 0..h {
-        if deadline.expired() {
-            return Err(OutOfTime("footprint counts"));
-        }
-        let (y0, y1) = (clamp_y(y as i64 - reach), clamp_y(y as i64 + reach + 1));
-        for x in 0..w {
-            let (x0, x1) = (clamp_x(x as i64 - reach), clamp_x(x as i64 + reach + 1));
-            let boxed = sat[y1 * stride + x1] + sat[y0 * stride + x0]
-                - sat[y0 * stride + x1]
-                - sat[y1 * stride + x0];
-            if boxed == 0 {
-                continue;
-            }
-            let mut n = 0u32;
-            // Widest rows first: a count that passes the cap tends to do
-            // so early.
-            for &(dy, lo, hi) in &footprint.rows_by_width {
-                let yy = y as i64 + i64::from(dy);
-                if yy < 0 || yy >= h as i64 {
-                    continue;
-                }
-                let base = yy as usize * stride;
-                let a = clamp_x(x as i64 + i64::from(lo));
-                let b = clamp_x(x as i64 + i64::from(hi) + 1);
-                n += row[base + b] - row[base + a];
-                if n > cap {
-                    n = cap + 1;
-                    break;
-                }
-            }
-            out[y * w + x] = n;
-        }
-    }
-    Ok(out)
-}
-
-/// For every cell, whether the footprint of a pose at its centre holds an
-/// O cell and how many N cells (counted up to C_N + 1): what A\* needs to
-/// test validity in O(1).
-#[derive(Debug, Clone)]
-pub struct FootprintStats {
-    obstacle: Vec<u32>,
-    uncertain: Vec<u32>,
-    c_n: u32,
-}
-
-impl FootprintStats {
-    pub fn compute(
-        grid: &ClassGrid,
-        footprint: &Footprint,
-        c_n: u32,
-        deadline: &Deadline,
-    ) -> Result<Self, OutOfTime> {
-        let g = grid.geometry();
-        let classes = grid.classes();
-        let count = |class: CellClass, cap: u32| {
-            disc_counts(g, footprint, |i| classes[i] == class, cap, deadline)
-        };
-        Ok(Self {
-            obstacle: count(CellClass::Obstacle, 0)?,
-            uncertain: count(CellClass::Uncertain, c_n)?,
-            c_n,
-        })
-    }
-
-    /// A\* validity of a pose at the centre of cell `index` with at most
-    /// `c_n` N cells allowed; `c_n` must be at least the one the counts
-    /// were made for (they saturate above it).
-    pub fn passable(&self, index: usize, c_n: u32) -> bool {
-        debug_assert!(c_n >= self.c_n);
-        self.obstacle[index] == 0 && (c_n > self.c_n || self.uncertain[index] <= c_n)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -422,7 +320,7 @@ mod tests {
     }
 
     #[test]
-    fn stamped_counts_match_direct_counts() {
+    fn cell_centre_and_continuous_counts_agree() {
         let grid = classes(
             "
             ..~..?
@@ -432,14 +330,8 @@ mod tests {
             ",
         );
         let f = Footprint::new(0.36, 0.25);
-        let stats = FootprintStats::compute(&grid, &f, 3, &Deadline::none()).unwrap();
         for i in 0..grid.geometry().len() {
             let c = f.counts_at_cell(&grid, i);
-            assert_eq!(stats.obstacle[i], c.obstacle.min(1), "cell {i}");
-            assert_eq!(stats.uncertain[i], c.uncertain.min(4), "cell {i}");
-            for c_n in 3..6 {
-                assert_eq!(stats.passable(i, c_n), c.passable(c_n), "cell {i}");
-            }
             let (x, y) = grid.geometry().center_of_index(i);
             assert_eq!(f.counts_at(&grid, x, y), c, "continuous at centre of {i}");
             for (ox, oy) in [(0.0, 0.0), (0.07, -0.11), (-0.12, 0.03)] {

@@ -3,9 +3,9 @@
 //! U and N cells are marked as obstacles (the D_HYP mask).
 
 use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
+use crate::bitgrid::BitGrid;
 use crate::budget::{Deadline, OutOfTime};
 use crate::cells::CellClass;
-use crate::footprint::disc_counts;
 use crate::geometry::{path_length, Pose2};
 use crate::snapshot::Snapshot;
 use serde::Serialize;
@@ -294,8 +294,8 @@ pub fn generate(
     })
 }
 
-/// The A\* validity bitmap of the map copy with the masked cells as
-/// obstacles: a pose is blocked when its footprint holds a masked cell.
+/// The A\* validity of the map copy with the masked cells as obstacles: a
+/// pose is blocked when its footprint holds a masked cell.
 fn masked_passable(
     snap: &Snapshot,
     base: &Passable,
@@ -303,17 +303,12 @@ fn masked_passable(
     deadline: &Deadline,
 ) -> Result<Passable, OutOfTime> {
     let g = snap.geometry();
-    let mut passable = base.clone();
-    let mut masked = vec![false; g.len()];
+    let mut masked = BitGrid::new(g.width, g.height);
     for &m in mask {
-        masked[m] = true;
+        let (x, y) = g.coords(m);
+        masked.set(x, y, true);
     }
-    let counts = disc_counts(g, &snap.footprint, |i| masked[i], 0, deadline)?;
-    for (i, &n) in counts.iter().enumerate() {
-        if n > 0 {
-            let (x, y) = g.coords(i);
-            passable.block(x, y);
-        }
-    }
+    let mut passable = base.clone();
+    passable.block_all(&masked.dilate(&snap.footprint, deadline)?);
     Ok(passable)
 }

@@ -39,6 +39,7 @@
 
 pub mod astar;
 pub mod baseline;
+pub mod bitgrid;
 pub mod budget;
 pub mod cells;
 pub mod footprint;

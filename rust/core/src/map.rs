@@ -118,6 +118,15 @@ impl GridGeometry {
 pub trait OccupancyMap {
     fn geometry(&self) -> GridGeometry;
     fn occupancy(&self, ix: usize, iy: usize) -> Option<f32>;
+
+    /// Row `iy` into `out` (one value per column, NaN for unknown): how a
+    /// planning call reads the whole map. Maps stored densely override it
+    /// with a copy; the default asks cell by cell.
+    fn read_row(&self, iy: usize, out: &mut [f32]) {
+        for (ix, o) in out.iter_mut().enumerate() {
+            *o = self.occupancy(ix, iy).unwrap_or(f32::NAN);
+        }
+    }
 }
 
 /// A dense grid of probabilities; NaN marks unknown cells.
@@ -273,6 +282,11 @@ impl OccupancyMap for DenseGrid {
     fn occupancy(&self, ix: usize, iy: usize) -> Option<f32> {
         let p = *self.cells.get(self.geometry.index(ix, iy))?;
         (!p.is_nan()).then_some(p)
+    }
+
+    fn read_row(&self, iy: usize, out: &mut [f32]) {
+        let start = iy * self.geometry.width;
+        out.copy_from_slice(&self.cells[start..start + out.len()]);
     }
 }
 

@@ -177,7 +177,7 @@ pub struct Params {
     /// Wall-clock budget of a whole planning call (ms); 0 for none. The
     /// candidate RRT stops at half of it, the objective at three quarters,
     /// relinking at the end, and the reason says what was cut short; a call
-    /// that runs out before its footprint counts or first hypothesis are
+    /// that runs out before its footprint dilations or first hypothesis are
     /// done fails with [`crate::PlanError::TimeBudget`] (see
     /// [`crate::budget`]). move_base holds its costmap lock during
     /// `makePlan`, so the plugin sets one; results are reproducible only

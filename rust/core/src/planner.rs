@@ -40,7 +40,7 @@ use crate::params::{ParamError, Params};
 use crate::report::{
     edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Report, Stage, Timings,
 };
-use crate::snapshot::{Snapshot, SnapshotError};
+use crate::snapshot::{Buffers, Snapshot, SnapshotError};
 use crate::stage1::{self, NbvChoice, Stage1, Stage1Result};
 use crate::stage2::{self, Commitment};
 use crate::stage3;
@@ -189,14 +189,16 @@ pub(crate) fn snapshot(
     c_n: u32,
     req: &PlanRequest,
     deadline: &Deadline,
+    buffers: &mut Buffers,
 ) -> Result<Snapshot, PlanError> {
-    Snapshot::new(
+    Snapshot::with_buffers(
         map,
         thresholds,
         params.footprint_radius_m,
         c_n,
         Some((req.start.x, req.start.y)),
         deadline,
+        buffers,
     )
     .map_err(|e| match e {
         SnapshotError::Map(m) => PlanError::InvalidMap(m),
@@ -211,7 +213,7 @@ pub(crate) fn snapshot(
 pub(crate) fn cells_report(snap: &Snapshot) -> Arc<CellsReport> {
     Arc::new(CellsReport {
         geometry: *snap.geometry(),
-        classes: snap.classes.classes().to_vec(),
+        classes: snap.classes.shared_classes(),
     })
 }
 
@@ -361,6 +363,8 @@ pub struct NbvPlanner {
     /// Counts goals, so successive Stage-1 runs draw different random streams.
     epoch: u64,
     astar: AStar,
+    /// Allocations reused from call to call.
+    buffers: Buffers,
     report: Option<Report>,
 }
 
@@ -373,6 +377,7 @@ impl NbvPlanner {
             state: State::Fresh,
             epoch: 0,
             astar: AStar::new(),
+            buffers: Buffers::default(),
             report: None,
         })
     }
@@ -699,8 +704,12 @@ impl GlobalPlanner for NbvPlanner {
             self.params.c_n,
             req,
             &deadline,
+            &mut self.buffers,
         )?;
-        check_request(&snap, req)?;
+        if let Err(e) = check_request(&snap, req) {
+            self.buffers.recycle(snap);
+            return Err(e);
+        }
         let snapshot_ms = ms(t0);
         if self.goal != Some(req.goal) {
             self.goal = Some(req.goal);
@@ -732,10 +741,12 @@ impl GlobalPlanner for NbvPlanner {
             report.reason = e.to_string();
         }
         self.report = Some(report);
-        result.map(|plan| Planned {
+        let planned = result.map(|plan| Planned {
             plan: end_on_goal(&snap, plan, &req.goal, self.params.goal_tolerance_m),
             stage: self.stage(),
-        })
+        });
+        self.buffers.recycle(snap);
+        planned
     }
 
     fn last_report(&self) -> Option<&Report> {

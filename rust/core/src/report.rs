@@ -89,7 +89,8 @@ pub struct NbvReport {
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellsReport {
     pub geometry: GridGeometry,
-    pub classes: Vec<CellClass>,
+    /// Shared with the planning call's snapshot, not copied.
+    pub classes: Arc<Vec<CellClass>>,
 }
 
 impl Serialize for CellsReport {

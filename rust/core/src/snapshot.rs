@@ -1,11 +1,13 @@
-//! One planning call's view of the map: classes, footprint counts and the
-//! A\* validity bitmap, computed once and shared by every step of the call.
+//! One planning call's view of the map: classes and the A\* validity of
+//! every pose, computed once and shared by every step of the call.
 
 use crate::astar::{GoalRegion, Passable};
+use crate::bitgrid::BitGrid;
 use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, ClassGrid, Thresholds};
-use crate::footprint::{Footprint, FootprintStats};
+use crate::footprint::Footprint;
 use crate::map::{GridGeometry, OccupancyMap};
+use std::sync::Arc;
 
 /// Why no snapshot could be made.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,10 +25,70 @@ pub enum SnapshotError {
 pub struct Snapshot {
     pub classes: ClassGrid,
     pub footprint: Footprint,
-    pub stats: FootprintStats,
+    /// Poses at cell centres whose footprint holds no O cell.
+    pub clear: BitGrid,
     /// A\* validity (no O, at most C_N N, U free) of a pose at each cell centre.
     pub passable: Passable,
     pub c_n: u32,
+}
+
+/// The large allocations of a snapshot, kept by a planner from one call to
+/// the next so that a call on a map of the last one's size allocates none:
+/// fresh memory costs about half a millisecond per megabyte to fault in,
+/// which on a 1000 × 1000 map was as much as the rest of the snapshot.
+#[derive(Debug, Default)]
+pub struct Buffers {
+    /// Class grids of the last calls; the newest is still shared with the
+    /// last report, so the one before it is the one to reuse.
+    classes: Vec<Arc<Vec<CellClass>>>,
+    probs: Vec<f32>,
+    bits: Vec<BitGrid>,
+}
+
+impl Buffers {
+    /// A class buffer nobody else holds, or an empty one.
+    fn take_classes(&mut self) -> Vec<CellClass> {
+        match self.classes.iter().position(|a| Arc::strong_count(a) == 1) {
+            Some(k) => Arc::try_unwrap(self.classes.swap_remove(k)).unwrap_or_default(),
+            None => Vec::new(),
+        }
+    }
+
+    /// A cleared bit grid of the given size.
+    fn bit_grid(&mut self, width: usize, height: usize) -> BitGrid {
+        match self
+            .bits
+            .iter()
+            .position(|b| (b.width(), b.height()) == (width, height))
+        {
+            Some(k) => {
+                let mut b = self.bits.swap_remove(k);
+                b.clear_all();
+                b
+            }
+            None => BitGrid::new(width, height),
+        }
+    }
+
+    /// Takes back a snapshot's allocations.
+    pub fn recycle(&mut self, snap: Snapshot) {
+        let (classes, probs) = snap.classes.into_buffers();
+        self.classes.push(classes);
+        if self.classes.len() > 2 {
+            self.classes.remove(0);
+        }
+        self.probs = probs;
+        let (rows, cols) = snap.passable.into_parts();
+        self.keep([snap.clear, rows, cols]);
+    }
+
+    fn keep(&mut self, grids: impl IntoIterator<Item = BitGrid>) {
+        self.bits.extend(grids);
+        // A snapshot uses at most six grids at once (three kept, three
+        // temporary); older sizes go.
+        let excess = self.bits.len().saturating_sub(8);
+        self.bits.drain(..excess);
+    }
 }
 
 impl Snapshot {
@@ -38,7 +100,36 @@ impl Snapshot {
         robot: Option<(f64, f64)>,
         deadline: &Deadline,
     ) -> Result<Self, SnapshotError> {
-        let mut classes = ClassGrid::classify(map, thresholds).map_err(SnapshotError::Map)?;
+        let mut buffers = Buffers::default();
+        Self::with_buffers(
+            map,
+            thresholds,
+            footprint_radius_m,
+            c_n,
+            robot,
+            deadline,
+            &mut buffers,
+        )
+    }
+
+    /// [`Snapshot::new`] reusing the allocations in `buffers` (hand the
+    /// snapshot back with [`Buffers::recycle`] when the call is done).
+    pub fn with_buffers<M: OccupancyMap + ?Sized>(
+        map: &M,
+        thresholds: Thresholds,
+        footprint_radius_m: f64,
+        c_n: u32,
+        robot: Option<(f64, f64)>,
+        deadline: &Deadline,
+        buffers: &mut Buffers,
+    ) -> Result<Self, SnapshotError> {
+        let mut classes = ClassGrid::classify_into(
+            map,
+            thresholds,
+            buffers.take_classes(),
+            std::mem::take(&mut buffers.probs),
+        )
+        .map_err(SnapshotError::Map)?;
         let g = *classes.geometry();
         let footprint = Footprint::bounded(footprint_radius_m, g.resolution)
             .map_err(SnapshotError::Footprint)?;
@@ -57,9 +148,8 @@ impl Snapshot {
                 }
             });
         }
-        let stats = FootprintStats::compute(&classes, &footprint, c_n, deadline)
+        let (clear, mut passable) = Self::validity(&classes, &footprint, c_n, deadline, buffers)
             .map_err(SnapshotError::Budget)?;
-        let mut passable = Passable::from_fn(&g, |i| stats.passable(i, c_n));
         // A robot whose footprint touches an obstacle cell (passing a
         // narrow gap, or pushed against a wall by its local planner) must
         // still be able to plan its way out, as navfn does by clearing the
@@ -79,18 +169,68 @@ impl Snapshot {
                     let (px, py) = g.center(ix, iy);
                     let covered = (px - x).hypot(py - y) <= footprint_radius_m;
                     if covered && classes.class(g.index(ix, iy)) != CellClass::Obstacle {
-                        passable.unblock(ix, iy);
+                        passable.set(ix, iy, true);
                     }
                 }
             }
         }
+        let cols = buffers.bit_grid(g.height, g.width);
+        let passable = Passable::from_rows_into(passable, cols);
         Ok(Self {
             classes,
             footprint,
-            stats,
+            clear,
             passable,
             c_n,
         })
+    }
+
+    /// The poses clear of O cells, and those A\* may use: also at most
+    /// `c_n` N cells. Both come from dilating the O and N cells by the
+    /// footprint ([`BitGrid::dilate`]); N cells are counted only where the
+    /// dilation says the footprint holds one and `c_n` allows some.
+    fn validity(
+        classes: &ClassGrid,
+        footprint: &Footprint,
+        c_n: u32,
+        deadline: &Deadline,
+        buffers: &mut Buffers,
+    ) -> Result<(BitGrid, BitGrid), OutOfTime> {
+        let g = classes.geometry();
+        let (w, h) = (g.width, g.height);
+        let cells = classes.classes();
+        let mut obstacle = buffers.bit_grid(w, h);
+        let mut uncertain = buffers.bit_grid(w, h);
+        for y in 0..h {
+            let row = &cells[y * w..(y + 1) * w];
+            obstacle.fill_row_eq(y, row, CellClass::Obstacle as u8);
+            uncertain.fill_row_eq(y, row, CellClass::Uncertain as u8);
+        }
+        let mut clear = buffers.bit_grid(w, h);
+        let mut passable = buffers.bit_grid(w, h);
+        let mut touched = buffers.bit_grid(w, h);
+        let result = (|| {
+            obstacle.dilate_into(footprint, deadline, &mut clear)?;
+            clear.complement();
+            passable.copy_from(&clear);
+            if uncertain.any() {
+                uncertain.dilate_into(footprint, deadline, &mut touched)?;
+                if c_n == 0 {
+                    passable.subtract(&touched);
+                } else {
+                    touched.intersect(&clear);
+                    for p in touched.ones() {
+                        let (x, y) = touched.unpad(p);
+                        if uncertain.count_in_footprint(x, y, footprint, c_n) > c_n {
+                            passable.set_bit(p, false);
+                        }
+                    }
+                }
+            }
+            Ok(())
+        })();
+        buffers.keep([obstacle, uncertain, touched]);
+        result.map(|()| (clear, passable))
     }
 
     pub fn geometry(&self) -> &GridGeometry {
@@ -111,8 +251,8 @@ impl Snapshot {
         let g = self.geometry();
         let mut passable = self.passable.clone();
         for i in goal.cells(g) {
-            if self.stats.passable(i, u32::MAX) {
-                let (ix, iy) = g.coords(i);
+            let (ix, iy) = g.coords(i);
+            if self.clear.get(ix, iy) {
                 passable.unblock(ix, iy);
             }
         }

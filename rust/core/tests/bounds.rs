@@ -5,9 +5,7 @@
 mod common;
 
 use common::*;
-use nbv_core::budget::Deadline;
-use nbv_core::cells::CellClass;
-use nbv_core::footprint::{disc_counts, Footprint};
+use nbv_core::footprint::Footprint;
 use nbv_core::{
     ClassGrid, DenseGrid, GlobalPlanner, Goal, GridGeometry, NbvPlanner, OccupancyMap, Params,
     PlanError, PlanRequest, Pose2, ThresholdPlanner, Thresholds,
@@ -124,24 +122,6 @@ fn the_budget_names_what_it_cut_short() {
     assert!(reason.contains("cut short: RRT ("), "{reason}");
 }
 
-/// The footprint counts of every cell, one footprint at a time: the rule
-/// the row-prefix-sum counts must reproduce.
-fn direct_counts(classes: &ClassGrid, f: &Footprint, class: CellClass) -> Vec<u32> {
-    let g = classes.geometry();
-    (0..g.len())
-        .map(|i| {
-            let (ix, iy) = g.coords(i);
-            let mut n = 0;
-            f.for_each_at_cell(g, ix, iy, |c| {
-                if c.is_some_and(|j| classes.class(j) == class) {
-                    n += 1;
-                }
-            });
-            n
-        })
-        .collect()
-}
-
 /// A random grid of F, O, N and U cells.
 fn grid_strategy() -> impl Strategy<Value = DenseGrid> {
     (6usize..20, 6usize..20).prop_flat_map(|(w, h)| {
@@ -225,33 +205,6 @@ fn invalid(map: &DenseGrid, params: &Params, pose: &Pose2) -> bool {
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
-
-    #[test]
-    fn row_prefix_counts_equal_footprint_by_footprint_counts(
-        map in grid_strategy(),
-        radius in 0.0f64..1.2,
-        cap in 0u32..40,
-    ) {
-        let classes = ClassGrid::classify(
-            &map,
-            Thresholds::Uncertainty { p_l: 0.18, p_h: 0.75 },
-        )
-        .unwrap();
-        let f = Footprint::new(radius, 0.25);
-        for class in [CellClass::Obstacle, CellClass::Uncertain, CellClass::Unknown] {
-            let fast = disc_counts(
-                classes.geometry(),
-                &f,
-                |i| classes.class(i) == class,
-                cap,
-                &Deadline::none(),
-            )
-            .unwrap();
-            let direct: Vec<u32> =
-                direct_counts(&classes, &f, class).into_iter().map(|n| n.min(cap + 1)).collect();
-            prop_assert_eq!(fast, direct);
-        }
-    }
 
     #[test]
     fn every_call_on_random_maps_and_parameters_ends_and_plans_by_the_rules(

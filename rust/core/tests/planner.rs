@@ -404,7 +404,7 @@ fn a_new_goal_resets_the_stages() {
 fn a_time_budget_cuts_stage_1_short_and_says_so() {
     let m = ascii(GAPS);
     // 100 000 candidates cannot be grown in half of 40 ms (each node costs
-    // microseconds of collision checks), while the footprint counts and the
+    // microseconds of collision checks), while the footprint dilations and the
     // hypotheses of this small map take well under a millisecond.
     let mut p = NbvPlanner::new(Params {
         time_budget_ms: 40.0,
@@ -418,7 +418,7 @@ fn a_time_budget_cuts_stage_1_short_and_says_so() {
     assert!(r.candidates.len() < 100_000);
     assert!(collision_free(&m.grid, &out.plan));
 
-    // A budget too small for the footprint counts: an error that names the
+    // A budget too small for the footprint dilations: an error that names the
     // step, and the call changes nothing.
     let mut p = NbvPlanner::new(Params {
         time_budget_ms: 1e-6,
@@ -427,7 +427,7 @@ fn a_time_budget_cuts_stage_1_short_and_says_so() {
     .unwrap();
     let e = p.plan(&m.grid, &request(&m, 0)).unwrap_err();
     assert!(
-        matches!(&e, PlanError::TimeBudget(s) if s.contains("footprint counts")),
+        matches!(&e, PlanError::TimeBudget(s) if s.contains("footprint dilation")),
         "{e}"
     );
     assert_eq!(p.stage(), Stage::Hypotheses);

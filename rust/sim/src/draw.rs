@@ -343,7 +343,7 @@ pub fn episode_picture(
         if let Ok(classes) = nbv_core::ClassGrid::classify(map, thresholds) {
             let report = CellsReport {
                 geometry: *classes.geometry(),
-                classes: classes.classes().to_vec(),
+                classes: classes.shared_classes(),
             };
             c.cells(&report);
         }

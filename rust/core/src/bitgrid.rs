@@ -1,0 +1,586 @@
+//! One bit per cell of the planning grid, and the footprint operations that
+//! build A\*'s configuration space from it (Sec. IV-A: a pose is valid when
+//! c(p) holds no O cell and at most C_N N cells).
+//!
+//! Each row is stored in whole 64-bit words with at least one blocked
+//! (zero) column either side and one zero row above and below, so
+//!
+//! * dilating a mask by the footprint is word-parallel: shift each row
+//!   sideways by every half-width of the disc, then OR the rows the disc
+//!   spans — 64 cells per operation instead of a count per cell;
+//! * jump-point search scans 64 cells of a line per step
+//!   ([`BitGrid::window`]) and needs no bounds checks, since every line
+//!   ends in a zero bit;
+//! * the transposed grid ([`BitGrid::transpose`]) makes vertical scans
+//!   horizontal ones.
+//!
+//! A cell (ix, iy) lives at bit `(iy + 1) · stride + ix + 1`; that padded
+//! index is what the search works with.
+
+use crate::budget::{Deadline, OutOfTime};
+use crate::footprint::Footprint;
+
+/// A padded bit per cell; see the module documentation for the layout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BitGrid {
+    width: usize,
+    height: usize,
+    /// Bits per stored row: a multiple of 64, at least `width + 2`.
+    stride: usize,
+    words: Vec<u64>,
+}
+
+impl BitGrid {
+    /// All cells clear.
+    pub fn new(width: usize, height: usize) -> Self {
+        let stride = (width + 2).div_ceil(64) * 64;
+        Self {
+            width,
+            height,
+            stride,
+            words: vec![0; (height + 2) * stride / 64],
+        }
+    }
+
+    /// All cells set (the padding clear).
+    pub fn filled(width: usize, height: usize) -> Self {
+        let mut grid = Self::new(width, height);
+        let words = grid.stride / 64;
+        grid.words[words..(height + 1) * words].fill(u64::MAX);
+        grid.clear_padding();
+        grid
+    }
+
+    /// `f(index)` for every cell (row-major, unpadded index).
+    pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize) -> bool) -> Self {
+        let mut grid = Self::new(width, height);
+        for iy in 0..height {
+            for ix in 0..width {
+                if f(iy * width + ix) {
+                    grid.set_bit(grid.pad(ix, iy), true);
+                }
+            }
+        }
+        grid
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Bits from one stored row to the next.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Padded bit index of cell (ix, iy).
+    #[inline]
+    pub fn pad(&self, ix: usize, iy: usize) -> usize {
+        (iy + 1) * self.stride + ix + 1
+    }
+
+    /// Cell (ix, iy) of a padded index.
+    #[inline]
+    pub fn unpad(&self, p: usize) -> (usize, usize) {
+        (p % self.stride - 1, p / self.stride - 1)
+    }
+
+    /// Bits in the store (the largest padded index plus one).
+    pub fn bits(&self) -> usize {
+        self.words.len() * 64
+    }
+
+    #[inline]
+    pub fn get_bit(&self, p: usize) -> bool {
+        self.words[p / 64] >> (p % 64) & 1 == 1
+    }
+
+    #[inline]
+    pub fn set_bit(&mut self, p: usize, value: bool) {
+        let (w, b) = (p / 64, p % 64);
+        if value {
+            self.words[w] |= 1 << b;
+        } else {
+            self.words[w] &= !(1 << b);
+        }
+    }
+
+    /// Cell (ix, iy); false off the grid.
+    pub fn get(&self, ix: usize, iy: usize) -> bool {
+        ix < self.width && iy < self.height && self.get_bit(self.pad(ix, iy))
+    }
+
+    /// Sets cell (ix, iy); cells off the grid are left alone (the padding
+    /// stays clear).
+    pub fn set(&mut self, ix: usize, iy: usize, value: bool) {
+        if ix < self.width && iy < self.height {
+            self.set_bit(self.pad(ix, iy), value);
+        }
+    }
+
+    /// The 64 bits from padded index `start` on: bit k is index start + k.
+    /// Indices outside the store read as 0.
+    #[inline]
+    pub fn window(&self, start: isize) -> u64 {
+        let word = start.div_euclid(64);
+        let shift = start.rem_euclid(64) as u32;
+        let at = |w: isize| {
+            if w < 0 {
+                0
+            } else {
+                self.words.get(w as usize).copied().unwrap_or(0)
+            }
+        };
+        let lo = at(word) >> shift;
+        if shift == 0 {
+            lo
+        } else {
+            lo | at(word + 1) << (64 - shift)
+        }
+    }
+
+    /// Clears every cell.
+    pub fn clear_all(&mut self) {
+        self.words.fill(0);
+    }
+
+    /// Sets exactly the cells set in `other` (same dimensions).
+    pub fn copy_from(&mut self, other: &BitGrid) {
+        assert_eq!((self.width, self.height), (other.width, other.height));
+        self.words.copy_from_slice(&other.words);
+    }
+
+    /// Flips every cell (the padding stays clear).
+    pub fn complement(&mut self) {
+        let words = self.stride / 64;
+        for w in &mut self.words {
+            *w = !*w;
+        }
+        self.words[..words].fill(0);
+        let last = (self.height + 1) * words;
+        self.words[last..].fill(0);
+        self.clear_padding();
+    }
+
+    /// Sets cell (ix, iy) of row `iy` where `f(ix)` holds, for the row's
+    /// cells taken 64 at a time (a word per chunk rather than a bit per
+    /// cell). The row's cells must be clear.
+    pub fn fill_row(&mut self, iy: usize, mut f: impl FnMut(usize) -> bool) {
+        let base = (iy + 1) * self.stride + 1;
+        let mut x0 = 0;
+        while x0 < self.width {
+            let n = (self.width - x0).min(64);
+            let mut word = 0u64;
+            for b in 0..n {
+                word |= u64::from(f(x0 + b)) << b;
+            }
+            if word != 0 {
+                // Cells x0.. start at bit base + x0: straddles two words.
+                let p = base + x0;
+                let (w, s) = (p / 64, p % 64);
+                self.words[w] |= word << s;
+                if s != 0 {
+                    self.words[w + 1] |= word >> (64 - s);
+                }
+            }
+            x0 += 64;
+        }
+    }
+
+    /// Sets the cells of row `iy` whose code in `codes` (one per cell)
+    /// equals `code`, eight cells per step: byte equality is a SWAR test
+    /// and the eight flags are gathered into a byte by one multiplication.
+    /// The row's cells must be clear.
+    pub fn fill_row_eq<T: Copy + Into<u8>>(&mut self, iy: usize, codes: &[T], code: u8) {
+        debug_assert_eq!(codes.len(), self.width);
+        const ONES: u64 = 0x0101_0101_0101_0101;
+        let wanted = ONES * u64::from(code);
+        let base = (iy + 1) * self.stride + 1;
+        let mut put = |x0: usize, bytes: [u8; 8], n: usize| {
+            let diff = u64::from_le_bytes(bytes) ^ wanted;
+            // 0x01 in each byte that is zero (equal): a byte is non-zero
+            // iff one of its bits is set.
+            let mut nz = diff | diff >> 4;
+            nz |= nz >> 2;
+            nz |= nz >> 1;
+            let eq = !nz & ONES;
+            let bits = (eq.wrapping_mul(0x0102_0408_1020_4080) >> 56) & ((1u64 << n) - 1);
+            if bits != 0 {
+                let p = base + x0;
+                let (w, s) = (p / 64, p % 64);
+                self.words[w] |= bits << s;
+                if s > 56 {
+                    self.words[w + 1] |= bits >> (64 - s);
+                }
+            }
+        };
+        let chunks = codes.chunks_exact(8);
+        let rest = chunks.remainder();
+        for (k, c) in chunks.enumerate() {
+            put(k * 8, std::array::from_fn(|i| c[i].into()), 8);
+        }
+        if !rest.is_empty() {
+            let mut bytes = [0u8; 8];
+            for (b, &c) in bytes.iter_mut().zip(rest) {
+                *b = c.into();
+            }
+            put(codes.len() - rest.len(), bytes, rest.len());
+        }
+    }
+
+    /// Whether any cell is set.
+    pub fn any(&self) -> bool {
+        self.words.iter().any(|&w| w != 0)
+    }
+
+    /// Clears every cell set in `other` (same dimensions).
+    pub fn subtract(&mut self, other: &BitGrid) {
+        debug_assert_eq!((self.width, self.height), (other.width, other.height));
+        for (a, b) in self.words.iter_mut().zip(&other.words) {
+            *a &= !b;
+        }
+    }
+
+    /// Keeps only the cells also set in `other` (same dimensions).
+    pub fn intersect(&mut self, other: &BitGrid) {
+        debug_assert_eq!((self.width, self.height), (other.width, other.height));
+        for (a, b) in self.words.iter_mut().zip(&other.words) {
+            *a &= b;
+        }
+    }
+
+    /// Padded indices of the set cells, in index order.
+    pub fn ones(&self) -> impl Iterator<Item = usize> + '_ {
+        self.words.iter().enumerate().flat_map(|(w, &word)| {
+            let mut rest = word;
+            std::iter::from_fn(move || {
+                (rest != 0).then(|| {
+                    let b = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    w * 64 + b
+                })
+            })
+        })
+    }
+
+    /// The same cells with the axes swapped: cell (ix, iy) of `self` is
+    /// cell (iy, ix) of the result. 64 × 64 tiles are transposed in
+    /// registers (Hacker's Delight, 7–3), so this costs a few operations per
+    /// word rather than one per cell.
+    pub fn transpose(&self) -> BitGrid {
+        let mut out = BitGrid::new(self.height, self.width);
+        self.transpose_into(&mut out);
+        out
+    }
+
+    /// [`BitGrid::transpose`] into `out` (`height` × `width`, overwritten).
+    pub fn transpose_into(&self, out: &mut BitGrid) {
+        assert_eq!((self.width, self.height), (out.height, out.width));
+        let (rows_in, words_in) = (self.height + 2, self.stride / 64);
+        let (rows_out, words_out) = (out.height + 2, out.stride / 64);
+        let mut tile = [0u64; 64];
+        for ty in 0..rows_in.div_ceil(64) {
+            for tx in 0..words_in {
+                // Stored rows ty·64.. of word column tx, one word each.
+                let mut any = 0;
+                for (k, t) in tile.iter_mut().enumerate() {
+                    let r = ty * 64 + k;
+                    *t = if r < rows_in {
+                        self.words[r * words_in + tx]
+                    } else {
+                        0
+                    };
+                    any |= *t;
+                }
+                if any != 0 {
+                    transpose64(&mut tile);
+                }
+                // Tile word k now holds stored column tx·64 + k, rows ty·64...
+                for (k, &t) in tile.iter().enumerate() {
+                    let r = tx * 64 + k;
+                    if r < rows_out && ty < words_out {
+                        out.words[r * words_out + ty] = t;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cells whose footprint (a pose at the cell's centre) holds a set
+    /// cell; cells off the grid are never set.
+    pub fn dilate(&self, footprint: &Footprint, deadline: &Deadline) -> Result<BitGrid, OutOfTime> {
+        let mut out = BitGrid::new(self.width, self.height);
+        self.dilate_into(footprint, deadline, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`BitGrid::dilate`] into `out` (same dimensions, overwritten).
+    ///
+    /// Row dy of the disc spans dx ∈ [−h(dy), h(dy)], so the result is the
+    /// OR over rows of (the grid shifted by dy, widened sideways by h(dy)).
+    /// Widening distributes over OR and widening by a then by b is widening
+    /// by a + b, so with the half-widths in decreasing order h₁ > h₂ > …
+    /// the result is, Horner-like, widen_{h_m}(… widen_{h₁−h₂}(V₁) | V₂ …)
+    /// where V_k ORs the shifted rows of half-width h_k: one pass per
+    /// footprint row plus h₁ one-cell widenings, each 64 cells per word
+    /// operation, and no buffer but `out`. The budget is checked once per
+    /// pass.
+    pub fn dilate_into(
+        &self,
+        footprint: &Footprint,
+        deadline: &Deadline,
+        out: &mut BitGrid,
+    ) -> Result<(), OutOfTime> {
+        assert_eq!((self.width, self.height), (out.width, out.height));
+        out.words.fill(0);
+        if !self.any() {
+            return Ok(());
+        }
+        let words = self.stride / 64;
+        let mut rows: Vec<(i32, i32)> = footprint
+            .row_spans()
+            .iter()
+            .map(|&(dy, _, h)| (h, dy))
+            .collect();
+        rows.sort_unstable_by(|a, b| b.cmp(a));
+        let mut last_h = rows[0].0;
+        for &(h, dy) in &rows {
+            if deadline.expired() {
+                return Err(OutOfTime("footprint dilation"));
+            }
+            out.widen(last_h - h);
+            last_h = h;
+            for y in 1..=self.height {
+                let src = y as i64 + i64::from(dy);
+                if src < 1 || src > self.height as i64 {
+                    continue;
+                }
+                let src = src as usize * words;
+                let dst = &mut out.words[y * words..(y + 1) * words];
+                for (a, b) in dst.iter_mut().zip(&self.words[src..src + words]) {
+                    *a |= b;
+                }
+            }
+        }
+        out.widen(last_h);
+        out.clear_padding();
+        Ok(())
+    }
+
+    /// Sets every cell within `d` cells of a set cell along its row. Bits
+    /// may spill into the padding columns (cleared by the caller); they
+    /// stay within the dilation of real cells, so spreading them further
+    /// changes no real cell wrongly.
+    fn widen(&mut self, d: i32) {
+        let words = self.stride / 64;
+        for _ in 0..d {
+            for row in self.words.chunks_exact_mut(words) {
+                let mut before = 0u64;
+                for k in 0..words {
+                    let cur = row[k];
+                    let after = if k + 1 < words { row[k + 1] } else { 0 };
+                    row[k] = cur | cur << 1 | before >> 63 | cur >> 1 | after << 63;
+                    before = cur;
+                }
+            }
+        }
+    }
+
+    /// How many set cells the footprint of a pose at the centre of (ix, iy)
+    /// holds, counted up to `cap + 1` (widest rows first, so a count that
+    /// passes the cap usually does so early).
+    pub fn count_in_footprint(&self, ix: usize, iy: usize, footprint: &Footprint, cap: u32) -> u32 {
+        let mut n = 0;
+        for &(dy, lo, hi) in footprint.row_spans() {
+            let y = iy as i64 + i64::from(dy);
+            if y < 0 || y >= self.height as i64 {
+                continue;
+            }
+            // Padded columns, clamped to the stored row (its padding is clear).
+            let a = (ix as i64 + i64::from(lo) + 1).max(0) as usize;
+            let b = (ix as i64 + i64::from(hi) + 1).min(self.stride as i64 - 1) as usize;
+            let row = (y as usize + 1) * self.stride;
+            n += self.count_range(row + a, row + b + 1);
+            if n > cap {
+                return cap + 1;
+            }
+        }
+        n
+    }
+
+    /// Set bits in padded indices [a, b).
+    fn count_range(&self, a: usize, b: usize) -> u32 {
+        let mut n = 0;
+        let mut p = a;
+        while p < b {
+            let len = (b - p).min(64);
+            let w = self.window(p as isize);
+            n += if len == 64 { w } else { w & ((1 << len) - 1) }.count_ones();
+            p += len;
+        }
+        n
+    }
+
+    /// Clears the padding columns (shifts can carry bits into them).
+    fn clear_padding(&mut self) {
+        let words = self.stride / 64;
+        let mut row_mask = vec![0u64; words];
+        for x in 1..=self.width {
+            row_mask[x / 64] |= 1 << (x % 64);
+        }
+        for (k, w) in self.words.iter_mut().enumerate() {
+            *w &= row_mask[k % words];
+        }
+    }
+}
+
+/// Transposes a 64 × 64 bit matrix in place: bit j of word i moves to bit
+/// i of word j.
+fn transpose64(m: &mut [u64; 64]) {
+    let mut j = 32;
+    let mut mask: u64 = 0x0000_0000_ffff_ffff;
+    while j != 0 {
+        let mut k = 0;
+        while k < 64 {
+            // Swap the upper-right block of rows k..k+j with the lower-left
+            // block of rows k+j..k+2j.
+            for i in k..k + j {
+                let t = ((m[i] >> j) ^ m[i + j]) & mask;
+                m[i] ^= t << j;
+                m[i + j] ^= t;
+            }
+            k += 2 * j;
+        }
+        j /= 2;
+        mask ^= mask << j;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: u64) -> impl FnMut() -> u64 {
+        let mut s = seed;
+        move || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            s >> 33
+        }
+    }
+
+    #[test]
+    fn transpose_swaps_the_axes() {
+        for (w, h) in [(1, 1), (5, 70), (63, 2), (130, 67), (200, 9)] {
+            let mut r = lcg((w * 1000 + h) as u64);
+            let g = BitGrid::from_fn(w, h, |_| r() % 3 == 0);
+            let t = g.transpose();
+            assert_eq!((t.width(), t.height()), (h, w));
+            for y in 0..h {
+                for x in 0..w {
+                    assert_eq!(g.get(x, y), t.get(y, x), "({x}, {y}) of {w}×{h}");
+                }
+            }
+            assert_eq!(t.transpose(), g);
+        }
+    }
+
+    #[test]
+    fn transpose64_moves_bit_j_of_word_i_to_bit_i_of_word_j() {
+        let mut r = lcg(9);
+        let mut m = [0u64; 64];
+        for w in m.iter_mut() {
+            *w = r() << 31 ^ r();
+        }
+        let orig = m;
+        transpose64(&mut m);
+        for (i, row) in orig.iter().enumerate() {
+            for (j, col) in m.iter().enumerate() {
+                assert_eq!(row >> j & 1, col >> i & 1);
+            }
+        }
+    }
+
+    #[test]
+    fn dilation_and_counts_match_the_footprint_cell_by_cell() {
+        for (w, h, radius, res) in [
+            (20, 15, 0.34, 0.25),
+            (70, 9, 0.34, 0.05),
+            (129, 40, 1.0, 0.05),
+            (3, 3, 0.0, 0.25),
+        ] {
+            let fp = Footprint::new(radius, res);
+            let mut r = lcg((w * h) as u64);
+            let g = BitGrid::from_fn(w, h, |_| r() % 17 == 0);
+            let d = g.dilate(&fp, &Deadline::none()).unwrap();
+            for y in 0..h {
+                for x in 0..w {
+                    let direct = fp
+                        .offsets()
+                        .iter()
+                        .filter(|&&(dx, dy)| {
+                            let (a, b) = (x as i64 + i64::from(dx), y as i64 + i64::from(dy));
+                            a >= 0 && b >= 0 && g.get(a as usize, b as usize)
+                        })
+                        .count() as u32;
+                    assert_eq!(d.get(x, y), direct > 0, "({x}, {y})");
+                    for cap in [0, 2, 100] {
+                        assert_eq!(
+                            g.count_in_footprint(x, y, &fp, cap),
+                            direct.min(cap + 1),
+                            "({x}, {y}) cap {cap}"
+                        );
+                    }
+                }
+            }
+            // Nothing leaks into the padding.
+            assert_eq!(
+                d.ones()
+                    .filter(|&p| !(1..=w).contains(&(p % d.stride())))
+                    .count(),
+                0
+            );
+        }
+    }
+
+    #[test]
+    fn rows_filled_a_word_at_a_time_and_complements_match_cell_by_cell() {
+        for (w, h) in [(1, 1), (63, 3), (64, 2), (130, 5)] {
+            let mut r = lcg((w + h) as u64);
+            let cells: Vec<bool> = (0..w * h).map(|_| r() % 3 == 0).collect();
+            let mut g = BitGrid::new(w, h);
+            for y in 0..h {
+                g.fill_row(y, |x| cells[y * w + x]);
+            }
+            assert_eq!(g, BitGrid::from_fn(w, h, |i| cells[i]));
+            g.complement();
+            assert_eq!(g, BitGrid::from_fn(w, h, |i| !cells[i]));
+            let codes: Vec<u8> = (0..w * h).map(|_| (r() % 4) as u8).collect();
+            for code in 0..4 {
+                let mut g = BitGrid::new(w, h);
+                for y in 0..h {
+                    g.fill_row_eq(y, &codes[y * w..(y + 1) * w], code);
+                }
+                assert_eq!(g, BitGrid::from_fn(w, h, |i| codes[i] == code));
+            }
+            let mut full = BitGrid::new(w, h);
+            full.complement();
+            assert_eq!(full, BitGrid::filled(w, h));
+        }
+    }
+
+    #[test]
+    fn windows_read_zero_outside_the_store() {
+        let mut g = BitGrid::new(3, 1);
+        g.set(0, 0, true);
+        let p = g.pad(0, 0) as isize;
+        assert_eq!(g.window(p), 1);
+        assert_eq!(g.window(p - 63), 1 << 63);
+        assert_eq!(g.window(-1000), 0);
+        assert_eq!(g.window(1 << 20), 0);
+        assert_eq!(g.ones().collect::<Vec<_>>(), vec![p as usize]);
+    }
+}
