@@ -45,6 +45,7 @@ thread_local std::string chatter;
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -120,9 +121,78 @@ size_t collect(It it, It end, nbv_leaf* out, size_t capacity) {
   return n;
 }
 
+// The box of nbv_octree_column_max, in keys (half-open in x and y).
+struct ColumnBox {
+  unsigned x0, x1, y0, y1, z0, z1;
+  size_t width;
+  float* out;
+};
+
+bool outside(unsigned bx, unsigned by, unsigned bz, unsigned size, const ColumnBox& box) {
+  return bx >= box.x1 || bx + size <= box.x0 || by >= box.y1 || by + size <= box.y0 ||
+         bz > box.z1 || bz + size <= box.z0;
+}
+
+// A leaf covering keys [bx, bx + size)² in x and y (inside the box in z).
+inline void column_leaf(float l, unsigned bx, unsigned by, unsigned size, const ColumnBox& box) {
+  if (size == 1) {  // most leaves of a fine map: one voxel, inside the box
+    float& c = box.out[(by - box.y0) * box.width + (bx - box.x0)];
+    if (l > c) c = l;
+    return;
+  }
+  const unsigned x0 = std::max(bx, box.x0), x1 = std::min(bx + size, box.x1);
+  const unsigned y0 = std::max(by, box.y0), y1 = std::min(by + size, box.y1);
+  for (unsigned y = y0; y < y1; ++y) {
+    float* row = box.out + (y - box.y0) * box.width;
+    for (unsigned x = x0; x < x1; ++x) {
+      float& c = row[x - box.x0];
+      if (l > c) c = l;
+    }
+  }
+}
+
+// Visits the inner node covering keys [bx, bx + size)³ from (bx, by, bz);
+// children follow OctoMap's index order (bit 0: x, bit 1: y, bit 2: z).
+// Leaf children are handled here rather than by a call each: most leaves
+// of a fine map are single voxels, and the calls were a third of the walk.
+void column_max(const octomap::OcTree& tree, const octomap::OcTreeNode* node, unsigned bx,
+                unsigned by, unsigned bz, unsigned size, const ColumnBox& box) {
+  const unsigned half = size / 2;
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    const unsigned cx = bx + (i & 1 ? half : 0), cy = by + (i & 2 ? half : 0),
+                   cz = bz + (i & 4 ? half : 0);
+    if (outside(cx, cy, cz, half, box)) continue;
+    const octomap::OcTreeNode* child = tree.getNodeChild(node, i);
+    if (tree.nodeHasChildren(child))
+      column_max(tree, child, cx, cy, cz, half, box);
+    else
+      column_leaf(child->getLogOdds(), cx, cy, half, box);
+  }
+}
+
 }  // namespace
 
 extern "C" {
+
+int nbv_octree_column_max(const nbv_octree* t, uint16_t kx0, uint16_t ky0, size_t width,
+                          size_t height, uint16_t kz0, uint16_t kz1, float* out) {
+  return guarded("column_max", [&] {
+    if (kx0 + width > 65536 || ky0 + height > 65536 || kz0 > kz1)
+      return fail("column box outside the key range");
+    const ColumnBox box{kx0,  static_cast<unsigned>(kx0 + width),
+                        ky0,  static_cast<unsigned>(ky0 + height),
+                        kz0,  kz1,
+                        width, out};
+    const octomap::OcTreeNode* root = t->tree.getRoot();
+    if (root == nullptr || outside(0, 0, 0, 65536, box)) return NBV_OK;
+    if (t->tree.nodeHasChildren(root))
+      column_max(t->tree, root, 0, 0, 0, 65536, box);
+    else
+      column_leaf(root->getLogOdds(), 0, 0, 65536, box);
+    return NBV_OK;
+  });
+}
 
 const char* nbv_octomap_last_error(void) { return last_error.c_str(); }
 

@@ -101,6 +101,17 @@ size_t nbv_octree_leaves_bbx(const nbv_octree* tree, const double* min3, const d
 size_t nbv_octree_leaves(const nbv_octree* tree, nbv_leaf* out, size_t capacity);
 
 /*
+ * Column maxima: for each column (kx0 + i, ky0 + j), i < width, j < height,
+ * the largest log-odds of the voxels with z keys in [kz0, kz1], written to
+ * out[j * width + i] where it exceeds the value there (the caller fills
+ * `out` with -infinity: no observed voxel). One walk of the
+ * tree that skips every subtree outside the box, so that the caller gets a
+ * grid without a leaf list in between.
+ */
+int nbv_octree_column_max(const nbv_octree* tree, uint16_t kx0, uint16_t ky0, size_t width,
+                          size_t height, uint16_t kz0, uint16_t kz1, float* out);
+
+/*
  * Serialisation into the tree's scratch buffer (valid until the next call):
  *   kind 0: writeData, the `data` of a full octomap_msgs/Octomap;
  *   kind 1: a complete .ot file (header + full data);

@@ -127,8 +127,8 @@ impl GridExtraction {
 /// The extracted grid: a dense grid the planner core reads.
 pub type PlanningGrid = DenseGrid;
 
-/// Extracts the planning grid over `window` = `[x_min, y_min, x_max, y_max]`.
-pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<PlanningGrid> {
+/// The grid of columns covering `window`, aligned with the tree's voxels.
+fn window_geometry(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<GridGeometry> {
     cfg.validate()?;
     if !window.iter().all(|v| v.is_finite()) || window[0] >= window[2] || window[1] >= window[3] {
         return Err(OctomapError::InvalidInput(format!(
@@ -148,6 +148,66 @@ pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<
         height,
     };
     geometry.validate().map_err(OctomapError::InvalidInput)?;
+    Ok(geometry)
+}
+
+/// Extracts the planning grid over `window` = `[x_min, y_min, x_max, y_max]`.
+///
+/// One walk of the tree in the wrapper writes each column's largest
+/// log-odds straight into the grid, skipping every subtree outside the
+/// window and the band; the probabilities follow, one per column. Reading
+/// a leaf list first and rasterising it ([`extract_by_leaves`]) took about
+/// seven times as long on a 1000 × 1000 window at 0.05 m.
+pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<PlanningGrid> {
+    let geometry = window_geometry(tree, window, cfg)?;
+    let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
+    // The band's voxels: those whose centres (k + ½)·res lie in it.
+    let zlo = cfg.ground_z_m + cfg.band_min_z_m;
+    let zhi = cfg.ground_z_m + cfg.band_max_z_m;
+    let eps = 1e-6 * res;
+    let iz0 = ((zlo - eps) / res - 0.5).ceil();
+    let iz1 = ((zhi + eps) / res - 0.5).floor();
+    let mut cells = vec![f32::NEG_INFINITY; geometry.len()];
+    if iz0 <= iz1 {
+        let (cx, cy) = geometry.center(0, 0);
+        let k0 = tree.key([cx, cy, (iz0 + 0.5) * res])?;
+        let k1 = tree.key([cx, cy, (iz1 + 0.5) * res])?;
+        // The far corner must be on the tree's keys too.
+        let (fx, fy) = geometry.center(width - 1, height - 1);
+        tree.key([fx, fy, (iz1 + 0.5) * res])?;
+        // Column maxima of the log-odds, then one conversion per column:
+        // p(l) is increasing, so the largest log-odds gives the largest p.
+        tree.column_max((k0[0], k0[1]), (width, height), (k0[2], k1[2]), &mut cells)?;
+    }
+    let mut last = (f32::NAN, f32::NAN);
+    for c in &mut cells {
+        if *c == f32::NEG_INFINITY {
+            // No observed voxel: an unknown column (NaN for the planner).
+            *c = f32::NAN;
+            continue;
+        }
+        // Neighbouring columns often share a (clamped) value.
+        if *c != last.0 {
+            last = (*c, probability(*c));
+        }
+        *c = last.1;
+    }
+    DenseGrid::from_cells(geometry, cells).map_err(OctomapError::InvalidInput)
+}
+
+/// The same grid as [`extract`] read from the tree's leaf list (OctoMap's
+/// bounding-box leaf iterator, each leaf rasterised in Rust): the first
+/// implementation, several times slower, kept as the reference the tests
+/// and the benchmark compare [`extract`] with. For bands at least one voxel
+/// thick the two agree cell for cell (a thinner band can fall between two
+/// voxel centres: this one then still takes the leaf around it).
+pub fn extract_by_leaves(
+    tree: &OcTree,
+    window: [f64; 4],
+    cfg: &GridExtraction,
+) -> Result<PlanningGrid> {
+    let geometry = window_geometry(tree, window, cfg)?;
+    let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
     let zlo = cfg.ground_z_m + cfg.band_min_z_m;
     let zhi = cfg.ground_z_m + cfg.band_max_z_m;
     let eps = 1e-6 * res;

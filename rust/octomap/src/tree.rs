@@ -456,6 +456,36 @@ impl OcTree {
         })
     }
 
+    /// For each column (x0 + i, y0 + j), i < `width`, j < `height` (keys),
+    /// the largest log-odds of its voxels with z keys in [`z0`, `z1`],
+    /// into `out[j · width + i]` where that exceeds the value there (fill
+    /// `out` with −∞ first: −∞ left means no observed voxel). One walk of
+    /// the tree, skipping whatever lies outside the box.
+    pub fn column_max(
+        &self,
+        (x0, y0): (u16, u16),
+        (width, height): (usize, usize),
+        (z0, z1): (u16, u16),
+        out: &mut [f32],
+    ) -> Result<()> {
+        if out.len() != width * height
+            || usize::from(x0) + width > 1 << 16
+            || usize::from(y0) + height > 1 << 16
+            || z0 > z1
+        {
+            return Err(OctomapError::InvalidInput(format!(
+                "column box {width} × {height} at ({x0}, {y0}), z {z0}..={z1} does not fit \
+                 the tree's keys or a buffer of {}",
+                out.len()
+            )));
+        }
+        // SAFETY: `out` holds width × height floats.
+        check(unsafe {
+            sys::nbv_octree_column_max(self.ptr(), x0, y0, width, height, z0, z1, out.as_mut_ptr())
+        })?;
+        Ok(())
+    }
+
     fn write(&mut self, kind: i32) -> Result<Vec<u8>> {
         let (mut p, mut n) = (std::ptr::null(), 0usize);
         // SAFETY: the buffer stays valid until the next call; copied at once.

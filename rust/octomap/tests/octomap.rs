@@ -300,3 +300,85 @@ fn a_start_and_goal_too_far_apart_name_the_window_setting() {
     let w = wide.window_around(&[(0.0, 0.0), (0.0, 70.0)]).unwrap();
     assert!(w[1] <= 0.0 && w[3] >= 70.0);
 }
+
+/// A tree of random voxels around the origin: scattered single voxels of
+/// random log-odds and uniform 8 × 8 × 8 blocks (pruned into large leaves).
+fn random_tree(res: f64, seed: u64) -> OcTree {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        s >> 33
+    };
+    let mut t = OcTree::new(res).unwrap();
+    let mut keys = Vec::new();
+    let mut vals = Vec::new();
+    let at = |i: i64| (i as f64 + 0.5) * res;
+    for _ in 0..400 {
+        let (x, y, z) = (
+            next() as i64 % 60 - 30,
+            next() as i64 % 60 - 30,
+            next() as i64 % 16 - 4,
+        );
+        keys.push(t.key([at(x), at(y), at(z)]).unwrap());
+        vals.push((next() % 800) as f32 / 100.0 - 4.0);
+    }
+    for _ in 0..6 {
+        let (bx, by, bz) = (
+            (next() as i64 % 6 - 3) * 8,
+            (next() as i64 % 6 - 3) * 8,
+            (next() as i64 % 2) * 8,
+        );
+        let v = (next() % 800) as f32 / 100.0 - 4.0;
+        for dx in 0..8 {
+            for dy in 0..8 {
+                for dz in 0..8 {
+                    keys.push(t.key([at(bx + dx), at(by + dy), at(bz + dz)]).unwrap());
+                    vals.push(v);
+                }
+            }
+        }
+    }
+    t.set_keys(&keys, &vals).unwrap();
+    t
+}
+
+#[test]
+fn the_tree_walk_gives_the_grid_the_leaf_list_gives() {
+    use nbv_octomap::grid::extract_by_leaves;
+    let mut pruned = 0;
+    for case in 0..40u64 {
+        let res = if case % 2 == 0 { 0.05 } else { 0.25 };
+        let t = random_tree(res, case + 1);
+        pruned += usize::from(t.leaves().unwrap().iter().any(|l| l.size > 1.5 * res));
+        let u = |k: u64| ((case * 7 + k) * 2_654_435_761 % 1000) as f64 / 1000.0;
+        let span = 40.0 * res;
+        let window = [
+            -span + u(1) * span,
+            -span + u(2) * span,
+            u(3) * span + 0.3 * res,
+            u(4) * span + 0.3 * res,
+        ];
+        // Bands at least a voxel thick, edges anywhere.
+        let low = -2.0 * res + u(5) * 6.0 * res;
+        let cfg = GridExtraction {
+            ground_z_m: u(6) * res,
+            band_min_z_m: low,
+            band_max_z_m: low + res + u(7) * 8.0 * res,
+            ..GridExtraction::default()
+        };
+        let a = extract(&t, window, &cfg).unwrap();
+        let b = extract_by_leaves(&t, window, &cfg).unwrap();
+        assert_eq!(a.geometry(), b.geometry(), "case {case}");
+        let bits = |g: &nbv_core::DenseGrid| -> Vec<u32> {
+            g.cells().iter().map(|c| c.to_bits()).collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "case {case}: {window:?} {cfg:?}");
+        assert!(
+            a.cells().iter().any(|c| !c.is_nan()),
+            "case {case}: nothing observed"
+        );
+    }
+    assert!(pruned > 30, "only {pruned} trees had pruned leaves");
+}

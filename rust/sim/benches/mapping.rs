@@ -6,10 +6,17 @@
 //! * `insert/frame`: one camera frame (672 × 376, every 2nd pixel,
 //!   voxel-downsampled at 0.25 m) into a map, with the far clamp.
 //! * `insert/downsample`: the downsampling alone, for the breakdown.
+//! * `extract1000/*`: the planning grid of a 1000 × 1000 window at 0.05 m
+//!   (50 m × 50 m, band 0.2–0.8 m) from a synthetic fine map: 16 voxel
+//!   layers, 5 × 5-cell obstacles on 2 % of the columns, free space pruned
+//!   as a mapped scene is — uniform blocks of 4 × 4 × 4 voxels, every other
+//!   four rows split into blocks 2 voxels wide (1.25 M leaves, a 7.1 MB
+//!   `.ot`). `walk` is [`extract`], `leaves` the leaf-list reference
+//!   [`extract_by_leaves`]; the time to read the `.ot` is printed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nbv_core::{OccupancyMap, Pose2};
-use nbv_octomap::grid::extract;
+use nbv_octomap::grid::{extract, extract_by_leaves};
 use nbv_octomap::mapping::downsample;
 use nbv_octomap::{GridExtraction, RangeAwareMapper};
 use nbv_sim::{map_views, CameraModel, World};
@@ -67,6 +74,86 @@ fn bench(c: &mut Criterion) {
     });
 }
 
+/// The fine map of `extract1000`.
+fn fine_map() -> nbv_octomap::OcTree {
+    const SIDE: usize = 1000;
+    const RES: f64 = 0.05;
+    let mut state = 42u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut blocked = vec![false; SIDE * SIDE];
+    let mut count = 0;
+    while count < SIDE * SIDE / 50 {
+        let x0 = (next() % (SIDE as u64 - 5)) as usize;
+        let y0 = (next() % (SIDE as u64 - 5)) as usize;
+        for y in y0..y0 + 5 {
+            for x in x0..x0 + 5 {
+                count += usize::from(!blocked[y * SIDE + x]);
+                blocked[y * SIDE + x] = true;
+            }
+        }
+    }
+    let mut tree = nbv_octomap::OcTree::new(RES).unwrap();
+    let (mut keys, mut values) = (Vec::new(), Vec::new());
+    for iy in 0..SIDE {
+        // Free voxels share their log-odds within blocks: 4 voxels wide, or
+        // 2 in every other band of four rows.
+        let bx = if (iy / 4) % 2 == 0 { 2 } else { 4 };
+        for ix in 0..SIDE {
+            for iz in 0..16 {
+                let at = |i: usize| (i as f64 + 0.5) * RES;
+                keys.push(tree.key([at(ix), at(iy), at(iz)]).unwrap());
+                let block = ((ix / bx) * 7919 + (iy / 4) * 104_729 + (iz / 4) * 31) as u64;
+                let h = block ^ 0x9e37;
+                values.push(if iz >= 1 && blocked[iy * SIDE + ix] {
+                    3.5
+                } else if h % 4 == 0 {
+                    -2.0
+                } else {
+                    -0.4 - (h % 3) as f32 * 0.5
+                });
+            }
+        }
+        if keys.len() > 4_000_000 {
+            tree.set_keys(&keys, &values).unwrap();
+            keys.clear();
+            values.clear();
+        }
+    }
+    tree.set_keys(&keys, &values).unwrap();
+    tree
+}
+
+fn bench_fine(c: &mut Criterion) {
+    let mut tree = fine_map();
+    let bytes = tree.ot_bytes().unwrap();
+    let t = std::time::Instant::now();
+    let tree = nbv_octomap::OcTree::from_ot_bytes(&bytes, None).unwrap();
+    println!(
+        "extract1000: {} leaves, {:.1} MB as .ot, read in {:.0} ms",
+        tree.leaf_count(),
+        bytes.len() as f64 / 1e6,
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let window = [0.0, 0.0, 50.0, 50.0];
+    let cfg = GridExtraction::default();
+    let grid = extract(&tree, window, &cfg).unwrap();
+    assert_eq!(grid.geometry().width, 1000);
+    let mut group = c.benchmark_group("extract1000");
+    group.sample_size(20);
+    group.bench_function("walk", |b| {
+        b.iter(|| black_box(extract(&tree, window, &cfg).unwrap()))
+    });
+    group.bench_function("leaves", |b| {
+        b.iter(|| black_box(extract_by_leaves(&tree, window, &cfg).unwrap()))
+    });
+    group.finish();
+}
+
 /// A fresh copy of a two-view map (trees are not Clone: rebuilt from bytes).
 fn tree_clone(
     world: &World,
@@ -88,5 +175,5 @@ fn tree_clone(
     })
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, bench_fine);
 criterion_main!(benches);
