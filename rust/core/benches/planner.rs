@@ -4,17 +4,22 @@
 //!   footprint checks included (classification, footprint counts, A*).
 //! * `stage1/open80`: a full Stage 1 there (two hypotheses, RRT of 200
 //!   candidates, objective, relinking), through the planner's public call.
+//!   Calls differ (each reset draws a new random stream) and a few relink
+//!   for long, so the median and the 90th percentile of 400 calls are
+//!   printed beside criterion's mean.
 //! * `astar1000/*`: 1000 × 1000 cells at 0.05 m, random 5 × 5 blocks on 10 %
 //!   of the cells, corner to corner, one-cell footprint: our A* against the
 //!   `pathfinding` crate's `astar` on the same graph and heuristic (and our
 //!   plain A*, to show what jump-point search buys).
 //! * `stage1_candidates/N` and `stage1_map/W`: Stage 1 against |P| and
-//!   against the map's side (cells).
+//!   against the map's side (cells); medians printed for `stage1_map`.
 //! * `baseline1000/*`: the whole baseline planning call (classification,
-//!   footprint counts with the Jackal's 0.34 m footprint, A\*) on the
-//!   1000 × 1000 map of `astar1000`, corner to corner: `first_call` with a
-//!   new planner each time (scratch buffers allocated inside), `repeated`
-//!   with one planner.
+//!   the configuration space of the Jackal's 0.34 m footprint, A\*) on a
+//!   1000 × 1000 map at 0.05 m with random 5 × 5 blocks on 2 % of the
+//!   cells, corner to corner: `first_call` with a new planner each time
+//!   (every buffer allocated inside), `repeated` with one planner. (The
+//!   10 % map of `astar1000` has no path for a robot of that size: its
+//!   start is walled in.)
 //! * `budget1000/*`: whole planning calls with `time_budget_ms` = 100 on a
 //!   1000 × 1000 map at 0.05 m (blocks on 1 % of the cells, the far half unknown) with
 //!   the largest valid sizes — 10^5 candidates and relinking nodes, 1000
@@ -32,6 +37,23 @@ use nbv_core::{
 };
 use std::hint::black_box;
 use std::time::Duration;
+
+/// Minimum, median, 90th percentile and maximum (ms) of `n` timed calls.
+fn call_stats(n: usize, mut call: impl FnMut()) -> [f64; 4] {
+    let mut t: Vec<f64> = (0..n)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            call();
+            t0.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    [t[0], t[n / 2], t[n * 9 / 10], t[n - 1]]
+}
+
+fn print_stats(name: &str, [min, median, p90, max]: [f64; 4]) {
+    println!("{name}: {min:.2} / {median:.2} / {p90:.2} / {max:.2} ms (min / median / p90 / max)");
+}
 
 fn nbv_thresholds(p: &Params) -> Thresholds {
     Thresholds::Uncertainty {
@@ -93,6 +115,13 @@ fn bench_open80(c: &mut Criterion) {
         })
         .count();
     println!("stage1/open80: {nbv} of 100 Stage-1 runs end with an NBV pose");
+    print_stats(
+        "stage1/open80",
+        call_stats(400, || {
+            planner.reset();
+            black_box(planner.plan(&map, &req).unwrap().plan.len());
+        }),
+    );
     c.bench_function("stage1/open80", |b| {
         b.iter(|| {
             planner.reset();
@@ -271,6 +300,13 @@ fn bench_scaling(c: &mut Criterion) {
         let (map, start) = open_window(side);
         let req = open_request(start);
         let mut planner = NbvPlanner::new(Params::default()).unwrap();
+        print_stats(
+            &format!("stage1_map/{side}"),
+            call_stats(100, || {
+                planner.reset();
+                black_box(planner.plan(&map, &req).unwrap().plan.len());
+            }),
+        );
         group.bench_with_input(BenchmarkId::from_parameter(side), &side, |b, _| {
             b.iter(|| {
                 planner.reset();
@@ -383,7 +419,7 @@ fn bench_budget(c: &mut Criterion) {
 
 fn bench_baseline1000(c: &mut Criterion) {
     const SIDE: usize = 1000;
-    let free = random_blocks(SIDE, 42, 10);
+    let free = random_blocks(SIDE, 42, 50);
     let g = grid_0_05(SIDE);
     // A fully observed map: free cells at 0.05, blocks at 0.97.
     let cells: Vec<f32> = free.iter().map(|&f| if f { 0.05 } else { 0.97 }).collect();
@@ -399,15 +435,32 @@ fn bench_baseline1000(c: &mut Criterion) {
         map_stamp: 0,
     };
     let mut planner = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
-    let out = planner.plan(&map, &req);
-    let r = planner.last_report().unwrap();
+    let plan = planner
+        .plan(&map, &req)
+        .expect("the 0.34 m robot finds a way between the blocks");
+    let part = |p: &nbv_core::ThresholdPlanner| {
+        let t = p.last_report().unwrap().timings;
+        (t.snapshot_ms, t.astar_ms)
+    };
+    let mut parts = Vec::new();
+    let stats = call_stats(50, || {
+        black_box(planner.plan(&map, &req).is_ok());
+        parts.push(part(&planner));
+    });
+    parts.sort_by(|a, b| (a.0 + a.1).total_cmp(&(b.0 + b.1)));
+    let (snap, astar) = parts[parts.len() / 2];
     println!(
-        "baseline1000: {} ({:?})",
-        match &out {
-            Ok(p) => format!("a plan of {} poses", p.plan.len()),
-            Err(e) => e.to_string(),
-        },
-        r.timings
+        "baseline1000: a plan of {} poses; repeated calls: median snapshot {snap:.2} ms + \
+         A* {astar:.2} ms",
+        plan.plan.len()
+    );
+    print_stats("baseline1000/repeated", stats);
+    print_stats(
+        "baseline1000/first_call",
+        call_stats(20, || {
+            let mut fresh = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+            black_box(fresh.plan(&map, &req).is_ok());
+        }),
     );
     let mut group = c.benchmark_group("baseline1000");
     group

@@ -80,15 +80,17 @@ pub fn relink<R: Rng>(
     let mut links: Vec<Option<Link>> = vec![None; hyps.len()];
     let mut tree = Tree::new(candidate);
     let tol = settings.tolerance_m;
+    let near: Vec<NearPoses> = hyps
+        .iter()
+        .zip(&eligible)
+        .map(|(h, e)| NearPoses::new(&h.poses, e, tol))
+        .collect();
     let try_link = |node_index: usize, pose: &Pose2, links: &mut Vec<Option<Link>>| {
         for (k, h) in hyps.iter().enumerate() {
             if links[k].is_some() {
                 continue;
             }
-            if let Some(&i) = eligible[k]
-                .iter()
-                .find(|&&i| h.poses[i].distance(pose) <= tol)
-            {
+            if let Some(i) = near[k].first_within(&h.poses, pose, tol) {
                 links[k] = Some(Link {
                     node: node_index,
                     pose_index: i,
@@ -128,4 +130,54 @@ pub fn relink<R: Rng>(
     }
     let links: Option<Vec<Link>> = links.into_iter().collect();
     links.map(|links| Relinked { tree, links })
+}
+
+/// The eligible poses of one hypothesis hashed into square buckets of the
+/// link tolerance, so that "the first eligible pose within the tolerance
+/// of a new node" looks at the nine buckets around the node instead of
+/// every eligible pose (a hypothesis has hundreds; a relinking tree asks
+/// once per node).
+struct NearPoses {
+    size: f64,
+    buckets: std::collections::HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl NearPoses {
+    fn new(poses: &[Pose2], eligible: &[usize], tolerance_m: f64) -> Self {
+        let size = tolerance_m.max(1e-3);
+        let mut buckets: std::collections::HashMap<(i64, i64), Vec<usize>> =
+            std::collections::HashMap::new();
+        for &i in eligible {
+            let key = Self::key(size, &poses[i]);
+            buckets.entry(key).or_default().push(i);
+        }
+        Self { size, buckets }
+    }
+
+    fn key(size: f64, p: &Pose2) -> (i64, i64) {
+        ((p.x / size).floor() as i64, (p.y / size).floor() as i64)
+    }
+
+    /// The lowest eligible index whose pose lies within `tolerance_m` of
+    /// `pose` — what a scan of the eligible poses in order would find.
+    fn first_within(&self, poses: &[Pose2], pose: &Pose2, tolerance_m: f64) -> Option<usize> {
+        let (kx, ky) = Self::key(self.size, pose);
+        let mut best: Option<usize> = None;
+        for by in ky - 1..=ky + 1 {
+            for bx in kx - 1..=kx + 1 {
+                let Some(list) = self.buckets.get(&(bx, by)) else {
+                    continue;
+                };
+                // Lists hold indices in increasing order: the first hit is
+                // the list's lowest.
+                if let Some(&i) = list
+                    .iter()
+                    .find(|&&i| poses[i].distance(pose) <= tolerance_m)
+                {
+                    best = Some(best.map_or(i, |b| b.min(i)));
+                }
+            }
+        }
+        best
+    }
 }

@@ -27,22 +27,26 @@ pub struct Primitive {
 impl Primitive {
     /// The pose reached after a fraction `s` ∈ [0, 1] of the primitive.
     pub fn apply(&self, from: &Pose2, s: f64) -> Pose2 {
+        self.apply_from(from, from.yaw.sin_cos(), s)
+    }
+
+    /// [`Primitive::apply`] with the start heading's (sin, cos) given: an
+    /// extension applies several primitives, at several fractions, from
+    /// one pose.
+    pub fn apply_from(&self, from: &Pose2, (sin0, cos0): (f64, f64), s: f64) -> Pose2 {
         if self.length_m == 0.0 {
             return Pose2::new(from.x, from.y, wrap_angle(from.yaw + s * self.turn_rad));
         }
         let l = s * self.length_m;
         if self.curvature.abs() < 1e-9 {
-            return Pose2::new(
-                from.x + l * from.yaw.cos(),
-                from.y + l * from.yaw.sin(),
-                from.yaw,
-            );
+            return Pose2::new(from.x + l * cos0, from.y + l * sin0, from.yaw);
         }
         let k = self.curvature;
         let yaw = from.yaw + k * l;
+        let (sin1, cos1) = yaw.sin_cos();
         Pose2::new(
-            from.x + (yaw.sin() - from.yaw.sin()) / k,
-            from.y - (yaw.cos() - from.yaw.cos()) / k,
+            from.x + (sin1 - sin0) / k,
+            from.y - (cos1 - cos0) / k,
             wrap_angle(yaw),
         )
     }
@@ -190,21 +194,22 @@ impl Tree {
                 break;
             };
             let from = self.nodes[near].pose;
+            let trig = from.yaw.sin_cos();
             ranked.clear();
             ranked.extend(
                 primitives
                     .iter()
                     .enumerate()
-                    .map(|(k, p)| (score(&p.apply(&from, 1.0), tx, ty), k)),
+                    .map(|(k, p)| (score(&p.apply_from(&from, trig, 1.0), tx, ty), k)),
             );
             ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for &(_, k) in &ranked {
                 let prim = primitives[k];
-                let end = prim.apply(&from, 1.0);
-                if index.has_duplicate(&self.nodes, &end) {
+                let end = prim.apply_from(&from, trig, 1.0);
+                if index.has_duplicate(&end) {
                     continue;
                 }
-                if !self.primitive_ok(&prim, &from, &root, limits, &safe) {
+                if !Self::primitive_ok(&prim, &from, trig, &root, limits, &safe) {
                     continue;
                 }
                 self.nodes.push(Node {
@@ -226,16 +231,16 @@ impl Tree {
     }
 
     fn primitive_ok(
-        &self,
         prim: &Primitive,
         from: &Pose2,
+        trig: (f64, f64),
         root: &Pose2,
         limits: Growth,
         safe: &impl Fn(f64, f64) -> bool,
     ) -> bool {
         let steps = (prim.length_m / limits.check_step_m).ceil().max(1.0) as usize;
         (1..=steps).all(|s| {
-            let p = prim.apply(from, s as f64 / steps as f64);
+            let p = prim.apply_from(from, trig, s as f64 / steps as f64);
             root.distance(&p) <= limits.radius_m && safe(p.x, p.y)
         })
     }
@@ -295,6 +300,9 @@ struct Buckets {
     side: i64,
     /// Per bucket: node index, position and heading unit vector.
     cells: Vec<Vec<Entry>>,
+    /// Bucket coordinates spanned by the entries (min x, min y, max x,
+    /// max y): a query far from a young tree skips the empty rings.
+    span: Option<(i64, i64, i64, i64)>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -302,6 +310,7 @@ struct Entry {
     index: u32,
     x: f64,
     y: f64,
+    yaw: f64,
     cos: f64,
     sin: f64,
 }
@@ -322,6 +331,7 @@ impl Buckets {
             size,
             side,
             cells: vec![Vec::new(); (side * side) as usize],
+            span: None,
         }
     }
 
@@ -345,8 +355,13 @@ impl Buckets {
             index: i as u32,
             x: pose.x,
             y: pose.y,
+            yaw: pose.yaw,
             cos,
             sin,
+        });
+        self.span = Some(match self.span {
+            None => (bx, by, bx, by),
+            Some((x0, y0, x1, y1)) => (x0.min(bx), y0.min(by), x1.max(bx), y1.max(by)),
         });
     }
 
@@ -354,16 +369,25 @@ impl Buckets {
     /// the lower index — the same answer as a scan over every node. Rings
     /// of buckets are searched outwards until no closer node can exist.
     fn nearest(&self, tx: f64, ty: f64) -> Option<usize> {
+        let (x0, y0, x1, y1) = self.span?;
         let (kx, ky) = self.key(tx, ty);
+        // Rings nearer than the entries' span are empty, and so are those
+        // beyond it.
+        let first = (x0 - kx).max(kx - x1).max(y0 - ky).max(ky - y1).max(0);
+        let last = (kx - x0)
+            .abs()
+            .max((kx - x1).abs())
+            .max((ky - y0).abs())
+            .max((ky - y1).abs());
         let mut best: Option<(f64, usize)> = None;
-        let far = (kx.abs().max(ky.abs()) + self.side) * 2;
-        for ring in 0..=far {
+        for ring in first..=last {
             if let Some((b, _)) = best {
                 if (ring - 1) as f64 * self.size > b {
                     break;
                 }
             }
-            // Only the ring's perimeter: O(ring) buckets, not O(ring²).
+            // Only the ring's perimeter, clipped to the span: O(ring)
+            // buckets, not O(ring²).
             let mut visit = |bx: i64, by: i64| {
                 let Some(cell) = self.bucket(bx, by) else {
                     return;
@@ -380,27 +404,37 @@ impl Buckets {
                 visit(kx, ky);
                 continue;
             }
-            for d in -ring..=ring {
-                visit(kx + d, ky - ring);
-                visit(kx + d, ky + ring);
+            let (lo_x, hi_x) = ((kx - ring).max(x0), (kx + ring).min(x1));
+            for by in [ky - ring, ky + ring] {
+                if (y0..=y1).contains(&by) {
+                    for bx in lo_x..=hi_x {
+                        visit(bx, by);
+                    }
+                }
             }
-            for d in -ring + 1..ring {
-                visit(kx - ring, ky + d);
-                visit(kx + ring, ky + d);
+            let (lo_y, hi_y) = ((ky - ring + 1).max(y0), (ky + ring - 1).min(y1));
+            for bx in [kx - ring, kx + ring] {
+                if (x0..=x1).contains(&bx) {
+                    for by in lo_y..=hi_y {
+                        visit(bx, by);
+                    }
+                }
             }
         }
         best.map(|(_, i)| i)
     }
 
-    fn has_duplicate(&self, nodes: &[Node], p: &Pose2) -> bool {
-        let (kx, ky) = self.key(p.x, p.y);
-        (ky - 1..=ky + 1).any(|by| {
-            (kx - 1..=kx + 1).any(|bx| {
+    fn has_duplicate(&self, p: &Pose2) -> bool {
+        // Only the buckets the duplicate disc overlaps: usually one.
+        let (lx, ly) = self.key(p.x - DUPLICATE_M, p.y - DUPLICATE_M);
+        let (hx, hy) = self.key(p.x + DUPLICATE_M, p.y + DUPLICATE_M);
+        (ly..=hy).any(|by| {
+            (lx..=hx).any(|bx| {
                 self.bucket(bx, by).is_some_and(|cell| {
                     cell.iter().any(|e| {
                         let (dx, dy) = (e.x - p.x, e.y - p.y);
                         dx * dx + dy * dy < DUPLICATE_M * DUPLICATE_M
-                            && angle_diff(nodes[e.index as usize].pose.yaw, p.yaw) < DUPLICATE_RAD
+                            && angle_diff(e.yaw, p.yaw) < DUPLICATE_RAD
                     })
                 })
             })
