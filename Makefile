@@ -1,5 +1,5 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build bench protocol fuzz
+.PHONY: demo test deps build bench bench-navfn protocol fuzz
 
 deps:
 	scripts/install-deps.sh
@@ -20,6 +20,12 @@ test:
 bench:
 	cargo bench -p nbv-core --bench planner
 	cargo bench -p nbv-sim --bench mapping
+
+# navfn (move_base's default global planner) on the maps of the core's
+# 1000 × 1000 benchmarks, then those benchmarks: the side-by-side figures
+# of docs/RESULTS.md. Needs the navigation stack (see scripts/build-navigation.sh).
+bench-navfn:
+	scripts/bench-navfn.sh
 
 # The full protocol of the paper (both worlds, both noise levels, 20 runs):
 # the tables of docs/RESULTS.md.

@@ -19,7 +19,8 @@
 //!   cells, corner to corner: `first_call` with a new planner each time
 //!   (every buffer allocated inside), `repeated` with one planner. (The
 //!   10 % map of `astar1000` has no path for a robot of that size: its
-//!   start is walled in.)
+//!   start is walled in.) `point_robot` is the whole call with a 0 m
+//!   footprint on the 10 % map, beside `astar1000/ours`.
 //! * `budget1000/*`: whole planning calls with `time_budget_ms` = 100 on a
 //!   1000 × 1000 map at 0.05 m (blocks on 1 % of the cells, the far half unknown) with
 //!   the largest valid sizes — 10^5 candidates and relinking nodes, 1000
@@ -474,6 +475,20 @@ fn bench_baseline1000(c: &mut Criterion) {
     });
     group.bench_function("repeated", |b| {
         b.iter(|| black_box(planner.plan(&map, &req).is_ok()))
+    });
+    let dense = random_blocks(SIDE, 42, 10);
+    let cells: Vec<f32> = dense.iter().map(|&f| if f { 0.05 } else { 0.97 }).collect();
+    let dense = DenseGrid::from_cells(g, cells).unwrap();
+    let mut point = nbv_core::ThresholdPlanner::new(Params {
+        footprint_radius_m: 0.0,
+        ..Params::default()
+    })
+    .unwrap();
+    point
+        .plan(&dense, &req)
+        .expect("corner to corner is connected");
+    group.bench_function("point_robot", |b| {
+        b.iter(|| black_box(point.plan(&dense, &req).is_ok()))
     });
     group.finish();
 }

@@ -99,10 +99,14 @@ pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>)
     poses
 }
 
-/// Distinct U and N cells in the footprints of `poses`, sorted.
+/// Distinct U and N cells in the footprints of `poses`, sorted. Marked in
+/// a bit grid and read back in order: a long path over unknown space
+/// touches hundreds of thousands of footprint cells, and sorting them took
+/// longer than the search that found the path.
 pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     let g = snap.geometry();
-    let mut cells = Vec::new();
+    let mut seen = BitGrid::new(g.width, g.height);
+    let mut any = false;
     for p in poses {
         snap.footprint.for_each_at(g, p.x, p.y, |c| {
             if let Some(i) = c {
@@ -110,14 +114,22 @@ pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
                     snap.classes.class(i),
                     CellClass::Unknown | CellClass::Uncertain
                 ) {
-                    cells.push(i);
+                    let (x, y) = g.coords(i);
+                    seen.set(x, y, true);
+                    any = true;
                 }
             }
         });
     }
-    cells.sort_unstable();
-    cells.dedup();
-    cells
+    if !any {
+        return Vec::new();
+    }
+    seen.ones()
+        .map(|p| {
+            let (x, y) = seen.unpad(p);
+            g.index(x, y)
+        })
+        .collect()
 }
 
 /// The D_HYP mask (docs/DESIGN.md, open point 4): cells within Manhattan
@@ -186,9 +198,25 @@ pub fn mask_cells(
             visit(i + g.width);
         }
     }
-    Ok((0..g.len())
-        .filter(|&i| dist[i] != u32::MAX && !protects(i))
-        .collect())
+    if deadline.expired() {
+        return Err(OutOfTime("D_HYP mask"));
+    }
+    // Spare the protected discs by visiting their bounding boxes, not by a
+    // distance test per masked cell (a mask can hold the whole map).
+    for &(px, py) in protected {
+        let (lx, ly) = g.cell_of_signed(px - protect_radius_m, py - protect_radius_m);
+        let (hx, hy) = g.cell_of_signed(px + protect_radius_m, py + protect_radius_m);
+        let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
+        for y in clamp(ly, g.height)..=clamp(hy, g.height) {
+            for x in clamp(lx, g.width)..=clamp(hx, g.width) {
+                let i = g.index(x, y);
+                if protects(i) {
+                    dist[i] = u32::MAX;
+                }
+            }
+        }
+    }
+    Ok((0..g.len()).filter(|&i| dist[i] != u32::MAX).collect())
 }
 
 /// The outcome of hypothesis generation.
@@ -303,6 +331,9 @@ fn masked_passable(
     deadline: &Deadline,
 ) -> Result<Passable, OutOfTime> {
     let g = snap.geometry();
+    if deadline.expired() {
+        return Err(OutOfTime("hypothesis 2"));
+    }
     let mut masked = BitGrid::new(g.width, g.height);
     for &m in mask {
         let (x, y) = g.coords(m);

@@ -12,6 +12,7 @@
 //! | parameters (Sec. V-C) | [`params`] |
 //! | the map M and its cells U/O/F/N (Sec. III) | [`map`], [`cells`] |
 //! | footprints c(p) (Sec. III) | [`footprint`] |
+//! | the poses A\* may use, for every cell at once (Sec. IV-A) | [`bitgrid`], [`snapshot`] |
 //! | A\* (Sec. IV-A) | [`astar`] |
 //! | the two path hypotheses and the D_HYP mask (Sec. IV-A) | [`hypotheses`] |
 //! | the RRT of motion primitives (Sec. IV-A) | [`rrt`] |

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# navfn, move_base's default global planner, and the planner core on the
+# same 1000 × 1000 maps at 0.05 m, one after the other on this machine:
+# cpp_plugin/bench/navfn_compare.cpp against the navigation stack (installed,
+# or built from source by build-navigation.sh), then the core's
+# `astar1000` and `baseline1000` benchmarks.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+cd "$ROOT"
+OUT="$ROOT/target/navfn_compare"
+mkdir -p "$ROOT/target"
+
+# navfn's header and library: an installed ROS first, else the source build.
+INCLUDE=""
+LIBDIR=""
+for prefix in /opt/ros/*; do
+  if [ -f "$prefix/include/navfn/navfn.h" ]; then
+    INCLUDE="$prefix/include"
+    LIBDIR="$prefix/lib"
+  fi
+done
+if [ -z "$INCLUDE" ]; then
+  scripts/build-navigation.sh >/dev/null
+  WS="$ROOT/target/navigation-ws"
+  INCLUDE=$(dirname "$(dirname "$(find "$WS/src" -path '*/navfn/include/navfn/navfn.h' | head -n 1)")")
+  LIBDIR="$WS/devel/lib"
+fi
+g++ -O2 -std=c++14 -Wall -Wextra -Werror -isystem "$INCLUDE" \
+  cpp_plugin/bench/navfn_compare.cpp -L"$LIBDIR" -lnavfn \
+  -Wl,--disable-new-dtags,-rpath,"$LIBDIR" -o "$OUT"
+"$OUT"
+cargo bench -p nbv-core --bench planner -- "astar1000|baseline1000"
