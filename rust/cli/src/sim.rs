@@ -29,6 +29,19 @@ pub struct EpisodeArgs {
     /// Output folder for episode.json and episode.png.
     #[arg(long, default_value = "out/episode")]
     out: PathBuf,
+    /// Turn every source of run-to-run variation off (world offset against
+    /// the map grid, clock phases, odometry, actuation and stereo noise):
+    /// only the paper's noise model varies with the seed.
+    #[arg(long)]
+    deterministic: bool,
+}
+
+fn variation(deterministic: bool) -> nbv_sim::Variation {
+    if deterministic {
+        nbv_sim::Variation::off()
+    } else {
+        nbv_sim::Variation::default()
+    }
 }
 
 pub(crate) fn planner_kind(s: &str) -> Result<PlannerKind> {
@@ -67,6 +80,7 @@ pub fn episode(a: &EpisodeArgs) -> Result<()> {
     )
     .map_err(anyhow::Error::msg)?;
     cfg.params = params.clone();
+    cfg.variation = variation(a.deterministic);
     let (result, trace) = episode::run(&cfg).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let json = serde_json::to_string_pretty(&result)?;
@@ -118,6 +132,10 @@ pub struct ExperimentArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Turn every source of run-to-run variation off: the runs from one
+    /// start then differ only by the paper's noise model (near-replicas).
+    #[arg(long)]
+    deterministic: bool,
 }
 
 pub fn experiment(a: &ExperimentArgs) -> Result<()> {
@@ -158,6 +176,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         seed: a.seed,
         groups,
         params: params.clone(),
+        variation: variation(a.deterministic),
     };
     let jobs = cfg.jobs();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -235,6 +254,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         world: world.name.clone(),
         runs: a.runs,
         seed: a.seed,
+        variation: cfg.variation,
         rows: table(&cfg, &pairs),
     };
     let md = table_markdown(&results, &noise_label);

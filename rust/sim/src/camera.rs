@@ -221,6 +221,11 @@ impl Renderer {
         }
     }
 
+    /// Each pixel's cosine to the optical axis: depth = range · cosine.
+    pub fn cosines(&self) -> Vec<f32> {
+        self.rays.iter().map(|r| r.x as f32).collect()
+    }
+
     /// The points of a range image in the camera frame (x forward, y left,
     /// z up), every `stride`-th pixel in both directions: what a ROS
     /// driver publishes, for tf to place in the world.

@@ -12,7 +12,9 @@
 use crate::camera::CameraModel;
 use crate::noise::NoiseModel;
 use crate::robot::{ControllerParams, Robot, RobotModel};
+use crate::variation::Variation;
 use crate::world::World;
+use nbv_core::DenseGrid;
 use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2,
     ThresholdPlanner,
@@ -100,6 +102,8 @@ pub struct EpisodeConfig {
     pub dt_s: f64,
     pub map_period_s: f64,
     pub plan_period_s: f64,
+    /// Run-to-run variation beyond the paper's noise model.
+    pub variation: Variation,
 }
 
 impl EpisodeConfig {
@@ -134,6 +138,7 @@ impl EpisodeConfig {
             dt_s: 0.05,
             map_period_s: 0.5,
             plan_period_s: 1.0,
+            variation: Variation::default(),
         })
     }
 }
@@ -185,6 +190,10 @@ pub struct EpisodeResult {
     pub planning_calls: u32,
     pub stages_visited: Vec<u8>,
     pub planner_timings: PlannerTimings,
+    /// The world's offset against the map grid in this run (m).
+    pub grid_offset_m: [f64; 2],
+    /// How far the robot's pose estimate was off at the end (m).
+    pub final_odometry_error_m: f64,
     pub wall: Breakdown,
     /// One line per planning call: what the planner decided.
     pub calls: Vec<CallLog>,
@@ -217,9 +226,14 @@ fn ms(t: Instant) -> f64 {
 }
 
 /// Runs one episode.
+///
+/// Positions in the result and the trace are in the world's own frame; the
+/// run itself happens in a copy of the world moved by the run's offset
+/// against the map grid ([`Variation::grid_offset`]).
 pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String> {
     cfg.params.validate().map_err(|e| e.to_string())?;
     cfg.camera.validate()?;
+    cfg.variation.validate()?;
     let t_total = Instant::now();
     let mut wall = Breakdown::default();
     let params = Params {
@@ -236,14 +250,26 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     };
     let mut tree = mapper.new_tree().map_err(|e| e.to_string())?;
     let mut noise_rng = nbv_core::rrt::rng_for(cfg.seed, 0x5EED);
+    let v = &cfg.variation;
+    let offset = v.grid_offset(cfg.seed, mapper.resolution_m);
+    let world = cfg.world.translated(offset.0, offset.1);
+    let start = Pose2::new(
+        cfg.start.x + offset.0,
+        cfg.start.y + offset.1,
+        cfg.start.yaw,
+    );
     let goal = Goal {
-        x: cfg.world.goal.0,
-        y: cfg.world.goal.1,
+        x: world.goal.0,
+        y: world.goal.1,
         yaw: None,
     };
+    let mut odometry = v.odometry(cfg.seed, start);
+    let mut actuation = v.actuation(cfg.seed);
+    let mut stereo = v.stereo(cfg.seed, cfg.camera.focal_px());
 
     let renderer = cfg.camera.renderer();
-    let mut robot = Robot::new(cfg.start);
+    let cosines = renderer.cosines();
+    let mut robot = Robot::new(start);
     let mut trace = EpisodeTrace {
         trajectory: vec![cfg.start],
         hypotheses: Vec::new(),
@@ -262,23 +288,27 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     let map_every = (cfg.map_period_s / cfg.dt_s).round().max(1.0) as u64;
     let plan_every = (cfg.plan_period_s / cfg.dt_s).round().max(1.0) as u64;
     let warmup = (cfg.warmup_s / cfg.dt_s).round() as u64;
+    let (map_phase, plan_phase) = v.clock_phases(cfg.seed, map_every, plan_every);
     let mut outcome = (Outcome::F, format!("timeout after {} s", cfg.timeout_s));
 
     for step in 0..=steps + warmup {
         let t = step as f64 * cfg.dt_s;
-        // Mapping at 2 Hz.
-        if step % map_every == 0 {
+        // Mapping at 2 Hz: the camera sees from the true pose; the cloud is
+        // placed with the estimated one.
+        let believed = odometry.estimate;
+        if step % map_every == map_phase {
             let t0 = Instant::now();
-            let image = renderer.render(&cfg.world, &robot.pose);
+            let image = renderer.render(&world, &robot.pose);
             wall.render_s += ms(t0);
             let t0 = Instant::now();
-            let range = match &cfg.noise {
+            let mut range = match &cfg.noise {
                 Some(n) => n.apply(&image, cfg.camera.background_m, &mut noise_rng),
                 None => image.range_m.clone(),
             };
+            stereo.apply(&image, &mut range, &cosines, cfg.cloud_stride);
             wall.noise_s += ms(t0);
             let t0 = Instant::now();
-            let (origin, cloud) = renderer.cloud(&range, &robot.pose, cfg.cloud_stride);
+            let (origin, cloud) = renderer.cloud(&range, &believed, cfg.cloud_stride);
             mapper
                 .insert(&mut tree, origin, &cloud)
                 .map_err(|e| e.to_string())?;
@@ -287,7 +317,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             // waits for one taken within the NBV tolerances.
             planner.observe(MapView {
                 stamp: frames,
-                pose: robot.pose,
+                pose: believed,
             });
             wall.mapping_s += ms(t0);
         }
@@ -295,22 +325,22 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             continue;
         }
         let t_run = t - warmup as f64 * cfg.dt_s;
-        if robot.pose.distance_to(goal.x, goal.y) <= cfg.world.goal_radius_m {
+        if robot.pose.distance_to(goal.x, goal.y) <= world.goal_radius_m {
             outcome = (Outcome::S, "goal region reached".into());
             break;
         }
-        // Planning at 1 Hz.
-        if (step - warmup) % plan_every == 0 {
+        // Planning at 1 Hz, from the estimated pose.
+        if (step - warmup) % plan_every == plan_phase {
             let t0 = Instant::now();
             let window = cfg
                 .extraction
-                .window_around(&[(robot.pose.x, robot.pose.y), (goal.x, goal.y)])
+                .window_around(&[(believed.x, believed.y), (goal.x, goal.y)])
                 .map_err(|e| e.to_string())?;
             let grid = extract(&tree, window, &cfg.extraction).map_err(|e| e.to_string())?;
             wall.extract_s += ms(t0);
             let t0 = Instant::now();
             let req = PlanRequest {
-                start: robot.pose,
+                start: believed,
                 goal,
                 map_stamp: frames,
             };
@@ -336,7 +366,11 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             trace.final_map = Some(grid);
             calls_log.push(CallLog {
                 t_s: t_run,
-                pose: [robot.pose.x, robot.pose.y, robot.pose.yaw],
+                pose: [
+                    robot.pose.x - offset.0,
+                    robot.pose.y - offset.1,
+                    robot.pose.yaw,
+                ],
                 stage: planner.last_report().map_or(0, |r| r.stage.number()),
                 plan_poses: result.as_ref().map_or(0, |p| p.plan.len()),
                 plan_length_m: result
@@ -372,8 +406,9 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         // Control at 20 Hz.
         let t0 = Instant::now();
         let before = robot.pose;
-        let cmd = robot.command(&plan, &cfg.robot, &cfg.controller, &cfg.world);
-        robot.step(cmd, cfg.dt_s, &cfg.robot, &cfg.world);
+        let cmd = robot.command_from(&believed, &plan, &cfg.robot, &cfg.controller, &world);
+        robot.step(actuation.apply(cmd), cfg.dt_s, &cfg.robot, &world);
+        odometry.update(&before, &robot.pose);
         distance += before.distance(&robot.pose);
         if step % map_every == 0 {
             trace.trajectory.push(robot.pose);
@@ -397,6 +432,8 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         }
     }
     trace.trajectory.push(robot.pose);
+    let final_odometry_error_m = odometry.estimate.distance(&robot.pose);
+    unshift(&mut trace, offset);
     let time_s = (progress.last().map_or(0.0, |p| p.0)).max(0.0);
     let mean = |v: &[f64]| {
         if v.is_empty() {
@@ -423,9 +460,29 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             max_ms: call_ms.iter().copied().fold(0.0, f64::max),
             stage1_mean_ms: mean(&stage1_ms),
         },
+        grid_offset_m: [offset.0, offset.1],
+        final_odometry_error_m,
         wall,
         calls: calls_log,
     };
     trace.tree = tree;
     Ok((result, trace))
+}
+
+/// Moves the trace back into the world's own frame.
+fn unshift(trace: &mut EpisodeTrace, (dx, dy): (f64, f64)) {
+    let back = |p: &mut Pose2| *p = Pose2::new(p.x - dx, p.y - dy, p.yaw);
+    trace.trajectory.iter_mut().for_each(back);
+    trace.nbv_poses.iter_mut().for_each(back);
+    for set in &mut trace.hypotheses {
+        for h in set {
+            h.iter_mut().for_each(back);
+        }
+    }
+    if let Some(grid) = trace.final_map.take() {
+        let mut g = nbv_core::OccupancyMap::geometry(&grid);
+        g.origin_x -= dx;
+        g.origin_y -= dy;
+        trace.final_map = DenseGrid::from_cells(g, grid.cells().to_vec()).ok();
+    }
 }

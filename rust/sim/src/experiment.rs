@@ -9,6 +9,7 @@
 //! `--jobs` and the planners face the same draws where they can.
 
 use crate::episode::{self, EpisodeConfig, EpisodeResult, EpisodeTrace, Outcome, PlannerKind};
+use crate::variation::Variation;
 use crate::world::World;
 use nbv_core::Params;
 use rayon::prelude::*;
@@ -26,6 +27,8 @@ pub struct ExperimentConfig {
     /// Only these start groups (all when empty).
     pub groups: Vec<String>,
     pub params: Params,
+    /// Run-to-run variation ([`Variation::off`] for exact replicas).
+    pub variation: Variation,
 }
 
 /// One row of the table.
@@ -38,6 +41,9 @@ pub struct Row {
     pub unreachable: u32,
     pub failure: u32,
     pub distance_mean_m: Option<f64>,
+    /// Standard deviation of the successes' distances: zero means the runs
+    /// were replicas.
+    pub distance_sd_m: Option<f64>,
     pub distance_ci95_m: Option<f64>,
     /// (this planner − NBV) / NBV in %, null for NBV itself or without successes.
     pub diff_pct: Option<f64>,
@@ -49,6 +55,7 @@ pub struct Results {
     pub world: String,
     pub runs: u32,
     pub seed: u64,
+    pub variation: Variation,
     pub rows: Vec<Row>,
 }
 
@@ -125,6 +132,7 @@ impl ExperimentConfig {
         let mut cfg =
             EpisodeConfig::new(self.world.clone(), job.planner, &job.noise, start, job.seed)?;
         cfg.params = self.params.clone();
+        cfg.variation = self.variation;
         Ok(cfg)
     }
 
@@ -166,6 +174,16 @@ pub fn t95(df: usize) -> f64 {
     }
 }
 
+/// Sample standard deviation (None for fewer than two samples).
+pub fn sd(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    Some((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+}
+
 /// Mean and 95 % CI half-width (None for fewer than two samples' CI).
 pub fn mean_ci(v: &[f64]) -> (Option<f64>, Option<f64>) {
     if v.is_empty() {
@@ -173,11 +191,10 @@ pub fn mean_ci(v: &[f64]) -> (Option<f64>, Option<f64>) {
     }
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (Some(mean), None);
+    match sd(v) {
+        None => (Some(mean), None),
+        Some(s) => (Some(mean), Some(t95(v.len() - 1) * s / n.sqrt())),
     }
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (Some(mean), Some(t95(v.len() - 1) * (var / n).sqrt()))
 }
 
 /// The table rows from the episodes.
@@ -210,6 +227,7 @@ pub fn table(cfg: &ExperimentConfig, episodes: &[(Job, EpisodeResult)]) -> Vec<R
                     unreachable: count(Outcome::U),
                     failure: count(Outcome::F),
                     distance_mean_m,
+                    distance_sd_m: sd(&dists),
                     distance_ci95_m,
                     diff_pct: None,
                 });
@@ -251,7 +269,7 @@ pub fn table_markdown(results: &Results, noise_labels: &dyn Fn(&str) -> String) 
     for r in &results.rows {
         if r.noise != noise {
             noise = r.noise.clone();
-            s += &format!("\n**{}**\n\n| Start | Planner | S / U / F | Dist. ± 95% C.I. (m) | Diff. |\n|---|---|---|---|---|\n", noise_labels(&noise));
+            s += &format!("\n**{}**\n\n| Start | Planner | S / U / F | Dist. ± 95% C.I. (m) | S.D. (m) | Diff. |\n|---|---|---|---|---|---|\n", noise_labels(&noise));
         }
         let dist = match (r.distance_mean_m, r.distance_ci95_m) {
             (Some(m), Some(c)) => format!("{m:.2} ± {c:.2}"),
@@ -264,14 +282,16 @@ pub fn table_markdown(results: &Results, noise_labels: &dyn Fn(&str) -> String) 
             (_, Some(d)) => format!("{d:+.0}%"),
             (_, None) => "–".into(),
         };
+        let sd = r.distance_sd_m.map_or("–".into(), |v| format!("{v:.2}"));
         s += &format!(
-            "| {} | {} | {} / {} / {} | {} | {} |\n",
+            "| {} | {} | {} / {} / {} | {} | {} | {} |\n",
             capitalised(&r.group),
             r.planner.label(),
             r.success,
             r.unreachable,
             r.failure,
             dist,
+            sd,
             diff
         );
     }
@@ -280,11 +300,11 @@ pub fn table_markdown(results: &Results, noise_labels: &dyn Fn(&str) -> String) 
 
 /// The table as CSV.
 pub fn table_csv(results: &Results) -> String {
-    let mut s = String::from("world,noise,group,planner,success,unreachable,failure,distance_mean_m,distance_ci95_m,diff_pct\n");
+    let mut s = String::from("world,noise,group,planner,success,unreachable,failure,distance_mean_m,distance_sd_m,distance_ci95_m,diff_pct\n");
     let f = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.4}"));
     for r in &results.rows {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
             results.world,
             r.noise,
             r.group,
@@ -293,6 +313,7 @@ pub fn table_csv(results: &Results) -> String {
             r.unreachable,
             r.failure,
             f(r.distance_mean_m),
+            f(r.distance_sd_m),
             f(r.distance_ci95_m),
             f(r.diff_pct)
         );
@@ -339,6 +360,7 @@ mod tests {
             seed: 5,
             groups: vec!["right".into()],
             params: Params::default(),
+            variation: Variation::default(),
         };
         let jobs = cfg.jobs();
         assert_eq!(jobs.len(), 6 * 2 * 2);

@@ -9,9 +9,11 @@ pub mod episode;
 pub mod experiment;
 pub mod noise;
 pub mod robot;
+pub mod variation;
 pub mod world;
 
 pub use camera::{CameraModel, DepthImage, Renderer};
+pub use variation::Variation;
 pub use world::{Aabb, Start, World};
 
 use nbv_core::Pose2;

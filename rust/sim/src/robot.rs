@@ -86,10 +86,29 @@ impl Robot {
         c: &ControllerParams,
         world: &World,
     ) -> (f64, f64) {
+        self.command_from(&self.pose, plan, model, c, world)
+    }
+
+    /// [`Robot::command`] for a robot that believes it is at `believed`:
+    /// the plan (in the map frame) is tracked from the believed pose, while
+    /// the collision check, like a local costmap's sensors, sees the true
+    /// surroundings.
+    pub fn command_from(
+        &self,
+        believed: &Pose2,
+        plan: &[Pose2],
+        model: &RobotModel,
+        c: &ControllerParams,
+        world: &World,
+    ) -> (f64, f64) {
         const HORIZON_S: f64 = 0.6;
         let mut fallback = (0.0, 0.0);
+        let tracker = Robot {
+            pose: *believed,
+            ..*self
+        };
         for scale in [1.0, 0.5, 0.25] {
-            let cmd = self.pursuit(
+            let cmd = tracker.pursuit(
                 plan,
                 model,
                 &ControllerParams {

@@ -226,6 +226,28 @@ impl World {
     }
 
     /// The built-in Open world.
+    /// The same world moved by (dx, dy): boxes, starts, goal and bounds.
+    pub fn translated(&self, dx: f64, dy: f64) -> Self {
+        let mut w = self.clone();
+        for b in &mut w.boxes {
+            b.min[0] += dx;
+            b.max[0] += dx;
+            b.min[1] += dy;
+            b.max[1] += dy;
+        }
+        for s in &mut w.starts {
+            s.pose = Pose2::new(s.pose.x + dx, s.pose.y + dy, s.pose.yaw);
+        }
+        w.goal = (w.goal.0 + dx, w.goal.1 + dy);
+        w.bounds = [
+            w.bounds[0] + dx,
+            w.bounds[1] + dy,
+            w.bounds[2] + dx,
+            w.bounds[3] + dy,
+        ];
+        w
+    }
+
     pub fn open() -> Self {
         Self::load("open", 0.0).expect("the built-in open world is valid")
     }

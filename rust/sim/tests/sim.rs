@@ -2,9 +2,11 @@
 //! independence from the number of threads.
 
 use nbv_core::Pose2;
+use nbv_octomap::grid::extract;
+use nbv_octomap::{GridExtraction, RangeAwareMapper};
 use nbv_sim::episode::{run, EpisodeConfig, EpisodeResult, PlannerKind};
 use nbv_sim::experiment::ExperimentConfig;
-use nbv_sim::{Aabb, World};
+use nbv_sim::{map_views, Aabb, CameraModel, Variation, World};
 
 const UP: f64 = std::f64::consts::FRAC_PI_2;
 
@@ -57,6 +59,98 @@ fn an_episode_repeats_exactly_under_the_same_seed() {
 }
 
 #[test]
+fn runs_from_one_start_differ_and_replicas_without_variation_do_not() {
+    // B3.5 from the Open world's centre: with the paper's noise alone, runs
+    // from one start were near-copies of each other.
+    let world = World::open();
+    let start = world
+        .starts
+        .iter()
+        .find(|s| s.group == "center")
+        .unwrap()
+        .pose;
+    let distances = |variation: Variation| -> Vec<u64> {
+        (1..=3)
+            .map(|seed| {
+                let cfg = EpisodeConfig {
+                    variation,
+                    ..EpisodeConfig::new(world.clone(), PlannerKind::B35, "none", start, seed)
+                        .unwrap()
+                };
+                let (r, _) = run(&cfg).unwrap();
+                assert_eq!(format!("{:?}", r.outcome), "S", "{}", r.reason);
+                r.distance_m.to_bits()
+            })
+            .collect()
+    };
+    let varied = distances(Variation::default());
+    assert!(
+        varied[0] != varied[1] && varied[1] != varied[2],
+        "{varied:?}"
+    );
+    // Without noise and without variation, the seed changes nothing.
+    let fixed = distances(Variation::off());
+    assert!(fixed.iter().all(|&d| d == fixed[0]), "{fixed:?}");
+}
+
+/// Obstacle cells (p ≥ 0.3, the baseline's threshold) of a noise-free map
+/// whose squares touch no box: hits placed in free space.
+fn phantom_cells(world: &World, view: Pose2) -> usize {
+    let mapper = RangeAwareMapper::default();
+    let tree = map_views(world, &CameraModel::default(), &mapper, &[view, view], 2).unwrap();
+    let grid = extract(&tree, world.bounds, &GridExtraction::default()).unwrap();
+    let g = nbv_core::OccupancyMap::geometry(&grid);
+    let half = 0.5 * g.resolution;
+    let mut n = 0;
+    for iy in 0..g.height {
+        for ix in 0..g.width {
+            if !nbv_core::OccupancyMap::occupancy(&grid, ix, iy).is_some_and(|p| p >= 0.3) {
+                continue;
+            }
+            let (x, y) = g.center(ix, iy);
+            let touches = world.boxes.iter().any(|b| {
+                x + half > b.min[0]
+                    && x - half < b.max[0]
+                    && y + half > b.min[1]
+                    && y - half < b.max[1]
+            });
+            n += usize::from(!touches);
+        }
+    }
+    n
+}
+
+#[test]
+fn noise_free_maps_put_no_obstacle_cell_in_free_space() {
+    for name in ["open", "room"] {
+        let world = World::load(name, 0.34).unwrap();
+        // Box faces on cell boundaries (the worlds' own coordinates): each
+        // hit on a +x or +y face rounds into the free cell beside it. The
+        // episodes never place a world like that.
+        let aligned: usize = world
+            .starts
+            .iter()
+            .map(|s| phantom_cells(&world, s.pose))
+            .sum();
+        assert!(aligned > 0, "{name}: the aligned world shows no artefact");
+        for (k, s) in world.starts.iter().enumerate() {
+            for variation in [Variation::off(), Variation::default()] {
+                let (dx, dy) = variation.grid_offset(k as u64 + 1, 0.25);
+                let moved = world.translated(dx, dy);
+                let view = Pose2::new(s.pose.x + dx, s.pose.y + dy, s.pose.yaw);
+                assert_eq!(
+                    phantom_cells(&moved, view),
+                    0,
+                    "{name} from ({}, {}) at offset ({dx:.3}, {dy:.3})",
+                    s.pose.x,
+                    s.pose.y
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn experiment_results_do_not_depend_on_the_number_of_threads() {
     let cfg = ExperimentConfig {
         world: World::open(),
@@ -66,6 +160,7 @@ fn experiment_results_do_not_depend_on_the_number_of_threads() {
         seed: 4,
         groups: vec!["right".into()],
         params: nbv_core::Params::default(),
+        variation: Variation::default(),
     };
     let with = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
