@@ -34,6 +34,11 @@ pub struct EpisodeArgs {
     /// only the paper's noise model varies with the seed.
     #[arg(long)]
     deterministic: bool,
+    /// How the noise model's update is read: `literal` (the paper's text as
+    /// printed), `depth`, `additive`, `square`, `sigma-std` or `no-band-top`
+    /// (docs/DESIGN.md, "Noise readings").
+    #[arg(long, default_value = "literal")]
+    reading: String,
 }
 
 fn variation(deterministic: bool) -> nbv_sim::Variation {
@@ -81,6 +86,7 @@ pub fn episode(a: &EpisodeArgs) -> Result<()> {
     .map_err(anyhow::Error::msg)?;
     cfg.params = params.clone();
     cfg.variation = variation(a.deterministic);
+    let cfg = cfg.with_reading(&a.reading).map_err(anyhow::Error::msg)?;
     let (result, trace) = episode::run(&cfg).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let json = serde_json::to_string_pretty(&result)?;
@@ -136,6 +142,10 @@ pub struct ExperimentArgs {
     /// start then differ only by the paper's noise model (near-replicas).
     #[arg(long)]
     deterministic: bool,
+    /// How the noise model's update is read: `literal`, `depth`, `additive`,
+    /// `square`, `sigma-std` or `no-band-top` (docs/DESIGN.md, "Noise readings").
+    #[arg(long, default_value = "literal")]
+    reading: String,
 }
 
 pub fn experiment(a: &ExperimentArgs) -> Result<()> {
@@ -177,7 +187,12 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         groups,
         params: params.clone(),
         variation: variation(a.deterministic),
+        reading: a.reading.clone(),
     };
+    // An unknown reading is an error before any episode runs.
+    if let Some(job) = cfg.jobs().first() {
+        cfg.episode_config(job).map_err(anyhow::Error::msg)?;
+    }
     let jobs = cfg.jobs();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.unwrap_or(0))
@@ -255,6 +270,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         runs: a.runs,
         seed: a.seed,
         variation: cfg.variation,
+        reading: cfg.reading.clone(),
         rows: table(&cfg, &pairs),
     };
     let md = table_markdown(&results, &noise_label);

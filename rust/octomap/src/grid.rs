@@ -24,6 +24,8 @@ pub struct GridExtraction {
     pub band_min_z_m: f64,
     /// Highest voxel centre of the band, above the ground (m): the robot's
     /// height (a Jackal with a ZED is about 0.5 m tall; margin included).
+    /// `inf` for no upper limit, as octomap_server's own 2-D projection has
+    /// by default (every voxel above `band_min_z_m` counts).
     pub band_max_z_m: f64,
     /// Margin added around robot and goal when choosing the window (m).
     pub window_margin_m: f64,
@@ -52,10 +54,16 @@ impl GridExtraction {
                 "invalid grid setting `{field}`: {want}, got {v}"
             )))
         };
+        if self.band_max_z_m.is_nan() || self.band_max_z_m == f64::NEG_INFINITY {
+            return bad(
+                "band_max_z_m",
+                self.band_max_z_m,
+                "must be a number (inf for no upper limit)",
+            );
+        }
         for (field, v) in [
             ("ground_z_m", self.ground_z_m),
             ("band_min_z_m", self.band_min_z_m),
-            ("band_max_z_m", self.band_max_z_m),
             ("window_margin_m", self.window_margin_m),
             ("max_window_m", self.max_window_m),
         ] {
@@ -127,6 +135,16 @@ impl GridExtraction {
 /// The extracted grid: a dense grid the planner core reads.
 pub type PlanningGrid = DenseGrid;
 
+/// The band's top (m, map frame): `band_max_z_m` above the ground, or with
+/// no upper limit the top of the tree's known space.
+fn band_top(tree: &OcTree, cfg: &GridExtraction) -> f64 {
+    if cfg.band_max_z_m.is_finite() {
+        cfg.ground_z_m + cfg.band_max_z_m
+    } else {
+        tree.bounds().1[2].max(cfg.ground_z_m + cfg.band_min_z_m)
+    }
+}
+
 /// The grid of columns covering `window`, aligned with the tree's voxels.
 fn window_geometry(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<GridGeometry> {
     cfg.validate()?;
@@ -163,7 +181,7 @@ pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<
     let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
     // The band's voxels: those whose centres (k + ½)·res lie in it.
     let zlo = cfg.ground_z_m + cfg.band_min_z_m;
-    let zhi = cfg.ground_z_m + cfg.band_max_z_m;
+    let zhi = band_top(tree, cfg);
     let eps = 1e-6 * res;
     let iz0 = ((zlo - eps) / res - 0.5).ceil();
     let iz1 = ((zhi + eps) / res - 0.5).floor();
@@ -209,7 +227,7 @@ pub fn extract_by_leaves(
     let geometry = window_geometry(tree, window, cfg)?;
     let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
     let zlo = cfg.ground_z_m + cfg.band_min_z_m;
-    let zhi = cfg.ground_z_m + cfg.band_max_z_m;
+    let zhi = band_top(tree, cfg);
     let eps = 1e-6 * res;
     let [bx0, by0, bx1, by1] = geometry.bounds();
     let leaves = tree.leaves_in_box([bx0 + eps, by0 + eps, zlo], [bx1 - eps, by1 - eps, zhi])?;

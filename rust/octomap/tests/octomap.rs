@@ -365,7 +365,12 @@ fn the_tree_walk_gives_the_grid_the_leaf_list_gives() {
         let cfg = GridExtraction {
             ground_z_m: u(6) * res,
             band_min_z_m: low,
-            band_max_z_m: low + res + u(7) * 8.0 * res,
+            // Every fifth case without an upper limit.
+            band_max_z_m: if case % 5 == 0 {
+                f64::INFINITY
+            } else {
+                low + res + u(7) * 8.0 * res
+            },
             ..GridExtraction::default()
         };
         let a = extract(&t, window, &cfg).unwrap();

@@ -22,6 +22,8 @@ pub struct NbvSimHandle {
     world: World,
     model: RobotModel,
     renderer: Renderer,
+    /// Each pixel's cosine to the optical axis (for the noise model).
+    cosines: Vec<f32>,
     noise: Option<NoiseModel>,
     rng: rand_pcg::Pcg64Mcg,
     robot: Robot,
@@ -87,6 +89,7 @@ pub unsafe extern "C" fn nbv_sim_new(
             world,
             model,
             renderer: CameraModel::default().renderer(),
+            cosines: CameraModel::default().renderer().cosines(),
             noise,
             rng: nbv_core::rrt::rng_for(seed, 0x5EED),
             robot: Robot::new(start),
@@ -197,7 +200,12 @@ pub unsafe extern "C" fn nbv_sim_cloud(
         }
         let image = h.renderer.render(&h.world, &h.robot.pose);
         let range = match &h.noise {
-            Some(n) => n.apply(&image, h.renderer.model.background_m, &mut h.rng),
+            Some(n) => n.apply(
+                &image,
+                h.renderer.model.background_m,
+                &h.cosines,
+                &mut h.rng,
+            ),
             None => image.range_m,
         };
         let points = h.renderer.cloud_in_camera(&range, stride);

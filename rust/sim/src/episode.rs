@@ -143,6 +143,35 @@ impl EpisodeConfig {
     }
 }
 
+/// The readings of the noise model a run can use (docs/DESIGN.md, "Noise
+/// readings"): `literal` (the default), the four alternatives of
+/// [`crate::noise::Reading::named`], and `no-band-top`, the literal
+/// reading with no upper limit on the height band the grid is read from.
+pub const READINGS: [&str; 6] = [
+    "literal",
+    "depth",
+    "additive",
+    "square",
+    "sigma-std",
+    "no-band-top",
+];
+
+impl EpisodeConfig {
+    /// This configuration with the reading `name` (one of [`READINGS`]).
+    pub fn with_reading(mut self, name: &str) -> Result<Self, String> {
+        if name == "no-band-top" {
+            self.extraction.band_max_z_m = f64::INFINITY;
+            return Ok(self);
+        }
+        let reading = crate::noise::Reading::named(name)
+            .ok_or_else(|| format!("unknown noise reading `{name}` ({})", READINGS.join(", ")))?;
+        if let Some(n) = &mut self.noise {
+            n.reading = reading;
+        }
+        Ok(self)
+    }
+}
+
 /// How an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Outcome {
@@ -302,7 +331,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             wall.render_s += ms(t0);
             let t0 = Instant::now();
             let mut range = match &cfg.noise {
-                Some(n) => n.apply(&image, cfg.camera.background_m, &mut noise_rng),
+                Some(n) => n.apply(&image, cfg.camera.background_m, &cosines, &mut noise_rng),
                 None => image.range_m.clone(),
             };
             stereo.apply(&image, &mut range, &cosines, cfg.cloud_stride);

@@ -29,6 +29,8 @@ pub struct ExperimentConfig {
     pub params: Params,
     /// Run-to-run variation ([`Variation::off`] for exact replicas).
     pub variation: Variation,
+    /// The noise model's reading (one of [`episode::READINGS`]).
+    pub reading: String,
 }
 
 /// One row of the table.
@@ -56,6 +58,7 @@ pub struct Results {
     pub runs: u32,
     pub seed: u64,
     pub variation: Variation,
+    pub reading: String,
     pub rows: Vec<Row>,
 }
 
@@ -133,7 +136,7 @@ impl ExperimentConfig {
             EpisodeConfig::new(self.world.clone(), job.planner, &job.noise, start, job.seed)?;
         cfg.params = self.params.clone();
         cfg.variation = self.variation;
-        Ok(cfg)
+        cfg.with_reading(&self.reading)
     }
 
     /// Runs every job on the current rayon pool. `keep_trace(job)` says
@@ -361,6 +364,7 @@ mod tests {
             groups: vec!["right".into()],
             params: Params::default(),
             variation: Variation::default(),
+            reading: "literal".into(),
         };
         let jobs = cfg.jobs();
         assert_eq!(jobs.len(), 6 * 2 * 2);

@@ -19,6 +19,10 @@
 //! metres at long range: their points land behind the obstacle, and their
 //! rays clear the obstacle's edge voxels. That is how the noise erodes far
 //! obstacles into uncertain cells.
+//!
+//! The formula admits other readings; [`Reading`] makes the defensible ones
+//! selectable (docs/DESIGN.md, "Noise readings"), today's literal one
+//! being the default.
 
 use crate::camera::{DepthImage, Hit};
 use image::GrayImage;
@@ -39,6 +43,86 @@ pub struct NoiseModel {
     /// Canny hysteresis thresholds on the 8-bit image's gradient.
     pub canny_low: f32,
     pub canny_high: f32,
+    /// How the update formula is read.
+    pub reading: Reading,
+}
+
+/// The readings of the update formula that the paper's text admits.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Reading {
+    pub image: NoiseImage,
+    pub update: NoiseUpdate,
+    pub window: NoiseWindow,
+    pub sigma: SigmaReading,
+}
+
+/// Which image i(p) is: the range along the ray, or the depth along the
+/// optical axis that a depth camera (Gazebo's among them) publishes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseImage {
+    #[default]
+    Range,
+    Depth,
+}
+
+/// `max`: i ← max[i, ρ·i·(w − d)·d(s, i)² + σ] as printed; `additive`:
+/// i ← i + ρ·(w − d)·d(s, i)² + σ, a displacement added to the reading
+/// (which σ can also shorten).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseUpdate {
+    #[default]
+    Max,
+    Additive,
+}
+
+/// `disc`: the pixels within w of the edge pixel; `square`: the square
+/// window of side w around it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseWindow {
+    #[default]
+    Disc,
+    Square,
+}
+
+/// Whether b·d² in N(a·d, b·d²) is the variance or the standard deviation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SigmaReading {
+    #[default]
+    Variance,
+    Std,
+}
+
+impl Reading {
+    /// A reading by name: `literal` (the default) or one alternative —
+    /// `depth`, `additive`, `square`, `sigma-std`.
+    pub fn named(name: &str) -> Option<Self> {
+        let r = Self::default();
+        Some(match name {
+            "literal" => r,
+            "depth" => Self {
+                image: NoiseImage::Depth,
+                ..r
+            },
+            "additive" => Self {
+                update: NoiseUpdate::Additive,
+                ..r
+            },
+            "square" => Self {
+                window: NoiseWindow::Square,
+                ..r
+            },
+            "sigma-std" => Self {
+                sigma: SigmaReading::Std,
+                ..r
+            },
+            _ => return None,
+        })
+    }
 }
 
 impl Default for NoiseModel {
@@ -58,6 +142,7 @@ impl NoiseModel {
             window_px: 10,
             canny_low: 20.0,
             canny_high: 40.0,
+            reading: Reading::default(),
         }
     }
 
@@ -146,22 +231,55 @@ impl NoiseModel {
         out
     }
 
-    /// The noisy range image.
-    pub fn apply<R: Rng>(&self, image: &DepthImage, background_m: f64, rng: &mut R) -> Vec<f32> {
+    /// The noisy range image. `cos` holds each pixel's cosine to the optical
+    /// axis (depth = range · cos), for the depth-image reading.
+    pub fn apply<R: Rng>(
+        &self,
+        image: &DepthImage,
+        background_m: f64,
+        cos: &[f32],
+        rng: &mut R,
+    ) -> Vec<f32> {
+        match self.reading.image {
+            NoiseImage::Range => self.apply_to(image, background_m, rng),
+            NoiseImage::Depth => {
+                let depth = DepthImage {
+                    range_m: image.range_m.iter().zip(cos).map(|(r, c)| r * c).collect(),
+                    ..image.clone()
+                };
+                let mut out = self.apply_to(&depth, background_m, rng);
+                for (o, c) in out.iter_mut().zip(cos) {
+                    *o /= c.max(1e-3);
+                }
+                out
+            }
+        }
+    }
+
+    /// The model on `image`, whatever its pixels hold.
+    fn apply_to<R: Rng>(&self, image: &DepthImage, background_m: f64, rng: &mut R) -> Vec<f32> {
         let (w, h) = (image.width as i64, image.height as i64);
-        let win = i64::from(self.window_px);
         let wf = f64::from(self.window_px);
+        // Disc: |(du, dv)| ≤ w; square of side w: |du|, |dv| ≤ w / 2.
+        let (reach, square) = match self.reading.window {
+            NoiseWindow::Disc => (i64::from(self.window_px), false),
+            NoiseWindow::Square => (i64::from(self.window_px / 2), true),
+        };
         let s = self.perfect_m;
+        let additive = self.reading.update == NoiseUpdate::Additive;
         let mut out = image.range_m.clone();
+        // Additive: the largest candidate over the windows replaces the
+        // reading, even when σ makes it shorter.
+        let mut touched = vec![false; if additive { out.len() } else { 0 }];
         for e in self.edge_pixels(image, background_m) {
             if f64::from(image.range_m[e]) <= s {
                 continue;
             }
             let (eu, ev) = ((e as i64) % w, (e as i64) / w);
-            for dv in -win..=win {
-                for du in -win..=win {
+            for dv in -reach..=reach {
+                for du in -reach..=reach {
                     let d = ((du * du + dv * dv) as f64).sqrt();
-                    if d > wf {
+                    if !square && d > wf {
                         continue;
                     }
                     let (u, v) = (eu + du, ev + dv);
@@ -174,10 +292,23 @@ impl NoiseModel {
                     if ds == 0.0 {
                         continue;
                     }
-                    let sigma = self.a * ds + (self.b.sqrt() * ds) * standard_normal(rng);
-                    let candidate = self.rho * i * (wf - d) * ds * ds + sigma;
-                    if candidate > f64::from(out[j]) {
-                        out[j] = candidate as f32;
+                    let spread = match self.reading.sigma {
+                        SigmaReading::Variance => self.b.sqrt() * ds,
+                        SigmaReading::Std => self.b * ds * ds,
+                    };
+                    let sigma = self.a * ds + spread * standard_normal(rng);
+                    if additive {
+                        let push = self.rho * (wf - d).max(0.0) * ds * ds;
+                        let candidate = (i + push + sigma) as f32;
+                        if !touched[j] || candidate > out[j] {
+                            out[j] = candidate.max(0.05);
+                            touched[j] = true;
+                        }
+                    } else {
+                        let candidate = self.rho * i * (wf - d) * ds * ds + sigma;
+                        if candidate > f64::from(out[j]) {
+                            out[j] = candidate as f32;
+                        }
                     }
                 }
             }
@@ -213,7 +344,7 @@ mod tests {
 
     fn changed(cam: &CameraModel, img: &DepthImage, model: &NoiseModel, seed: u64) -> (usize, f64) {
         let mut rng = nbv_core::rrt::rng_for(seed, 0);
-        let noisy = model.apply(img, cam.background_m, &mut rng);
+        let noisy = model.apply(img, cam.background_m, &cam.renderer().cosines(), &mut rng);
         let n = noisy
             .iter()
             .zip(&img.range_m)
@@ -262,7 +393,7 @@ mod tests {
         assert!(max8 > max5, "{max8} vs {max5}");
         let edges = high.edge_pixels(&img5, cam.background_m);
         let mut rng = nbv_core::rrt::rng_for(1, 0);
-        let noisy = high.apply(&img5, cam.background_m, &mut rng);
+        let noisy = high.apply(&img5, cam.background_m, &cam.renderer().cosines(), &mut rng);
         let w = img5.width as i64;
         for (j, (a, b)) in noisy.iter().zip(&img5.range_m).enumerate() {
             if a != b {
@@ -282,8 +413,58 @@ mod tests {
         let mut r1 = nbv_core::rrt::rng_for(9, 0);
         let mut r2 = nbv_core::rrt::rng_for(9, 0);
         assert_eq!(
-            high.apply(&img8, cam.background_m, &mut r1),
-            high.apply(&img8, cam.background_m, &mut r2)
+            high.apply(&img8, cam.background_m, &cam.renderer().cosines(), &mut r1),
+            high.apply(&img8, cam.background_m, &cam.renderer().cosines(), &mut r2)
         );
+    }
+
+    #[test]
+    fn each_reading_changes_the_image_in_its_own_way() {
+        let (cam, img) = scene(8.0);
+        let cos = cam.renderer().cosines();
+        let run = |reading: Reading| {
+            let model = NoiseModel {
+                reading,
+                ..NoiseModel::high()
+            };
+            model.apply(
+                &img,
+                cam.background_m,
+                &cos,
+                &mut nbv_core::rrt::rng_for(3, 0),
+            )
+        };
+        let literal = run(Reading::default());
+        let w = img.width as i64;
+        let edges = NoiseModel::high().edge_pixels(&img, cam.background_m);
+        // Square window of side 10: nothing changes more than 5 pixels
+        // along an axis from an edge pixel.
+        let square = run(Reading::named("square").unwrap());
+        for (j, (a, b)) in square.iter().zip(&img.range_m).enumerate() {
+            if a != b {
+                let (u, v) = (j as i64 % w, j as i64 / w);
+                assert!(edges.iter().any(|&e| {
+                    ((e as i64 % w) - u).abs() <= 5 && ((e as i64 / w) - v).abs() <= 5
+                }));
+            }
+        }
+        // The additive reading moves pixels by the push itself, far less
+        // than the literal product with the range — and σ can shorten.
+        let additive = run(Reading::named("additive").unwrap());
+        let moved = |out: &[f32]| -> f64 {
+            out.iter()
+                .zip(&img.range_m)
+                .map(|(a, b)| f64::from((a - b).abs()))
+                .fold(0.0, f64::max)
+        };
+        assert!(moved(&additive) > 0.0 && moved(&additive) < moved(&literal));
+        assert!(additive.iter().zip(&img.range_m).any(|(a, b)| a < b));
+        // σ's b·d² as a standard deviation instead of a variance, and the
+        // depth image instead of the range: other images.
+        for name in ["sigma-std", "depth"] {
+            let other = run(Reading::named(name).unwrap());
+            assert_ne!(other, literal, "{name}");
+        }
+        assert!(Reading::named("bogus").is_none());
     }
 }

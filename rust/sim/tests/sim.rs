@@ -161,6 +161,7 @@ fn experiment_results_do_not_depend_on_the_number_of_threads() {
         groups: vec!["right".into()],
         params: nbv_core::Params::default(),
         variation: Variation::default(),
+        reading: "literal".into(),
     };
     let with = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
