@@ -1,5 +1,5 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build bench bench-navfn protocol fuzz
+.PHONY: demo test deps build bench bench-navfn protocol sensitivity fuzz
 
 deps:
 	scripts/install-deps.sh
@@ -32,6 +32,12 @@ bench-navfn:
 protocol: build
 	target/release/nbv experiment --world open --noise both --runs 20 --seed 1 --out out/protocol/open
 	target/release/nbv experiment --world room --noise both --runs 20 --seed 1 --out out/protocol/room
+
+# The noise-sensitivity study of docs/RESULTS.md: every reading of the
+# paper's noise model at every noise level (moved pixels, phantom obstacles,
+# the planners' outcomes in both worlds).
+sensitivity: build
+	target/release/nbv sensitivity --runs 2 --seed 1 --out out/sensitivity
 
 # Fuzzing (nightly toolchain and cargo-fuzz; not part of `make test`): seed
 # corpora from maps the project's own mapper writes and from its scenes,

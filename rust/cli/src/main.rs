@@ -48,6 +48,11 @@ enum Command {
     /// noise, in parallel; writes the table (Markdown, CSV, JSON), a chart
     /// and pictures of the first run of each group.
     Experiment(sim::ExperimentArgs),
+    /// Measure how the results depend on the reading of the noise model:
+    /// where moved pixels land, phantom obstacle cells by distance, and the
+    /// three planners' outcomes in both worlds, per reading and noise level;
+    /// writes sensitivity.md, sensitivity.json and phantom_*.png.
+    Sensitivity(sim::SensitivityArgs),
     /// Check a world file and draw it (boxes, starts, goal).
     World(sim::WorldArgs),
     /// Map noise-free camera views of a world (built in or TOML) into a full OctoMap
@@ -160,6 +165,7 @@ fn main() -> ExitCode {
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
         Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
+        Command::Sensitivity(a) => sim::sensitivity(&a).map(|()| ExitCode::SUCCESS),
         Command::World(a) => sim::world(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -334,3 +334,87 @@ pub fn world(a: &WorldArgs) -> Result<()> {
     );
     Ok(())
 }
+
+#[derive(Args, Debug)]
+pub struct SensitivityArgs {
+    /// Comma-separated readings (default: all of them).
+    #[arg(long)]
+    readings: Option<String>,
+    /// Runs per start for the outcomes.
+    #[arg(long, default_value_t = 2)]
+    runs: u32,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Parallel episodes (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Planner parameters (TOML); missing keys keep the paper's values.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/sensitivity")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn sensitivity(a: &SensitivityArgs) -> Result<()> {
+    use nbv_sim::episode::READINGS;
+    use nbv_sim::sensitivity::{markdown, phantom_chart, SensitivityConfig};
+    let params = crate::load_params(&a.params)?;
+    let readings: Vec<String> = match &a.readings {
+        Some(r) => r.split(',').map(|s| s.trim().to_owned()).collect(),
+        None => READINGS.iter().map(|s| s.to_string()).collect(),
+    };
+    for r in &readings {
+        if !READINGS.contains(&r.as_str()) {
+            bail!("unknown reading `{r}` ({})", READINGS.join(", "));
+        }
+    }
+    if a.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let radius = nbv_sim::robot::RobotModel::default().radius_m;
+    let cfg = SensitivityConfig {
+        worlds: vec![load_world("open", radius)?, load_world("room", radius)?],
+        readings,
+        noises: vec!["none".into(), "low".into(), "high".into()],
+        runs: a.runs,
+        seed: a.seed,
+        params,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.unwrap_or(0))
+        .build()?;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(cfg.episodes() as u64)
+    };
+    let t0 = std::time::Instant::now();
+    let cases = pool
+        .install(|| cfg.run(|| bar.inc(1)))
+        .map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let md = markdown(&cases, a.runs, a.seed);
+    std::fs::write(a.out.join("sensitivity.md"), &md)?;
+    std::fs::write(
+        a.out.join("sensitivity.json"),
+        serde_json::to_string_pretty(&cases)?,
+    )?;
+    for noise in ["low", "high"] {
+        phantom_chart(&cases, noise)
+            .save(&a.out.join(format!("phantom_{noise}.png")))
+            .map_err(anyhow::Error::msg)?;
+    }
+    println!("{md}");
+    println!(
+        "{} cases in {:.0} s; wrote {}/{{sensitivity.md, sensitivity.json, phantom_low.png, phantom_high.png}}",
+        cases.len(),
+        t0.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}

@@ -9,6 +9,7 @@ pub mod episode;
 pub mod experiment;
 pub mod noise;
 pub mod robot;
+pub mod sensitivity;
 pub mod variation;
 pub mod world;
 
