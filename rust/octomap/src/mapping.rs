@@ -68,27 +68,41 @@ pub fn downsample(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
         return points.to_vec();
     }
     let inv = 1.0 / voxel;
-    let mut keyed: Vec<(u64, [f32; 3])> = points
-        .iter()
-        .map(|p| {
-            // 21 bits per axis: ±262 km at 0.25 m.
-            let k = |v: f32| ((f64::from(v) * inv).floor() as i64 + (1 << 20)) as u64 & 0x1f_ffff;
-            ((k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2]), *p)
-        })
-        .collect();
-    keyed.sort_unstable_by_key(|e| e.0);
+    // 21 bits per axis: ±262 km at 0.25 m.
+    let key = |p: &[f32; 3]| {
+        let k = |v: f32| ((f64::from(v) * inv).floor() as i64 + (1 << 20)) as u64 & 0x1f_ffff;
+        (k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2])
+    };
+    // Neighbouring pixels of a cloud mostly share a voxel: sum runs of
+    // equal keys first, then sort the (several times fewer) partial sums.
+    let mut partial: Vec<(u64, [f64; 3], u32)> = Vec::new();
+    for p in points {
+        let k = key(p);
+        match partial.last_mut() {
+            Some(last) if last.0 == k => {
+                for (s, v) in last.1.iter_mut().zip(p) {
+                    *s += f64::from(*v);
+                }
+                last.2 += 1;
+            }
+            _ => partial.push((k, p.map(f64::from), 1)),
+        }
+    }
+    // Stable: runs of one voxel are summed in cloud order, whatever the sort.
+    partial.sort_by_key(|e| e.0);
     let mut out = Vec::new();
     let mut i = 0;
-    while i < keyed.len() {
-        let key = keyed[i].0;
-        let (mut sum, mut n) = ([0.0f64; 3], 0.0);
-        while i < keyed.len() && keyed[i].0 == key {
-            for (s, v) in sum.iter_mut().zip(keyed[i].1) {
-                *s += f64::from(v);
+    while i < partial.len() {
+        let k = partial[i].0;
+        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
+        while i < partial.len() && partial[i].0 == k {
+            for (s, v) in sum.iter_mut().zip(partial[i].1) {
+                *s += v;
             }
-            n += 1.0;
+            n += partial[i].2;
             i += 1;
         }
+        let n = f64::from(n);
         out.push([
             (sum[0] / n) as f32,
             (sum[1] / n) as f32,

@@ -133,14 +133,6 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    fn world_rays(&self, pose: &Pose2) -> Vec<Vector3<f64>> {
-        let (sin, cos) = pose.yaw.sin_cos();
-        self.rays
-            .iter()
-            .map(|r| Vector3::new(cos * r.x - sin * r.y, sin * r.x + cos * r.y, r.z))
-            .collect()
-    }
-
     /// Renders the range of every pixel (at pixel centres).
     pub fn render(&self, world: &World, pose: &Pose2) -> DepthImage {
         let m = &self.model;
@@ -151,9 +143,15 @@ impl Renderer {
         let bg = m.background_m;
         let mut range_m = vec![bg as f32; w * h];
         let mut hit = vec![Hit::Background; w * h];
-        let rays = self.world_rays(pose);
+        // The camera turns about the vertical only: a ray's z is the same
+        // in both frames, and the world ray of a pixel is its camera ray
+        // rotated by the yaw — done per pixel a box covers, not for the
+        // whole image up front.
+        let (sin, cos) = pose.yaw.sin_cos();
+        let world_ray =
+            |r: &Vector3<f64>| Vector3::new(cos * r.x - sin * r.y, sin * r.x + cos * r.y, r.z);
         // The ground.
-        for (i, d) in rays.iter().enumerate() {
+        for (i, d) in self.rays.iter().enumerate() {
             if d.z < -1e-12 {
                 let t = -origin.z / d.z;
                 if t <= bg {
@@ -206,7 +204,8 @@ impl Renderer {
             for v in v0 as usize..v1 as usize {
                 for u in u0 as usize..u1 as usize {
                     let i = v * w + u;
-                    if let Some(t) = b.ray_hit(&origin, &rays[i], f64::from(range_m[i])) {
+                    let ray = world_ray(&self.rays[i]);
+                    if let Some(t) = b.ray_hit(&origin, &ray, f64::from(range_m[i])) {
                         range_m[i] = t as f32;
                         hit[i] = Hit::Obstacle;
                     }

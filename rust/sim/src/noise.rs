@@ -271,17 +271,19 @@ impl NoiseModel {
         // Additive: the largest candidate over the windows replaces the
         // reading, even when σ makes it shorter.
         let mut touched = vec![false; if additive { out.len() } else { 0 }];
+        // The window's offsets and pixel distances, in scan order.
+        let window: Vec<(i64, i64, f64)> = (-reach..=reach)
+            .flat_map(|dv| (-reach..=reach).map(move |du| (du, dv)))
+            .map(|(du, dv)| (du, dv, ((du * du + dv * dv) as f64).sqrt()))
+            .filter(|&(_, _, d)| square || d <= wf)
+            .collect();
         for e in self.edge_pixels(image, background_m) {
             if f64::from(image.range_m[e]) <= s {
                 continue;
             }
             let (eu, ev) = ((e as i64) % w, (e as i64) / w);
-            for dv in -reach..=reach {
-                for du in -reach..=reach {
-                    let d = ((du * du + dv * dv) as f64).sqrt();
-                    if !square && d > wf {
-                        continue;
-                    }
+            {
+                for &(du, dv, d) in &window {
                     let (u, v) = (eu + du, ev + dv);
                     if u < 0 || v < 0 || u >= w || v >= h {
                         continue;
