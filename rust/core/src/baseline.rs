@@ -10,8 +10,8 @@ use crate::cells::Thresholds;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
 use crate::planner::{
-    cells_report, check_finite, check_request, end_on_goal, search_error, snapshot, timings,
-    GlobalPlanner, PlanError, PlanRequest, Planned,
+    cells_report, check_finite, end_on_goal, search_error, snapshot, timings, GlobalPlanner,
+    PlanError, PlanRequest, Planned,
 };
 use crate::report::{HypothesisReport, Report, Stage};
 use crate::snapshot::Buffers;
@@ -59,10 +59,6 @@ impl GlobalPlanner for ThresholdPlanner {
             &deadline,
             &mut self.buffers,
         )?;
-        if let Err(e) = check_request(&snap, req) {
-            self.buffers.recycle(snap);
-            return Err(e);
-        }
         let snapshot_ms = t0.elapsed().as_secs_f64() * 1e3;
         let region = GoalRegion {
             x: req.goal.x,

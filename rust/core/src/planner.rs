@@ -181,7 +181,8 @@ pub(crate) fn search_error(f: SearchFailure, goal: &Goal) -> PlanError {
     }
 }
 
-/// The snapshot of a call, or the error it gives.
+/// The call's snapshot, with the request checked against it (on a bad
+/// request the buffers go back at once and the call changes nothing).
 pub(crate) fn snapshot(
     map: &dyn OccupancyMap,
     thresholds: Thresholds,
@@ -191,7 +192,7 @@ pub(crate) fn snapshot(
     deadline: &Deadline,
     buffers: &mut Buffers,
 ) -> Result<Snapshot, PlanError> {
-    Snapshot::with_buffers(
+    let snap = Snapshot::with_buffers(
         map,
         thresholds,
         params.footprint_radius_m,
@@ -207,7 +208,14 @@ pub(crate) fn snapshot(
             "{step} cut short ({} ms budget)",
             params.time_budget_ms
         )),
-    })
+    })?;
+    match check_request(&snap, req) {
+        Ok(()) => Ok(snap),
+        Err(e) => {
+            buffers.recycle(snap);
+            Err(e)
+        }
+    }
 }
 
 pub(crate) fn cells_report(snap: &Snapshot) -> Arc<CellsReport> {
@@ -706,10 +714,6 @@ impl GlobalPlanner for NbvPlanner {
             &deadline,
             &mut self.buffers,
         )?;
-        if let Err(e) = check_request(&snap, req) {
-            self.buffers.recycle(snap);
-            return Err(e);
-        }
         let snapshot_ms = ms(t0);
         if self.goal != Some(req.goal) {
             self.goal = Some(req.goal);
