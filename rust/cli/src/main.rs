@@ -24,8 +24,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Plan once on the built-in Open-world scene (first view from the right
-    /// start (3, −6, 90°), goal (1, 1)) with the NBV planner and the baseline,
-    /// and print both results as JSON.
+    /// start (3, −6, 90°), goal (1, 1)) with the NBV planner, nbv-opt and the
+    /// baseline, and print the results as JSON.
     Demo {
         /// Planner parameters (TOML); missing keys keep the paper's values.
         #[arg(long)]
@@ -131,6 +131,13 @@ fn demo(params: Params) -> Result<serde_json::Value> {
     let mut out = serde_json::Map::new();
     let mut planners: Vec<(&str, Box<dyn GlobalPlanner>)> = vec![
         ("nbv", Box::new(NbvPlanner::new(params.clone())?)),
+        (
+            "nbv-opt",
+            Box::new(NbvPlanner::new(Params {
+                variant: nbv_core::Variant::Opt,
+                ..params.clone()
+            })?),
+        ),
         ("baseline", Box::new(ThresholdPlanner::new(params)?)),
     ];
     for (name, planner) in planners.iter_mut() {

@@ -81,8 +81,9 @@ pub struct PlanArgs {
     /// Planner parameters (TOML); missing keys keep the paper's values.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// `nbv` (the paper's planner) or `baseline` (single threshold).
-    #[arg(long, default_value = "nbv", value_parser = ["nbv", "baseline"])]
+    /// `nbv` (the paper's planner), `nbv-opt` (the NBV planner with
+    /// `variant = "opt"`) or `baseline` (single threshold).
+    #[arg(long, default_value = "nbv", value_parser = ["nbv", "nbv-opt", "baseline"])]
     planner: String,
     /// Time budget of the planning call (ms; 0 for none) [default: the params file's
     /// `time_budget_ms` if it sets one, else 1000].
@@ -275,6 +276,10 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
     let extract_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut planner: Box<dyn GlobalPlanner> = match a.planner.as_str() {
         "baseline" => Box::new(ThresholdPlanner::new(params.clone())?),
+        "nbv-opt" => Box::new(NbvPlanner::new(nbv_core::Params {
+            variant: nbv_core::Variant::Opt,
+            ..params.clone()
+        })?),
         _ => Box::new(NbvPlanner::new(params.clone())?),
     };
     let req = PlanRequest {

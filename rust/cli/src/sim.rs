@@ -50,7 +50,7 @@ fn variation(deterministic: bool) -> nbv_sim::Variation {
 }
 
 pub(crate) fn planner_kind(s: &str) -> Result<PlannerKind> {
-    PlannerKind::parse(s).with_context(|| format!("unknown planner `{s}` (nbv, b3.5, b7)"))
+    PlannerKind::parse(s).with_context(|| format!("unknown planner `{s}` (nbv, nbv-opt, b3.5, b7)"))
 }
 
 pub(crate) fn load_world(s: &str, robot_radius: f64) -> Result<World> {

@@ -324,7 +324,7 @@ pub fn generate(
 
 /// The A\* validity of the map copy with the masked cells as obstacles: a
 /// pose is blocked when its footprint holds a masked cell.
-fn masked_passable(
+pub(crate) fn masked_passable(
     snap: &Snapshot,
     base: &Passable,
     mask: &[usize],

@@ -21,6 +21,7 @@
 //! | relinking (Sec. IV-A) | [`relink`] |
 //! | Stage 1, Stage 2, Stage 3 (Sec. IV-A–C) | [`stage1`], [`stage2`], [`stage3`] |
 //! | the state machine move_base drives | [`planner`] |
+//! | nbv-opt: what a view is worth, shortcut segments (not in the paper) | [`worth`] |
 //! | the traditional planner (Sec. V-C) | [`baseline`] |
 //! | the time budget of a call (move_base holds its costmap lock) | [`budget`] |
 //!
@@ -59,11 +60,12 @@ pub mod stage1;
 pub mod stage2;
 pub mod stage3;
 pub mod visibility;
+pub mod worth;
 
 pub use baseline::ThresholdPlanner;
 pub use cells::{CellClass, ClassGrid, Thresholds};
 pub use geometry::Pose2;
 pub use map::{DenseGrid, GridGeometry, OccupancyMap};
-pub use params::{ParamError, Params};
+pub use params::{ParamError, Params, Variant};
 pub use planner::{GlobalPlanner, Goal, MapView, NbvPlanner, PlanError, PlanRequest, Planned};
 pub use report::{Report, Stage};

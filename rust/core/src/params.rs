@@ -99,6 +99,29 @@ impl Default for PrimitiveParams {
     }
 }
 
+/// Which NBV planner runs: the paper's (the reference), or `opt`, which
+/// drives distance-optimised segments and looks only when the view's
+/// expected saving exceeds its detour (docs/DESIGN.md, "nbv-opt").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// Sec. IV exactly: the best-J candidate that relinks, along its RRT branch.
+    #[default]
+    Paper,
+    /// The decision-theoretic variant ("nbv-opt").
+    Opt,
+}
+
+impl Variant {
+    /// The name used in TOML, on the parameter server and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Paper => "paper",
+            Variant::Opt => "opt",
+        }
+    }
+}
+
 /// Every parameter of the NBV planner and of the threshold baseline.
 ///
 /// `Params::default()` is the paper's configuration; [`Params::validate`] is
@@ -174,6 +197,14 @@ pub struct Params {
     pub baseline_threshold: f64,
     /// Seed of every random choice the planner makes.
     pub seed: u64,
+    /// `paper` (Sec. IV as published) or `opt` (nbv-opt: distance-optimised
+    /// segments, and a view only when it pays). Not in the paper.
+    pub variant: Variant,
+    /// nbv-opt: range (m) within which one look settles a cell. The sensor's
+    /// reliable range, not the mapping range: beyond it the paper's noise
+    /// model clamps hits to an uncertain 0.7, so a far look leaves the cell
+    /// N. Default 3.5 m, the range of the paper's B3.5 baseline.
+    pub opt_resolve_range_m: f64,
     /// Wall-clock budget of a whole planning call (ms); 0 for none. The
     /// candidate RRT stops at half of it, the objective at three quarters,
     /// relinking at the end, and the reason says what was cut short; a call
@@ -212,6 +243,8 @@ impl Default for Params {
             nbv_max_calls: 30,
             baseline_threshold: 0.3,
             seed: 1,
+            variant: Variant::Paper,
+            opt_resolve_range_m: 3.5,
             time_budget_ms: 0.0,
         }
     }
@@ -414,6 +447,12 @@ impl Params {
         )?;
         count_in("nbv_max_calls", self.nbv_max_calls, 1, u32::MAX)?;
         in_closed("baseline_threshold", self.baseline_threshold, 0.0, 1.0)?;
+        in_open_closed(
+            "opt_resolve_range_m",
+            self.opt_resolve_range_m,
+            0.0,
+            MAX_LENGTH_M,
+        )?;
         in_closed("time_budget_ms", self.time_budget_ms, 0.0, MAX_BUDGET_MS)?;
         Ok(())
     }

@@ -442,11 +442,18 @@ impl NbvPlanner {
         let cut_short = s1.cut_short.join(", ");
         let (state, plan, reason) = match &s1.result {
             Stage1Result::Nbv(choice) => {
+                let why = match &choice.worth {
+                    None => format!("NBV J = {:.3}", choice.score.j),
+                    Some(w) => format!(
+                        "the look pays: expected saving {:.2} m > detour {:.2} m",
+                        w.saving_m(),
+                        w.detour_m
+                    ),
+                };
                 let reason = format!(
-                    "Stage 1: two hypotheses ({:.2} m, {:.2} m), NBV J = {:.3} (candidate #{} of {}), through the NBV pose to the goal",
+                    "Stage 1: two hypotheses ({:.2} m, {:.2} m), {why} (candidate #{} of {}), through the NBV pose to the goal",
                     s1.ranked()[0].length_m,
                     s1.ranked()[1].length_m,
-                    choice.score.j,
                     choice.rank + 1,
                     s1.candidates.len()
                 );
@@ -465,6 +472,26 @@ impl NbvPlanner {
                 shortest.poses.clone(),
                 format!("Stage 1: no second hypothesis exists, Stage 3 on hypothesis 1 ({:.2} m)", shortest.length_m),
             ),
+            Stage1Result::NotWorth(w) => {
+                let reason = match w {
+                    Some(w) => format!(
+                        "Stage 1: no look pays (best: expected saving {:.2} m, detour {:.2} m; P(hypothesis 1 blocked) = {:.2}), Stage 3 on hypothesis 1 ({:.2} m)",
+                        w.saving_m(),
+                        w.detour_m,
+                        w.blocked,
+                        shortest.length_m
+                    ),
+                    None => format!(
+                        "Stage 1: no candidate shows hypothesis 1's uncertain cells, Stage 3 on hypothesis 1 ({:.2} m)",
+                        shortest.length_m
+                    ),
+                };
+                (
+                    State::Replanning(Some(Box::new(s1))),
+                    shortest.poses.clone(),
+                    reason,
+                )
+            }
             Stage1Result::NoRelink => (
                 State::Replanning(Some(Box::new(s1))),
                 shortest.poses.clone(),
@@ -690,6 +717,7 @@ fn describe_stage1(s1: &Stage1, report: &mut Report) {
             score: c.score,
             rank: c.rank,
             segment: c.segment.clone(),
+            worth: c.worth,
         });
         report.relink_edges = edges(&c.relinked.tree.edges());
     }

@@ -83,6 +83,8 @@ pub struct NbvReport {
     pub rank: usize,
     /// The common segment from the robot to the NBV pose.
     pub segment: Vec<Pose2>,
+    /// nbv-opt: what the look is worth (None for the paper's planner).
+    pub worth: Option<crate::worth::Worth>,
 }
 
 /// The classified grid the call planned on.

@@ -13,9 +13,11 @@
 use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::budget::Deadline;
 use crate::geometry::Pose2;
-use crate::hypotheses::{generate, Hypothesis, HypothesisSet, HypothesisSettings};
+use crate::geometry::path_length;
+use crate::hypotheses::{generate, masked_passable, Hypothesis, HypothesisSet, HypothesisSettings};
 use crate::objective::{evaluate, target_cells, Score};
-use crate::params::Params;
+use crate::params::{Params, Variant};
+use crate::worth::{self, Worth};
 use crate::relink::{relink, RelinkSettings, Relinked};
 use crate::rrt::{primitive_set, rng_for, sample_disc, Growth, Tree};
 use crate::snapshot::Snapshot;
@@ -48,6 +50,8 @@ pub struct NbvChoice {
     pub relinked: Relinked,
     /// The route from the NBV pose along each hypothesis (shortest first).
     pub routes: Vec<Vec<Pose2>>,
+    /// nbv-opt: what the look is worth (None for the paper's planner).
+    pub worth: Option<Worth>,
 }
 
 /// Wall-clock time of each step (ms).
@@ -70,6 +74,9 @@ pub enum Stage1Result {
     NoRelink,
     /// Two hypotheses and an NBV pose: Stage 2.
     Nbv(Box<NbvChoice>),
+    /// nbv-opt: no look pays for its detour (the best one's worth, if any
+    /// candidate relinked): Stage 3 follows the shortest.
+    NotWorth(Option<Worth>),
 }
 
 /// Everything Stage 1 computed.
@@ -221,9 +228,6 @@ pub fn run(
         .collect();
     timings.objective_ms = ms(t);
 
-    // Relinking of the best N_REL candidates; the first success wins.
-    // Attempts run in parallel, but `find_map_first` keeps the choice that
-    // of the sequential order, and each attempt has its own random stream.
     let t = Instant::now();
     let relink_settings = RelinkSettings {
         growth: Growth {
@@ -235,45 +239,92 @@ pub fn run(
         },
         tolerance_m: params.relink_tolerance_m,
     };
-    let tried = (params.n_rel as usize).min(order.len());
-    let found = order[..tried]
-        .par_iter()
-        .enumerate()
-        .find_map_first(|(rank, &i)| {
-            if deadline.expired() {
-                return None;
-            }
-            let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
-            relink(
-                poses[i],
-                &ranked,
-                &primitives,
-                relink_settings,
-                &mut rng,
-                safe,
-            )
-            .map(|r| (rank, i, r))
-        });
-    timings.relink_ms = ms(t);
-
-    let result = match found {
-        None => Stage1Result::NoRelink,
-        Some((rank, i, relinked)) => {
-            let routes = ranked
-                .iter()
+    let relink_one = |rank: usize, pose: Pose2| {
+        if deadline.expired() {
+            return None;
+        }
+        let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
+        relink(pose, &ranked, &primitives, relink_settings, &mut rng, safe)
+    };
+    let result = match params.variant {
+        Variant::Paper => {
+            // Relinking of the best N_REL candidates; the first success wins.
+            // Attempts run in parallel, but `find_map_first` keeps the choice
+            // of the sequential order, and each attempt has its own random
+            // stream.
+            let tried = (params.n_rel as usize).min(order.len());
+            let found = order[..tried]
+                .par_iter()
                 .enumerate()
-                .map(|(k, h)| relinked.route(k, h, step))
-                .collect();
-            Stage1Result::Nbv(Box::new(NbvChoice {
-                pose: poses[i],
-                score: scores[i],
-                rank,
-                segment: tree.branch_poses(nodes[i], step),
-                relinked,
-                routes,
-            }))
+                .find_map_first(|(rank, &i)| relink_one(rank, poses[i]).map(|r| (rank, i, r)));
+            match found {
+                None => Stage1Result::NoRelink,
+                Some((rank, i, relinked)) => {
+                    let routes = ranked
+                        .iter()
+                        .enumerate()
+                        .map(|(k, h)| relinked.route(k, h, step))
+                        .collect();
+                    Stage1Result::Nbv(Box::new(NbvChoice {
+                        pose: poses[i],
+                        score: scores[i],
+                        rank,
+                        segment: tree.branch_poses(nodes[i], step),
+                        relinked,
+                        routes,
+                        worth: None,
+                    }))
+                }
+            }
+        }
+        Variant::Opt => {
+            let masked = masked_passable(snap, &snap.passable, &hypotheses.mask, deadline);
+            match masked {
+                Err(_) => Stage1Result::NotWorth(None),
+                Ok(masked) => {
+                    let prior = worth::prior(
+                        snap,
+                        astar,
+                        ranked[0],
+                        ranked[1],
+                        &masked,
+                        goal,
+                        &params.camera,
+                        params.opt_resolve_range_m,
+                    );
+                    let found = OptCandidates {
+                        snap,
+                        prior: &prior,
+                        ranked: &ranked,
+                        start,
+                        tree: &tree,
+                        nodes: &nodes,
+                        poses: &poses,
+                        params,
+                        step,
+                    }
+                    .best(&relink_one);
+                    match found {
+                        Some((w, i, relinked, segment, routes)) if w.margin_m > 0.0 => {
+                            Stage1Result::Nbv(Box::new(NbvChoice {
+                                pose: poses[i],
+                                score: scores[i],
+                                rank: order.iter().position(|&k| k == i).unwrap_or(0),
+                                segment,
+                                relinked,
+                                routes,
+                                worth: Some(w),
+                            }))
+                        }
+                        Some((w, ..)) => Stage1Result::NotWorth(Some(w)),
+                        None => Stage1Result::NotWorth(None),
+                    }
+                }
+            }
         }
     };
+    timings.relink_ms = ms(t);
+
     if deadline.expired() {
         cut_short.push(match &result {
             Stage1Result::Nbv(c) => format!("relinking (candidate #{} linked)", c.rank + 1),
@@ -288,4 +339,107 @@ pub fn run(
         timings,
         cut_short,
     })
+}
+
+/// nbv-opt's choice among the candidates (docs/DESIGN.md, "nbv-opt").
+struct OptCandidates<'a> {
+    snap: &'a Snapshot,
+    prior: &'a worth::Prior,
+    ranked: &'a [&'a Hypothesis],
+    start: Pose2,
+    tree: &'a Tree,
+    nodes: &'a [usize],
+    poses: &'a [Pose2],
+    params: &'a Params,
+    step: f64,
+}
+
+/// The best look found: its worth, the candidate, its links, the segment
+/// and the routes (shortest hypothesis first).
+type OptFound = (Worth, usize, Relinked, Vec<Pose2>, Vec<Vec<Pose2>>);
+
+impl OptCandidates<'_> {
+    /// Ranks the candidates by their estimated margin (segment and routes
+    /// as the crow flies), relinks the best N_REL, shortcuts the segment
+    /// and the routes of each that links, and returns the one whose margin,
+    /// with those lengths, is largest — positive or not. None when no
+    /// candidate shows anything of hypothesis 1 or none relinks.
+    fn best(&self, relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync)) -> Option<OptFound> {
+        let (h1, h2) = (self.ranked[0], self.ranked[1]);
+        let l1 = worth::pulled_length(self.snap, h1);
+        let shows = worth::shows(
+            self.snap,
+            self.prior,
+            self.poses,
+            &self.params.camera,
+            self.params.opt_resolve_range_m,
+        );
+        let estimate: Vec<f64> = self
+            .poses
+            .iter()
+            .zip(&shows)
+            .map(|(p, &v)| {
+                let (b1, b2) = (worth::join_estimate(p, h1), worth::join_estimate(p, h2));
+                Worth::new(self.prior, v, b2 - b1, self.start.distance(p) + b1 - l1)
+                    .margin_m
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..self.poses.len()).filter(|&i| shows[i] > 0.0).collect();
+        order.sort_by(|&a, &b| estimate[b].total_cmp(&estimate[a]).then(a.cmp(&b)));
+        order.truncate(self.params.n_rel as usize);
+        let linked: Vec<(usize, Relinked)> = order
+            .par_iter()
+            .enumerate()
+            .filter_map(|(rank, &i)| relink_one(rank, self.poses[i]).map(|r| (i, r)))
+            .collect();
+        linked
+            .into_iter()
+            .map(|(i, relinked)| {
+                let segment = self.segment(self.nodes[i]);
+                let routes: Vec<Vec<Pose2>> = self
+                    .ranked
+                    .iter()
+                    .enumerate()
+                    .map(|(k, h)| self.route(&relinked, k, h))
+                    .collect();
+                let (r1, r2) = (path_length(&routes[0]), path_length(&routes[1]));
+                let w = Worth::new(
+                    self.prior,
+                    shows[i],
+                    r2 - r1,
+                    path_length(&segment) + r1 - l1,
+                );
+                (w, i, relinked, segment, routes)
+            })
+            .fold(None, |best: Option<OptFound>, c| match best {
+                Some(b) if b.0.margin_m >= c.0.margin_m => Some(b),
+                _ => Some(c),
+            })
+    }
+
+    /// The branch to `node`, shortcut up to the node's parent; the last
+    /// motion primitive stays, so the NBV pose is reached with the heading
+    /// the objective scored.
+    fn segment(&self, node: usize) -> Vec<Pose2> {
+        let parent = self.tree.nodes[node].parent as usize;
+        let head = self.tree.branch_poses(parent, self.step);
+        let full = self.tree.branch_poses(node, self.step);
+        let mut segment = worth::shortcut_safe(self.snap, &head, 0, head.len() - 1);
+        segment.extend_from_slice(&full[head.len()..]);
+        segment
+    }
+
+    /// The route along hypothesis `k`, shortcut from the end of its first
+    /// motion primitive (which leaves the NBV pose along its heading) to
+    /// R_RRT past the link.
+    fn route(&self, relinked: &Relinked, k: usize, h: &Hypothesis) -> Vec<Pose2> {
+        let route = relinked.route(k, h, self.step);
+        let branch = relinked.tree.branch(relinked.links[k].node);
+        let keep = branch
+            .get(1)
+            .map_or(0, |&n| relinked.tree.branch_poses(n, self.step).len() - 1);
+        let linked_at = relinked.tree.branch_poses(relinked.links[k].node, self.step).len() - 1;
+        let end = worth::index_within(&route, linked_at, self.params.r_rrt_m);
+        worth::shortcut_safe(self.snap, &route, keep, end)
+    }
 }

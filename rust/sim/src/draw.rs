@@ -26,6 +26,7 @@ pub mod colors {
     pub const HYPOTHESIS: Rgb888 = Rgb888::new(20, 60, 200);
     pub const CANDIDATE: Rgb888 = Rgb888::new(150, 60, 190);
     pub const NBV: Rgb888 = Rgb888::new(220, 20, 20);
+    pub const NBV_OPT: Rgb888 = Rgb888::new(230, 120, 0);
     pub const RRT: Rgb888 = Rgb888::new(40, 170, 60);
     pub const START: Rgb888 = Rgb888::new(255, 140, 0);
     pub const GOAL: Rgb888 = Rgb888::new(230, 190, 0);
@@ -443,6 +444,7 @@ pub fn experiment_chart(results: &crate::experiment::Results) -> Canvas {
     let y = |m: f64| m * k;
     let colour = |p: PlannerKind| match p {
         PlannerKind::Nbv => colors::NBV,
+        PlannerKind::NbvOpt => colors::NBV_OPT,
         PlannerKind::B35 => colors::HYPOTHESIS,
         PlannerKind::B7 => colors::RRT,
     };

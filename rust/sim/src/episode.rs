@@ -5,7 +5,8 @@
 //! declares the goal unreachable ("U"), or the robot makes no progress for
 //! a bounded time or runs out of time ("F").
 //!
-//! Planners: `nbv` (the paper's, mapping range 7 m), `b7` (the threshold
+//! Planners: `nbv` (the paper's, mapping range 7 m), `nbv-opt` (the same
+//! core with `variant = "opt"`, 7 m), `b7` (the threshold
 //! baseline with 7 m) and `b3.5` (the baseline with 3.5 m). The planner is
 //! the same stateful object the ROS plugin wraps.
 
@@ -24,11 +25,14 @@ use nbv_octomap::{GridExtraction, OcTree, PlanningGrid, RangeAwareMapper};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-/// The three planners of the paper's evaluation.
+/// The three planners of the paper's evaluation, and nbv-opt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum PlannerKind {
     #[serde(rename = "nbv")]
     Nbv,
+    /// The NBV planner with `variant = "opt"` (not in the paper).
+    #[serde(rename = "nbv-opt")]
+    NbvOpt,
     #[serde(rename = "b3.5")]
     B35,
     #[serde(rename = "b7")]
@@ -39,6 +43,7 @@ impl PlannerKind {
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::Nbv => "nbv",
+            PlannerKind::NbvOpt => "nbv-opt",
             PlannerKind::B35 => "b3.5",
             PlannerKind::B7 => "b7",
         }
@@ -47,6 +52,7 @@ impl PlannerKind {
     pub fn parse(s: &str) -> Option<Self> {
         match s.to_ascii_lowercase().as_str() {
             "nbv" => Some(PlannerKind::Nbv),
+            "nbv-opt" | "nbvopt" => Some(PlannerKind::NbvOpt),
             "b3.5" | "b35" => Some(PlannerKind::B35),
             "b7" => Some(PlannerKind::B7),
             _ => None,
@@ -65,6 +71,7 @@ impl PlannerKind {
     pub fn label(self) -> &'static str {
         match self {
             PlannerKind::Nbv => "NBV",
+            PlannerKind::NbvOpt => "NBV-opt",
             PlannerKind::B35 => "B3.5",
             PlannerKind::B7 => "B7",
         }
@@ -271,6 +278,13 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     };
     let mut planner: Box<dyn GlobalPlanner> = match cfg.planner {
         PlannerKind::Nbv => Box::new(NbvPlanner::new(params).map_err(|e| e.to_string())?),
+        PlannerKind::NbvOpt => Box::new(
+            NbvPlanner::new(Params {
+                variant: nbv_core::Variant::Opt,
+                ..params
+            })
+            .map_err(|e| e.to_string())?,
+        ),
         _ => Box::new(ThresholdPlanner::new(params).map_err(|e| e.to_string())?),
     };
     let mapper = RangeAwareMapper {
