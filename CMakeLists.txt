@@ -141,7 +141,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # The real move_base (navigation stack installed or built by
   # scripts/build-navigation.sh) on the simulator node.
-  foreach(scenario nbv_open threshold_open wall_nbv wall_box wall_new_goal wall_mapper_restart)
+  foreach(scenario nbv_open nbv_opt_open threshold_open wall_nbv wall_box wall_new_goal wall_mapper_restart)
     add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node)
   endforeach()
 endif()

@@ -30,8 +30,8 @@ bench-navfn:
 # The full protocol of the paper (both worlds, both noise levels, 20 runs):
 # the tables of docs/RESULTS.md.
 protocol: build
-	target/release/nbv experiment --world open --noise both --runs 20 --seed 1 --out out/protocol/open
-	target/release/nbv experiment --world room --noise both --runs 20 --seed 1 --out out/protocol/room
+	target/release/nbv experiment --world open --noise both --runs 20 --seed 1 --planners nbv,nbv-opt,b3.5,b7 --out out/protocol/open
+	target/release/nbv experiment --world room --noise both --runs 20 --seed 1 --planners nbv,nbv-opt,b3.5,b7 --out out/protocol/room
 
 # The noise-sensitivity study of docs/RESULTS.md: every reading of the
 # paper's noise model at every noise level (moved pixels, phantom obstacles,

@@ -35,6 +35,13 @@ nbv_position_tolerance_m: 0.35
 # inside the camera's 107-degree field. (The core's default is 30.)
 nbv_yaw_tolerance_deg: 45.0
 nbv_max_calls: 30
+# Which NBV planner: paper (Sec. IV as published) or opt (nbv-opt, not in
+# the paper: shortcut segments, and a look only where its expected saving
+# exceeds its detour). Read by NBVPlanner only.
+variant: paper
+# nbv-opt: the range (m) within which one look settles a cell, the
+# sensor's reliable range (beyond it far hits stay uncertain).
+opt_resolve_range_m: 3.5
 # The baseline's single occupancy threshold.
 baseline_threshold: 0.3
 seed: 1

@@ -13,6 +13,8 @@
   <arg name="mapper_respawn" default="false"/>
   <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
   <arg name="max_range" default="7.0"/>
+  <!-- NBVPlanner's variant: paper (Sec. IV) or opt (nbv-opt). -->
+  <arg name="variant" default="paper"/>
   <!-- Map updates per second (nbv_mapper). The paper integrates at 2 Hz;
        under move_base the robot passes the NBV pose without stopping, and
        Stage 2 needs a map update taken inside the NBV tolerances (0.35 m):
@@ -47,6 +49,7 @@
     <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="NBVPlanner"/>
     <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="ThresholdPlanner"/>
     <param name="NBVPlanner/robot_base_frame" value="$(arg base_frame)"/>
+    <param name="NBVPlanner/variant" value="$(arg variant)"/>
     <param name="ThresholdPlanner/robot_base_frame" value="$(arg base_frame)"/>
     <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="global_costmap"/>
     <rosparam file="$(find nbv_planner)/config/costmap_common.yaml" command="load" ns="local_costmap"/>

@@ -15,6 +15,8 @@
   <arg name="planner" default="NBVPlanner"/>
   <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
   <arg name="max_range" default="7.0"/>
+  <!-- NBVPlanner's variant: paper (Sec. IV) or opt (nbv-opt). -->
+  <arg name="variant" default="paper"/>
   <arg name="rviz" default="true"/>
   <arg name="mapper_respawn" default="false"/>
 
@@ -30,6 +32,7 @@
     <arg name="cloud_topic" value="/cloud"/>
     <arg name="cmd_vel_topic" value="/cmd_vel"/>
     <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="variant" value="$(arg variant)"/>
     <arg name="mapper_respawn" value="$(arg mapper_respawn)"/>
   </include>
 

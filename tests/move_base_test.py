@@ -6,7 +6,7 @@ checks what a user sees: the outcome, where the robot stopped, the stages the
 planner went through and whether the robot passed by the NBV pose.
 
 Parameters: ~world (the world's TOML file, for the robot's clearance from
-its boxes), ~scenario (nbv_open | threshold_open | wall_nbv | wall_box |
+its boxes), ~scenario (nbv_open | nbv_opt_open | threshold_open | wall_nbv | wall_box |
 wall_new_goal | wall_mapper_restart), ~planner
 (NBVPlanner | ThresholdPlanner).
 """
@@ -214,6 +214,18 @@ class NbvOpen(MoveBaseTest):
         self.check_nbv_run(*self.reach(1.0, 1.0, timeout=240.0))
 
 
+class NbvOptOpen(MoveBaseTest):
+    def test_right_start_weighs_the_look_and_reaches_the_goal(self):
+        poses, stages, nbv = self.reach(1.0, 1.0, timeout=240.0)
+        first = [s[1] for s in stages if s[1].startswith("Stage 1")]
+        self.assertTrue(first, [s[1] for s in stages[:3]])
+        # nbv-opt's Stage 1 weighs the look against its detour, either way.
+        self.assertTrue("look pays" in first[0] or "no candidate shows" in first[0], first[0])
+        rospy.loginfo("move_base_test: nbv-opt: %s", first[0])
+        if "the look pays" in first[0]:
+            self.check_nbv_run(poses, stages, nbv)
+
+
 class ThresholdOpen(MoveBaseTest):
     def test_right_start_reaches_the_goal(self):
         _, stages, _ = self.reach(1.0, 1.0, timeout=240.0)
@@ -276,6 +288,7 @@ if __name__ == "__main__":
     rospy.init_node("move_base_test")
     cases = {
         "nbv_open": NbvOpen,
+        "nbv_opt_open": NbvOptOpen,
         "threshold_open": ThresholdOpen,
         "wall_nbv": WallNbv,
         "wall_box": WallBox,

@@ -94,6 +94,7 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   pnh.setParam("NBVPlanner/nbv_yaw_tolerance_deg", 30.0);
   pnh.setParam("NBVPlanner/r_rrt_m", 12.5);
   pnh.setParam("NBVPlanner/nbv_reached_driving", true);
+  pnh.setParam("NBVPlanner/variant", std::string("opt"));
   auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner");
   auto params = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlanner/effective_params",
                                                              ros::Duration(5.0));
@@ -105,6 +106,7 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   EXPECT_NE(params->data.find("nbv_yaw_tolerance_deg = 30.0\n"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("r_rrt_m = 12.5\n"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("nbv_reached_driving = true\n"), std::string::npos) << params->data;
+  EXPECT_NE(params->data.find("variant = \"opt\"\n"), std::string::npos) << params->data;
   // In move_base the search is bounded by default.
   EXPECT_NE(params->data.find("time_budget_ms = 100.0"), std::string::npos) << params->data;
   // Each planner reads its own namespace.
@@ -116,6 +118,19 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   ASSERT_TRUE(tparams);
   EXPECT_NE(tparams->data.find("baseline_threshold = 0.4\n"), std::string::npos) << tparams->data;
   EXPECT_EQ(tparams->data.find("alpha"), std::string::npos) << tparams->data;
+  // A variant the core does not know, or a string where a number belongs,
+  // is reported and the default kept.
+  pnh.setParam("NBVPlannerBad/variant", std::string("fastest"));
+  pnh.setParam("NBVPlannerBad/opt_resolve_range_m", std::string("far"));
+  pnh.setParam("NBVPlannerBad/alpha", 0.6);
+  auto bad = make("nbv_planner/NBVPlanner", "NBVPlannerBad");
+  EXPECT_TRUE(bad != nullptr);
+  auto bparams = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlannerBad/effective_params",
+                                                              ros::Duration(5.0));
+  ASSERT_TRUE(bparams);
+  EXPECT_EQ(bparams->data.find("variant"), std::string::npos) << bparams->data;
+  EXPECT_EQ(bparams->data.find("opt_resolve_range_m"), std::string::npos) << bparams->data;
+  EXPECT_NE(bparams->data.find("alpha = 0.6\n"), std::string::npos) << bparams->data;
 }
 
 namespace {

@@ -30,7 +30,7 @@ namespace {
 
 // The core's parameters, by their names in params.rs, TOML files and on the
 // parameter server, with the kind of value each takes.
-enum class Kind { Number, Integer, Boolean };
+enum class Kind { Number, Integer, Boolean, String };
 struct ParamSpec {
   const char* name;
   Kind kind;
@@ -43,7 +43,8 @@ const ParamSpec kParams[] = {
     {"footprint_radius_m", Kind::Number}, {"goal_tolerance_m", Kind::Number},
     {"nbv_position_tolerance_m", Kind::Number}, {"nbv_yaw_tolerance_deg", Kind::Number},
     {"nbv_max_calls", Kind::Integer}, {"nbv_reached_driving", Kind::Boolean}, {"baseline_threshold", Kind::Number},
-    {"seed", Kind::Integer}, {"time_budget_ms", Kind::Number}, {"camera/hfov_deg", Kind::Number},
+    {"seed", Kind::Integer}, {"variant", Kind::String}, {"opt_resolve_range_m", Kind::Number},
+    {"time_budget_ms", Kind::Number}, {"camera/hfov_deg", Kind::Number},
     {"camera/width_px", Kind::Integer}, {"camera/height_px", Kind::Integer}, {"camera/height_m", Kind::Number},
     {"camera/range_m", Kind::Number}, {"primitives/length_m", Kind::Number},
     {"primitives/turn_radius_m", Kind::Number}, {"primitives/turn_in_place_deg", Kind::Number},
@@ -55,6 +56,8 @@ const char* kindName(Kind k) {
       return "an integer";
     case Kind::Boolean:
       return "true or false";
+    case Kind::String:
+      return "a string";
     default:
       return "a number";
   }
@@ -67,6 +70,23 @@ std::string tomlValue(const XmlRpc::XmlRpcValue& v, Kind kind, bool* ok) {
   if (kind == Kind::Boolean) {
     *ok = v.getType() == XmlRpc::XmlRpcValue::TypeBoolean;
     return *ok ? (static_cast<bool>(value) ? "true" : "false") : "";
+  }
+  if (kind == Kind::String) {
+    // A TOML basic string: printable ASCII only, quotes and backslashes
+    // escaped; the core then says whether the value is one it knows.
+    *ok = v.getType() == XmlRpc::XmlRpcValue::TypeString;
+    if (!*ok) return "";
+    const std::string text = static_cast<std::string>(value);
+    std::string quoted = "\"";
+    for (char c : text) {
+      if (c < 0x20 || c > 0x7e) {
+        *ok = false;
+        return "";
+      }
+      if (c == '"' || c == '\\') quoted += '\\';
+      quoted += c;
+    }
+    return quoted + "\"";
   }
   const bool integer = kind == Kind::Integer;
   if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {

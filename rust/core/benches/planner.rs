@@ -6,7 +6,8 @@
 //!   candidates, objective, relinking), through the planner's public call.
 //!   Calls differ (each reset draws a new random stream) and a few relink
 //!   for long, so the median and the 90th percentile of 400 calls are
-//!   printed beside criterion's mean.
+//!   printed beside criterion's mean. `stage1_opt/open80`: the same with
+//!   `variant = "opt"` (nbv-opt), which also says how often it looks.
 //! * `astar1000/*`: 1000 × 1000 cells at 0.05 m, random 5 × 5 blocks on 10 %
 //!   of the cells, corner to corner, one-cell footprint: our A* against the
 //!   `pathfinding` crate's `astar` on the same graph and heuristic (and our
@@ -35,6 +36,7 @@ use nbv_core::scenes::{first_view, OPEN_GOAL, OPEN_WORLD};
 use nbv_core::snapshot::Snapshot;
 use nbv_core::{
     scenes, DenseGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Thresholds,
+    Variant,
 };
 use std::hint::black_box;
 use std::time::Duration;
@@ -105,30 +107,40 @@ fn bench_open80(c: &mut Criterion) {
             )
         })
     });
-    let mut planner = NbvPlanner::new(params).unwrap();
     let req = open_request(start);
-    // Each reset starts a new goal epoch, hence a new random stream: count
-    // how many of them end with an NBV pose (the rest fail to relink).
-    let nbv = (0..100)
-        .filter(|_| {
-            planner.reset();
-            planner.plan(&map, &req).unwrap().stage == nbv_core::Stage::NavigateToNbv
+    for (name, variant) in [
+        ("stage1/open80", Variant::Paper),
+        ("stage1_opt/open80", Variant::Opt),
+    ] {
+        let mut planner = NbvPlanner::new(Params {
+            variant,
+            ..params.clone()
         })
-        .count();
-    println!("stage1/open80: {nbv} of 100 Stage-1 runs end with an NBV pose");
-    print_stats(
-        "stage1/open80",
-        call_stats(400, || {
-            planner.reset();
-            black_box(planner.plan(&map, &req).unwrap().plan.len());
-        }),
-    );
-    c.bench_function("stage1/open80", |b| {
-        b.iter(|| {
-            planner.reset();
-            black_box(planner.plan(&map, &req).unwrap().plan.len())
-        })
-    });
+        .unwrap();
+        // Each reset starts a new goal epoch, hence a new random stream: count
+        // how many of them end with an NBV pose (the rest fail to relink, or
+        // for nbv-opt find no look that pays).
+        let nbv = (0..100)
+            .filter(|_| {
+                planner.reset();
+                planner.plan(&map, &req).unwrap().stage == nbv_core::Stage::NavigateToNbv
+            })
+            .count();
+        println!("{name}: {nbv} of 100 Stage-1 runs end with an NBV pose");
+        print_stats(
+            name,
+            call_stats(400, || {
+                planner.reset();
+                black_box(planner.plan(&map, &req).unwrap().plan.len());
+            }),
+        );
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                planner.reset();
+                black_box(planner.plan(&map, &req).unwrap().plan.len())
+            })
+        });
+    }
 }
 
 /// The 1000 × 1000 grid: random 5 × 5 blocks until `1/per` of the cells

@@ -12,15 +12,15 @@
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::budget::Deadline;
-use crate::geometry::Pose2;
 use crate::geometry::path_length;
+use crate::geometry::Pose2;
 use crate::hypotheses::{generate, masked_passable, Hypothesis, HypothesisSet, HypothesisSettings};
 use crate::objective::{evaluate, target_cells, Score};
 use crate::params::{Params, Variant};
-use crate::worth::{self, Worth};
 use crate::relink::{relink, RelinkSettings, Relinked};
 use crate::rrt::{primitive_set, rng_for, sample_disc, Growth, Tree};
 use crate::snapshot::Snapshot;
+use crate::worth::{self, Worth};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -305,7 +305,12 @@ pub fn run(
                     }
                     .best(&relink_one);
                     match found {
-                        Some((w, i, relinked, segment, routes)) if w.margin_m > 0.0 => {
+                        // Lengths are known to a cell (8-connected A\*
+                        // against pulled lines): a margin below one cell is
+                        // no evidence that the look pays.
+                        Some((w, i, relinked, segment, routes))
+                            if w.margin_m > snap.geometry().resolution =>
+                        {
                             Stage1Result::Nbv(Box::new(NbvChoice {
                                 pose: poses[i],
                                 score: scores[i],
@@ -364,7 +369,10 @@ impl OptCandidates<'_> {
     /// and the routes of each that links, and returns the one whose margin,
     /// with those lengths, is largest — positive or not. None when no
     /// candidate shows anything of hypothesis 1 or none relinks.
-    fn best(&self, relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync)) -> Option<OptFound> {
+    fn best(
+        &self,
+        relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
+    ) -> Option<OptFound> {
         let (h1, h2) = (self.ranked[0], self.ranked[1]);
         let l1 = worth::pulled_length(self.snap, h1);
         let shows = worth::shows(
@@ -380,8 +388,7 @@ impl OptCandidates<'_> {
             .zip(&shows)
             .map(|(p, &v)| {
                 let (b1, b2) = (worth::join_estimate(p, h1), worth::join_estimate(p, h2));
-                Worth::new(self.prior, v, b2 - b1, self.start.distance(p) + b1 - l1)
-                    .margin_m
+                Worth::new(self.prior, v, b2 - b1, self.start.distance(p) + b1 - l1).margin_m
             })
             .collect();
         let mut order: Vec<usize> = (0..self.poses.len()).filter(|&i| shows[i] > 0.0).collect();
@@ -438,7 +445,11 @@ impl OptCandidates<'_> {
         let keep = branch
             .get(1)
             .map_or(0, |&n| relinked.tree.branch_poses(n, self.step).len() - 1);
-        let linked_at = relinked.tree.branch_poses(relinked.links[k].node, self.step).len() - 1;
+        let linked_at = relinked
+            .tree
+            .branch_poses(relinked.links[k].node, self.step)
+            .len()
+            - 1;
         let end = worth::index_within(&route, linked_at, self.params.r_rrt_m);
         worth::shortcut_safe(self.snap, &route, keep, end)
     }

@@ -26,7 +26,7 @@
 //!
 //! so a look at p pays iff its margin q·v(p)·(W − G(p)) − Δ(p) is positive.
 //! nbv-opt looks from the candidate with the largest margin, and not at all
-//! when none is positive. No threshold is tuned: q, W and v come from the
+//! when none exceeds one cell (the precision of the lengths compared). No threshold is tuned: q, W and v come from the
 //! map, the hypotheses and the sensor's resolve range.
 
 use crate::astar::{AStar, GoalRegion, Passable};

@@ -1002,6 +1002,13 @@ mod tests {
             let bad = c"alpha = 7.0";
             assert!(nbv_planner_new(NbvPlannerKind::Nbv, bad.as_ptr()).is_null());
             assert!(err().contains("alpha"), "{}", err());
+            // The variant is a parameter like the others.
+            let unknown = c"variant = \"fastest\"";
+            assert!(nbv_planner_new(NbvPlannerKind::Nbv, unknown.as_ptr()).is_null());
+            assert!(err().contains("variant"), "{}", err());
+            let opt = nbv_planner_new(NbvPlannerKind::Nbv, c"variant = \"opt\"".as_ptr());
+            assert!(!opt.is_null());
+            nbv_planner_free(opt);
             let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
             assert!(!h.is_null());
             let p = NbvPose {

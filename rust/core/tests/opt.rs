@@ -1,0 +1,285 @@
+//! nbv-opt (the NBV planner with `variant = "opt"`) on hand-drawn maps:
+//! where a look pays and where it does not, and the safety rules of its
+//! shortcut segments. The paper's planner runs beside it as the reference.
+
+mod common;
+
+use common::*;
+use nbv_core::footprint::Footprint;
+use nbv_core::geometry::path_length;
+use nbv_core::map::AsciiMap;
+use nbv_core::worth;
+use nbv_core::{
+    ClassGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Stage, Thresholds,
+    Variant,
+};
+
+/// A corridor from S to G with a small unknown patch in plain sight of the
+/// start (under 3 m ahead), and a parallel corridor below as the way round.
+/// The patch is what the paper's planner spends a look on; nbv-opt sees
+/// that the robot will see it on the way anyway.
+const CORRIDOR: &str = "
+    ##########################################
+    #........................................#
+    #........................................#
+    #..S...........??.....................G..#
+    #........................................#
+    #........................................#
+    #....################################....#
+    #........................................#
+    #........................................#
+    #........................................#
+    #........................................#
+    #........................................#
+    ##########################################
+";
+
+/// A dead end seen through a slit. The short way to G (hypothesis 1) runs
+/// east round a screen, back west and up through a door that the map shows
+/// half unknown, half far-clamped obstacle (`o`, N at 0.7): likely shut. A
+/// robot following it sees the door only from the far side of the screen
+/// and, finding it shut, must come all the way back to the opening on the
+/// right. From just in front of the slit (too narrow to drive through) it
+/// sees the door at once.
+const SLIT: &str = "
+    ################################################
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #.....G........................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    ###o?o?o?o################################.....#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #######..######################................#
+    #######..######################................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #.......S......................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    #..............................................#
+    ################################################
+";
+
+fn planner(variant: Variant) -> NbvPlanner {
+    NbvPlanner::new(Params {
+        variant,
+        ..Params::default()
+    })
+    .unwrap()
+}
+
+fn request_facing(m: &AsciiMap, yaw: f64) -> PlanRequest {
+    PlanRequest {
+        start: Pose2 {
+            yaw,
+            ..request(m, 0).start
+        },
+        ..request(m, 0)
+    }
+}
+
+/// Every pose is safe under the RRTs' rule: no O, no U, at most C_N N.
+fn all_safe(m: &AsciiMap, poses: &[Pose2]) -> bool {
+    let p = Params::default();
+    let classes = ClassGrid::classify(
+        &m.grid,
+        Thresholds::Uncertainty {
+            p_l: p.p_l,
+            p_h: p.p_h,
+        },
+    )
+    .unwrap();
+    let f = Footprint::new(p.footprint_radius_m, RES);
+    poses
+        .iter()
+        .all(|q| f.counts_at(&classes, q.x, q.y).safe(p.c_n))
+}
+
+#[test]
+fn a_patch_in_plain_sight_is_worth_no_detour() {
+    let m = ascii(CORRIDOR);
+    let req = request_facing(&m, 0.0);
+    let mut paper = planner(Variant::Paper);
+    let out = paper.plan(&m.grid, &req).unwrap();
+    // The paper's planner looks at the patch.
+    assert_eq!(
+        out.stage,
+        Stage::NavigateToNbv,
+        "{}",
+        paper.last_report().unwrap().reason
+    );
+    let paper_len = path_length(&out.plan);
+
+    let mut opt = planner(Variant::Opt);
+    let out = opt.plan(&m.grid, &req).unwrap();
+    let r = opt.last_report().unwrap();
+    assert_eq!(out.stage, Stage::Replanning, "{}", r.reason);
+    assert!(r.reason.contains("no look pays"), "{}", r.reason);
+    assert!(r.nbv.is_none());
+    // Straight along hypothesis 1: no detour at all.
+    let h1 = r
+        .hypotheses
+        .iter()
+        .map(|h| h.length_m)
+        .fold(f64::INFINITY, f64::min);
+    let opt_len = path_length(&out.plan);
+    assert!((opt_len - h1).abs() < 1e-6, "{opt_len} vs {h1}");
+    assert!(paper_len > opt_len, "paper {paper_len} m, opt {opt_len} m");
+}
+
+#[test]
+fn a_dead_end_seen_through_a_slit_is_worth_a_look_to_both() {
+    let m = ascii(SLIT);
+    let req = request(&m, 0);
+    let mut paper = planner(Variant::Paper);
+    let out = paper.plan(&m.grid, &req).unwrap();
+    assert_eq!(
+        out.stage,
+        Stage::NavigateToNbv,
+        "{}",
+        paper.last_report().unwrap().reason
+    );
+
+    let mut opt = planner(Variant::Opt);
+    let out = opt.plan(&m.grid, &req).unwrap();
+    let r = opt.last_report().unwrap();
+    assert_eq!(out.stage, Stage::NavigateToNbv, "{}", r.reason);
+    let nbv = r.nbv.as_ref().unwrap();
+    let w = nbv.worth.unwrap();
+    assert!(w.margin_m > 0.0 && w.saving_m() > w.detour_m, "{w:?}");
+    // The door is likely shut, and the robot going round blind would waste
+    // most of the way back from the far side of the screen.
+    assert!(w.blocked > 0.5, "{w:?}");
+    assert!(w.waste_m > w.other_way_m + 2.0, "{w:?}");
+    // The look is taken from in front of the slit, below the screen.
+    let (sx, _) = m.marks[&'S'];
+    assert!((nbv.pose.x - sx).abs() < 1.5, "{:?}", nbv.pose);
+    assert!(nbv.pose.y > req.start.y, "{:?}", nbv.pose);
+}
+
+#[test]
+fn shortcut_segments_keep_the_safety_rules() {
+    let m = ascii(SLIT);
+    let req = request(&m, 0);
+    let mut opt = planner(Variant::Opt);
+    let out = opt.plan(&m.grid, &req).unwrap();
+    let r = opt.last_report().unwrap();
+    let nbv = r.nbv.as_ref().unwrap();
+    // The segment to the NBV pose and the plan's poses up to it are safe,
+    // and densely spaced: a local planner is handed no long straight jump
+    // that could hide a wall between two poses.
+    assert!(all_safe(&m, &nbv.segment));
+    let k = out
+        .plan
+        .iter()
+        .position(|p| p.distance(&nbv.pose) < 1e-9)
+        .unwrap();
+    assert!(all_safe(&m, &out.plan[1..=k]));
+    for w in out.plan.windows(2) {
+        assert!(w[0].distance(&w[1]) <= 2.0 * RES);
+    }
+
+    // A zig-zag across open floor beside the screen is pulled straight,
+    // but never through the screen or the slit's jambs.
+    let params = Params::default();
+    let snap = snapshot(&m, &params, &req);
+    let (sx, sy) = m.marks[&'S'];
+    let zig: Vec<Pose2> = (0..=16)
+        .map(|k| {
+            let x = sx + 0.25 * k as f64;
+            let y = sy + if k % 2 == 0 { 0.0 } else { 0.5 };
+            Pose2::new(x, y, 0.0)
+        })
+        .collect();
+    let pulled = worth::shortcut_safe(&snap, &zig, 0, zig.len() - 1);
+    assert!(path_length(&pulled) < path_length(&zig) - 1.0);
+    assert_eq!(
+        pulled.last().map(|p| (p.x, p.y)),
+        zig.last().map(|p| (p.x, p.y))
+    );
+    assert!(all_safe(&m, &pulled));
+    // From below the screen to above it: the only straight line is through
+    // the slit, which the footprint does not fit, so the path stays as it was.
+    let around = vec![
+        Pose2::new(sx, sy + 1.5, 0.0),
+        Pose2::new(sx + 6.0, sy + 1.5, 0.0),
+        Pose2::new(sx + 6.0, sy + 3.0, 0.0),
+        Pose2::new(sx, sy + 3.0, 0.0),
+    ];
+    let kept = worth::shortcut_safe(&snap, &around, 0, around.len() - 1);
+    assert!(all_safe(&m, &kept));
+    assert!(kept.windows(2).all(|w| all_safe(&m, &[w[0], w[1]])));
+    assert!((path_length(&kept) - path_length(&around)).abs() < 1e-6);
+}
+
+#[test]
+fn the_blocker_rate_is_read_off_the_known_walls() {
+    // One straight wall of length L in a known room of area A: λ = L/(2A)
+    // per metre (its two faces over four times the known area).
+    let m = ascii(
+        "
+        ..........
+        ..........
+        ####......
+        ..........
+        ..........",
+    );
+    let params = Params::default();
+    let req = PlanRequest {
+        start: Pose2::new(2.0, 0.2, 0.0),
+        goal: Goal {
+            x: 2.2,
+            y: 1.1,
+            yaw: None,
+        },
+        map_stamp: 0,
+    };
+    let snap = snapshot(&m, &params, &req);
+    let lambda = worth::unknown_blocker_rate(&snap);
+    // Faces: 4 cells × 2 sides + the end face = 9; known cells: 50.
+    let expect = 9.0 / (4.0 * RES * 50.0);
+    assert!((lambda - expect).abs() < 1e-12, "{lambda} vs {expect}");
+    // Nothing known, nothing to go on.
+    let unknown = ascii("??????\n??????");
+    let snap = snapshot(
+        &unknown,
+        &params,
+        &PlanRequest {
+            start: Pose2::new(0.1, 0.1, 0.0),
+            ..req
+        },
+    );
+    assert_eq!(worth::unknown_blocker_rate(&snap), 0.0);
+}
+
+#[test]
+fn nbv_opt_is_as_reproducible_as_the_paper() {
+    let m = ascii(SLIT);
+    let req = request(&m, 0);
+    let plan = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| planner(Variant::Opt).plan(&m.grid, &req).unwrap().plan)
+    };
+    assert_eq!(plan(1), plan(2));
+}
