@@ -7,10 +7,11 @@ deps:
 build: deps
 	cargo build --release --locked -p nbv-cli
 
-# The main job: a small simulated comparison of the three planners on the
-# built-in Open world (right starts, high noise, 5 runs per start).
+# The main job: a small simulated comparison of the four planners (the
+# paper's three and nbv-opt) on the built-in Open world (right starts, high
+# noise, 5 runs per start).
 demo: build
-	target/release/nbv experiment --world open --groups right --noise high --runs 5 --seed 1 --out out/demo
+	target/release/nbv experiment --world open --groups right --noise high --runs 5 --seed 1 --planners nbv,nbv-opt,b3.5,b7 --out out/demo
 
 # The whole test suite (formatting, lints, Rust tests, catkin build and tests).
 test:
