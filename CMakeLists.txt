@@ -45,10 +45,14 @@ set(NBV_SIM_FFI_HEADER "${NBV_HEADER_DIR}/nbv_planner/nbv_sim_ffi.h")
 
 # Always run cargo: it knows best whether anything changed.
 add_custom_target(nbv_rust ALL
-  COMMAND ${CMAKE_COMMAND} -E env NBV_FFI_HEADER_DIR=${NBV_HEADER_DIR}/nbv_planner
-          "${CARGO_EXECUTABLE}" build --release --locked
+  COMMAND "${CARGO_EXECUTABLE}" build --release --locked
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${NBV_CARGO_TARGET_DIR}" -p nbv-cli -p nbv-ffi -p nbv-sim-ffi
+  # The cbindgen headers, from beside the libraries (only when they changed,
+  # so that an unchanged ABI rebuilds no C++).
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${NBV_HEADER_DIR}/nbv_planner"
+  COMMAND "${CMAKE_COMMAND}" -E copy_if_different "${NBV_RUST_OUT}/include/nbv_planner_ffi.h" "${NBV_FFI_HEADER}"
+  COMMAND "${CMAKE_COMMAND}" -E copy_if_different "${NBV_RUST_OUT}/include/nbv_sim_ffi.h" "${NBV_SIM_FFI_HEADER}"
   COMMAND "${CMAKE_COMMAND}" -E make_directory "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}"
   COMMAND "${CMAKE_COMMAND}" -E copy "${NBV_RUST_OUT}/nbv" "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/nbv"
   BYPRODUCTS ${NBV_FFI_LIB} ${NBV_FFI_HEADER} ${NBV_SIM_FFI_LIB} ${NBV_SIM_FFI_HEADER}

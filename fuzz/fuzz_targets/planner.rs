@@ -1,8 +1,8 @@
 //! The planner core on grids, poses and parameters read off the bytes,
-//! both planners, several calls with the robot moved along each plan so
-//! that the NBV planner goes through its stages. Every call ends (the
-//! budget bounds it) and a plan never puts an obstacle cell in a
-//! footprint away from the start and the goal.
+//! both planners (the NBV planner in both variants), several calls with
+//! the robot moved along each plan so that the NBV planner goes through
+//! its stages. Every call ends (the budget bounds it) and a plan never
+//! puts an obstacle cell in a footprint away from the start and the goal.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

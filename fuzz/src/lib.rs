@@ -10,7 +10,7 @@
 //!   unknown, any other b is the probability b / 254.
 
 use nbv_core::params::PrimitiveParams;
-use nbv_core::{DenseGrid, Goal, GridGeometry, Params, Pose2};
+use nbv_core::{DenseGrid, Goal, GridGeometry, Params, Pose2, Variant};
 
 /// The fields of an `octomap_msgs/Octomap` message.
 pub struct Message<'a> {
@@ -117,6 +117,13 @@ pub fn decode_planner(bytes: &[u8]) -> Option<PlannerInput> {
             turn_in_place_deg: f64::from(h[23] % 4) * 45.0,
         },
         seed: u64::from(h[1]) << 8 | u64::from(h[2]),
+        // Both NBV planners: the paper's and nbv-opt.
+        variant: if h[0] & 0x40 != 0 {
+            Variant::Opt
+        } else {
+            Variant::Paper
+        },
+        opt_resolve_range_m: 0.5 + unit(h[22]) * 7.5,
         // Bounded calls keep the fuzzer fast; the budget is part of what
         // is tested.
         time_budget_ms: 20.0,

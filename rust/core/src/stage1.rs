@@ -291,19 +291,27 @@ pub fn run(
                         goal,
                         &params.camera,
                         params.opt_resolve_range_m,
+                        deadline.at(OBJECTIVE_SHARE),
                     );
-                    let found = OptCandidates {
-                        snap,
-                        prior: &prior,
-                        ranked: &ranked,
-                        start,
-                        tree: &tree,
-                        nodes: &nodes,
-                        poses: &poses,
-                        params,
-                        step,
+                    let found = prior.as_ref().and_then(|prior| {
+                        OptCandidates {
+                            snap,
+                            prior,
+                            ranked: &ranked,
+                            start,
+                            tree: &tree,
+                            nodes: &nodes,
+                            poses: &poses,
+                            params,
+                            step,
+                            until: deadline.at(OBJECTIVE_SHARE),
+                            pull_until: deadline.at(1.0),
+                        }
+                        .best(&relink_one)
+                    });
+                    if prior.is_none() {
+                        cut_short.push("nbv-opt's estimate (no look taken)".to_string());
                     }
-                    .best(&relink_one);
                     match found {
                         // Lengths are known to a cell (8-connected A\*
                         // against pulled lines): a margin below one cell is
@@ -357,6 +365,10 @@ struct OptCandidates<'a> {
     poses: &'a [Pose2],
     params: &'a Params,
     step: f64,
+    /// When scoring what the views show must stop.
+    until: Option<std::time::Instant>,
+    /// When string pulling must stop (the rest of a path is kept as it is).
+    pull_until: Option<std::time::Instant>,
 }
 
 /// The best look found: its worth, the candidate, its links, the segment
@@ -374,13 +386,14 @@ impl OptCandidates<'_> {
         relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
     ) -> Option<OptFound> {
         let (h1, h2) = (self.ranked[0], self.ranked[1]);
-        let l1 = worth::pulled_length(self.snap, h1);
+        let l1 = worth::pulled_length(self.snap, h1, self.until);
         let shows = worth::shows(
             self.snap,
             self.prior,
             self.poses,
             &self.params.camera,
             self.params.opt_resolve_range_m,
+            self.until,
         );
         let estimate: Vec<f64> = self
             .poses
@@ -431,7 +444,8 @@ impl OptCandidates<'_> {
         let parent = self.tree.nodes[node].parent as usize;
         let head = self.tree.branch_poses(parent, self.step);
         let full = self.tree.branch_poses(node, self.step);
-        let mut segment = worth::shortcut_safe(self.snap, &head, 0, head.len() - 1);
+        let mut segment =
+            worth::shortcut_safe(self.snap, &head, 0, head.len() - 1, self.pull_until);
         segment.extend_from_slice(&full[head.len()..]);
         segment
     }
@@ -451,6 +465,6 @@ impl OptCandidates<'_> {
             .len()
             - 1;
         let end = worth::index_within(&route, linked_at, self.params.r_rrt_m);
-        worth::shortcut_safe(self.snap, &route, keep, end)
+        worth::shortcut_safe(self.snap, &route, keep, end, self.pull_until)
     }
 }

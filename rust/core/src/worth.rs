@@ -38,6 +38,7 @@ use crate::snapshot::Snapshot;
 use crate::visibility::Camera;
 use rayon::prelude::*;
 use serde::Serialize;
+use std::time::Instant;
 
 /// One U or N cell of hypothesis 1 that may block it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -206,8 +207,10 @@ pub fn prior(
     goal: &GoalRegion,
     camera: &CameraParams,
     resolve_range_m: f64,
-) -> Prior {
+    until: Option<Instant>,
+) -> Option<Prior> {
     let g = snap.geometry();
+    let out_of_time = || until.is_some_and(|u| Instant::now() >= u);
     let lambda = unknown_blocker_rate(snap);
     let share = if snap.footprint.radius_m() > 0.0 {
         (g.resolution / (2.0 * snap.footprint.radius_m())).min(1.0)
@@ -245,7 +248,12 @@ pub fn prior(
     let mut blockers = Vec::with_capacity(cells.len());
     let mut survive = 1.0f64;
     let mut discovery = 0.0;
-    for &(cell, k, hazard) in &cells {
+    for (n, &(cell, k, hazard)) in cells.iter().enumerate() {
+        // Each cell costs up to one projection and line of sight per pose
+        // before it: look at the clock every 64.
+        if n % 64 == 0 && out_of_time() {
+            return None;
+        }
         let (x, y) = g.center_of_index(cell);
         let p_first = survive * (1.0 - (-hazard).exp());
         survive *= (-hazard).exp();
@@ -265,10 +273,10 @@ pub fn prior(
     }
     let blocked = 1.0 - survive;
     if blocked <= 0.0 {
-        return Prior {
+        return Some(Prior {
             unknown_rate_per_m: lambda,
             ..Prior::default()
-        };
+        });
     }
     for b in &mut blockers {
         b.weight /= blocked;
@@ -293,28 +301,33 @@ pub fn prior(
         along[k] + round - l1
     }
     .max(0.0);
-    Prior {
+    Some(Prior {
         blocked,
         unknown_rate_per_m: lambda,
         discovery_m,
         waste_m,
         blockers,
-    }
+    })
 }
 
 /// v(p) for every candidate pose: the weight of the blockers a look from
-/// it settles. Order = input order.
+/// it settles. Order = input order; a candidate not reached by `until`
+/// (the call's time budget) shows nothing.
 pub fn shows(
     snap: &Snapshot,
     prior: &Prior,
     poses: &[Pose2],
     camera: &CameraParams,
     resolve_range_m: f64,
+    until: Option<Instant>,
 ) -> Vec<f64> {
     let model = resolving(camera, resolve_range_m);
     poses
         .par_iter()
         .map(|p| {
+            if until.is_some_and(|u| Instant::now() >= u) {
+                return 0.0;
+            }
             let cam = Camera::at(p, &model);
             prior
                 .blockers
@@ -361,13 +374,13 @@ const PULL_WINDOW: usize = 64;
 /// later pose (up to `end`, at most [`PULL_WINDOW`] ahead) the drive to
 /// which passes `ok` — and the poses after `end` follow unchanged.
 /// Consecutive poses stay joined as they were, so the result is never
-/// longer than the input.
+/// longer than the input. Past `until` the rest is left as it is.
 pub fn shortcut(
     snap: &Snapshot,
     poses: &[Pose2],
-    keep: usize,
-    end: usize,
+    (keep, end): (usize, usize),
     ok: impl Fn(f64, f64) -> bool,
+    until: Option<Instant>,
 ) -> Vec<Pose2> {
     let end = end.min(poses.len().saturating_sub(1));
     if keep >= end {
@@ -377,7 +390,9 @@ pub fn shortcut(
     let mut out: Vec<(f64, f64)> = poses[..=keep].iter().map(|p| (p.x, p.y)).collect();
     let mut i = keep;
     while i < end {
+        let pull = until.is_none_or(|u| Instant::now() < u);
         let j = (i + 2..=end.min(i + PULL_WINDOW))
+            .filter(|_| pull)
             .rev()
             .find(|&j| line_ok(step, &poses[i], &poses[j], &ok))
             .unwrap_or(i + 1);
@@ -402,8 +417,14 @@ pub fn shortcut(
 /// [`shortcut`] under the RRTs' safety rule (no O, no U, at most C_N N
 /// cells in the footprint): what the segment and the relinking routes are
 /// optimised under.
-pub fn shortcut_safe(snap: &Snapshot, poses: &[Pose2], keep: usize, end: usize) -> Vec<Pose2> {
-    shortcut(snap, poses, keep, end, |x, y| snap.safe_at(x, y))
+pub fn shortcut_safe(
+    snap: &Snapshot,
+    poses: &[Pose2],
+    keep: usize,
+    end: usize,
+    until: Option<Instant>,
+) -> Vec<Pose2> {
+    shortcut(snap, poses, (keep, end), |x, y| snap.safe_at(x, y), until)
 }
 
 /// The length of `h` string-pulled under A\*'s own rule (the passable
@@ -411,13 +432,13 @@ pub fn shortcut_safe(snap: &Snapshot, poses: &[Pose2], keep: usize, end: usize) 
 /// so the L1 a look's detour is measured against — a shortcut segment
 /// compared with the raw 8-connected path would look shorter than the
 /// path it leaves.
-pub fn pulled_length(snap: &Snapshot, h: &Hypothesis) -> f64 {
+pub fn pulled_length(snap: &Snapshot, h: &Hypothesis, until: Option<Instant>) -> f64 {
     let g = snap.geometry();
     let ok = |x: f64, y: f64| {
         g.cell_of(x, y)
             .is_some_and(|(ix, iy)| snap.passable.get(ix, iy))
     };
-    path_length(&shortcut(snap, &h.poses, 0, h.poses.len(), ok))
+    path_length(&shortcut(snap, &h.poses, (0, h.poses.len()), ok, until))
 }
 
 /// The index of the last pose of `poses` within `arc_m` of path length from

@@ -8,7 +8,7 @@ use common::*;
 use nbv_core::footprint::Footprint;
 use nbv_core::{
     ClassGrid, DenseGrid, GlobalPlanner, Goal, GridGeometry, NbvPlanner, OccupancyMap, Params,
-    PlanError, PlanRequest, Pose2, ThresholdPlanner, Thresholds,
+    PlanError, PlanRequest, Pose2, ThresholdPlanner, Thresholds, Variant,
 };
 use proptest::prelude::*;
 
@@ -96,8 +96,12 @@ fn the_largest_valid_sizes_end_in_bounded_calls() {
             ..Params::default()
         },
     ];
-    for mut params in cases {
+    for (mut params, variant) in cases
+        .into_iter()
+        .flat_map(|p| [(p.clone(), Variant::Paper), (p, Variant::Opt)])
+    {
         params.time_budget_ms = 100.0;
+        params.variant = variant;
         let label = format!("{params:?}");
         let (out, reason) = plan_gaps(params);
         match out {
@@ -161,10 +165,23 @@ fn params_strategy() -> impl Strategy<Value = Params> {
         0.0f64..1.0,
         0.0f64..4.0,
         any::<bool>(),
-        0u64..1000,
+        (0u64..1000, any::<bool>(), 0.5f64..8.0),
     )
         .prop_map(
-            |(p_l, p_h, c_n, d_hyp, n, r, n_rel, radius, alpha, beta, driving, seed)| Params {
+            |(
+                p_l,
+                p_h,
+                c_n,
+                d_hyp,
+                n,
+                r,
+                n_rel,
+                radius,
+                alpha,
+                beta,
+                driving,
+                (seed, opt, resolve),
+            )| Params {
                 p_l,
                 p_h,
                 c_n,
@@ -178,6 +195,8 @@ fn params_strategy() -> impl Strategy<Value = Params> {
                 beta,
                 nbv_reached_driving: driving,
                 seed,
+                variant: if opt { Variant::Opt } else { Variant::Paper },
+                opt_resolve_range_m: resolve,
                 primitives: nbv_core::params::PrimitiveParams {
                     length_m: 0.5f64.min(r),
                     ..Default::default()

@@ -209,7 +209,7 @@ fn shortcut_segments_keep_the_safety_rules() {
             Pose2::new(x, y, 0.0)
         })
         .collect();
-    let pulled = worth::shortcut_safe(&snap, &zig, 0, zig.len() - 1);
+    let pulled = worth::shortcut_safe(&snap, &zig, 0, zig.len() - 1, None);
     assert!(path_length(&pulled) < path_length(&zig) - 1.0);
     assert_eq!(
         pulled.last().map(|p| (p.x, p.y)),
@@ -224,7 +224,7 @@ fn shortcut_segments_keep_the_safety_rules() {
         Pose2::new(sx + 6.0, sy + 3.0, 0.0),
         Pose2::new(sx, sy + 3.0, 0.0),
     ];
-    let kept = worth::shortcut_safe(&snap, &around, 0, around.len() - 1);
+    let kept = worth::shortcut_safe(&snap, &around, 0, around.len() - 1, None);
     assert!(all_safe(&m, &kept));
     assert!(kept.windows(2).all(|w| all_safe(&m, &[w[0], w[1]])));
     assert!((path_length(&kept) - path_length(&around)).abs() < 1e-6);
