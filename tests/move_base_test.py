@@ -219,8 +219,9 @@ class NbvOptOpen(MoveBaseTest):
         poses, stages, nbv = self.reach(1.0, 1.0, timeout=240.0)
         first = [s[1] for s in stages if s[1].startswith("Stage 1")]
         self.assertTrue(first, [s[1] for s in stages[:3]])
-        # nbv-opt's Stage 1 weighs the look against its detour, either way.
-        self.assertTrue("look pays" in first[0] or "no candidate shows" in first[0], first[0])
+        # nbv-opt's Stage 1 weighs the look against its detour (or finds no
+        # candidate whose view shows anything, or none that relinks).
+        self.assertTrue("look pays" in first[0] or "no candidate" in first[0], first[0])
         rospy.loginfo("move_base_test: nbv-opt: %s", first[0])
         if "the look pays" in first[0]:
             self.check_nbv_run(poses, stages, nbv)

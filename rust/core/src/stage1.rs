@@ -293,7 +293,7 @@ pub fn run(
                         params.opt_resolve_range_m,
                         deadline.at(OBJECTIVE_SHARE),
                     );
-                    let found = prior.as_ref().and_then(|prior| {
+                    let found = prior.as_ref().map(|prior| {
                         OptCandidates {
                             snap,
                             prior,
@@ -316,7 +316,7 @@ pub fn run(
                         // Lengths are known to a cell (8-connected A\*
                         // against pulled lines): a margin below one cell is
                         // no evidence that the look pays.
-                        Some((w, i, relinked, segment, routes))
+                        Some(Ok((w, i, relinked, segment, routes)))
                             if w.margin_m > snap.geometry().resolution =>
                         {
                             Stage1Result::Nbv(Box::new(NbvChoice {
@@ -329,8 +329,11 @@ pub fn run(
                                 worth: Some(w),
                             }))
                         }
-                        Some((w, ..)) => Stage1Result::NotWorth(Some(w)),
-                        None => Stage1Result::NotWorth(None),
+                        Some(Ok((w, ..))) => Stage1Result::NotWorth(Some(w)),
+                        // Views that would show something, none relinked.
+                        Some(Err(true)) => Stage1Result::NoRelink,
+                        // No view shows anything, or no estimate in time.
+                        Some(Err(false)) | None => Stage1Result::NotWorth(None),
                     }
                 }
             }
@@ -379,12 +382,13 @@ impl OptCandidates<'_> {
     /// Ranks the candidates by their estimated margin (segment and routes
     /// as the crow flies), relinks the best N_REL, shortcuts the segment
     /// and the routes of each that links, and returns the one whose margin,
-    /// with those lengths, is largest — positive or not. None when no
-    /// candidate shows anything of hypothesis 1 or none relinks.
+    /// with those lengths, is largest — positive or not. `Err(true)` when
+    /// candidates show something of hypothesis 1 but none relinks,
+    /// `Err(false)` when none shows anything.
     fn best(
         &self,
         relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
-    ) -> Option<OptFound> {
+    ) -> Result<OptFound, bool> {
         let (h1, h2) = (self.ranked[0], self.ranked[1]);
         let l1 = worth::pulled_length(self.snap, h1, self.until);
         let shows = worth::shows(
@@ -435,6 +439,7 @@ impl OptCandidates<'_> {
                 Some(b) if b.0.margin_m >= c.0.margin_m => Some(b),
                 _ => Some(c),
             })
+            .ok_or(!order.is_empty())
     }
 
     /// The branch to `node`, shortcut up to the node's parent; the last
