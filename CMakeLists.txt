@@ -122,10 +122,11 @@ install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest_gtest(nbv_plugin_test tests/plugin.test tests/plugin_test.cpp)
-  target_include_directories(nbv_plugin_test PRIVATE cpp_plugin/include)
+  target_include_directories(nbv_plugin_test PRIVATE cpp_plugin/include ${NBV_HEADER_DIR})
   target_include_directories(nbv_plugin_test SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
   target_compile_options(nbv_plugin_test PRIVATE -Wall -Wextra)
-  target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
+  # The C ABI itself too: the test reads the core's parameter list from it.
+  target_link_libraries(nbv_plugin_test ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES} nbv_planner_ffi)
   if(costmap_2d_FOUND)
     # The use_costmap_obstacles option against a real Costmap2DROS.
     target_compile_definitions(nbv_plugin_test PRIVATE NBV_HAVE_COSTMAP_2D)

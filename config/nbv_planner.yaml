@@ -11,11 +11,19 @@ p_h: 0.75
 c_n: 2
 # Manhattan radius (cells) masked around hypothesis 1's unknown/uncertain cells.
 d_hyp: 4
+# Radius (m) round start and goal that the mask spares (footprint + two cells).
+mask_protect_radius_m: 0.84
 # Candidate NBV poses, and the radius (m) of their RRT around the robot.
 num_candidates: 200
 r_rrt_m: 4.0
+# Attempts to add one RRT node, per requested node, before growth stops.
+rrt_tries_per_node: 20
 # Best candidates tried for relinking to both hypotheses.
 n_rel: 7
+# Node budget of each relinking RRT, and how close (m) one of its nodes must
+# come to a hypothesis pose to reach it.
+relink_max_nodes: 300
+relink_tolerance_m: 0.5
 # NBV objective J = alpha·J_H/eta_H + (1 - alpha)·J_d/eta_d, rank weight 1/k^beta,
 # visibility floor gamma for the distance term.
 alpha: 0.5
@@ -52,6 +60,12 @@ camera:
   height_px: 376
   height_m: 0.4
   range_m: 7.0
+# The motion primitives of both RRTs: forward arcs of one length and turning
+# radius, and turns in place (0 disables them).
+primitives:
+  length_m: 0.5
+  turn_radius_m: 1.0
+  turn_in_place_deg: 45.0
 # Only RRT nodes reached by a forward arc are candidate NBV poses: move_base's
 # local planners follow a plan's positions and cannot turn on the spot in
 # the middle of it, so an NBV pose reached by a turn in place would be passed

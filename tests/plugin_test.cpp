@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nav_core/base_global_planner.h>
 #include <nav_msgs/Path.h>
+#include <nbv_planner/nbv_planner_ffi.h>
 #include <nbv_planner/octomap_message.h>
 #include <pluginlib/class_loader.hpp>
 #include <ros/ros.h>
@@ -131,6 +132,43 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   EXPECT_EQ(bparams->data.find("variant"), std::string::npos) << bparams->data;
   EXPECT_EQ(bparams->data.find("opt_resolve_range_m"), std::string::npos) << bparams->data;
   EXPECT_NE(bparams->data.find("alpha = 0.6\n"), std::string::npos) << bparams->data;
+}
+
+TEST(Plugin, EveryCoreParameterIsSettableFromRos) {
+  // Each parameter of the core's list, set on the parameter server to its
+  // default, is read and applied: none is missing from what the shim reads.
+  ros::NodeHandle pnh("~");
+  const size_t count = nbv_param_count();
+  ASSERT_GT(count, 30u);
+  std::vector<std::string> leaves;
+  for (size_t i = 0; i < count; ++i) {
+    NbvParamInfo info{};
+    ASSERT_EQ(nbv_param_info(i, &info), NBV_STATUS_OK);
+    const std::string name = std::string("NBVPlannerAll/") + info.name;
+    const std::string d = info.default_toml;
+    switch (info.kind) {
+      case NBV_PARAM_KIND_INTEGER:
+        pnh.setParam(name, std::stoi(d));
+        break;
+      case NBV_PARAM_KIND_BOOLEAN:
+        pnh.setParam(name, d == "true");
+        break;
+      case NBV_PARAM_KIND_STRING:
+        pnh.setParam(name, d.substr(1, d.size() - 2));
+        break;
+      default:
+        pnh.setParam(name, std::stod(d));
+    }
+    std::string leaf = info.name;
+    leaves.push_back("\n" + leaf.substr(leaf.find('/') + 1) + " = ");
+  }
+  auto nbv = make("nbv_planner/NBVPlanner", "NBVPlannerAll");
+  ASSERT_TRUE(nbv != nullptr);
+  auto params = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlannerAll/effective_params",
+                                                             ros::Duration(5.0));
+  ASSERT_TRUE(params);
+  const std::string text = "\n" + params->data;
+  for (const auto& l : leaves) EXPECT_NE(text.find(l), std::string::npos) << l << " missing from\n" << params->data;
 }
 
 namespace {

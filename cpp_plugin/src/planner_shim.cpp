@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <sstream>
 
 PLUGINLIB_EXPORT_CLASS(nbv_planner::NBVPlanner, nav_core::BaseGlobalPlanner)
@@ -28,27 +29,21 @@ namespace nbv_planner {
 
 namespace {
 
-// The core's parameters, by their names in params.rs, TOML files and on the
-// parameter server, with the kind of value each takes.
+// The kind of value a parameter takes.
 enum class Kind { Number, Integer, Boolean, String };
-struct ParamSpec {
-  const char* name;
-  Kind kind;
-};
-const ParamSpec kParams[] = {
-    {"p_l", Kind::Number}, {"p_h", Kind::Number}, {"c_n", Kind::Integer}, {"d_hyp", Kind::Integer},
-    {"mask_protect_radius_m", Kind::Number}, {"num_candidates", Kind::Integer}, {"r_rrt_m", Kind::Number},
-    {"rrt_tries_per_node", Kind::Integer}, {"n_rel", Kind::Integer}, {"relink_max_nodes", Kind::Integer},
-    {"relink_tolerance_m", Kind::Number}, {"alpha", Kind::Number}, {"beta", Kind::Number}, {"gamma", Kind::Number},
-    {"footprint_radius_m", Kind::Number}, {"goal_tolerance_m", Kind::Number},
-    {"nbv_position_tolerance_m", Kind::Number}, {"nbv_yaw_tolerance_deg", Kind::Number},
-    {"nbv_max_calls", Kind::Integer}, {"nbv_reached_driving", Kind::Boolean}, {"baseline_threshold", Kind::Number},
-    {"seed", Kind::Integer}, {"variant", Kind::String}, {"opt_resolve_range_m", Kind::Number},
-    {"time_budget_ms", Kind::Number}, {"camera/hfov_deg", Kind::Number},
-    {"camera/width_px", Kind::Integer}, {"camera/height_px", Kind::Integer}, {"camera/height_m", Kind::Number},
-    {"camera/range_m", Kind::Number}, {"primitives/length_m", Kind::Number},
-    {"primitives/turn_radius_m", Kind::Number}, {"primitives/turn_in_place_deg", Kind::Number},
-};
+
+Kind kindOf(NbvParamKind k) {
+  switch (k) {
+    case NBV_PARAM_KIND_INTEGER:
+      return Kind::Integer;
+    case NBV_PARAM_KIND_BOOLEAN:
+      return Kind::Boolean;
+    case NBV_PARAM_KIND_STRING:
+      return Kind::String;
+    default:
+      return Kind::Number;
+  }
+}
 
 const char* kindName(Kind k) {
   switch (k) {
@@ -124,19 +119,20 @@ std::string tomlValue(const XmlRpc::XmlRpcValue& v, Kind kind, bool* ok) {
 
 // The TOML of a set of (table, key, value) entries.
 std::string toml(const std::vector<std::pair<std::string, std::string>>& entries) {
-  std::ostringstream top, camera, primitives;
+  // "table/key" entries go under [table]; the tables are the core's own.
+  std::string top;
+  std::map<std::string, std::string> tables;
   for (const auto& e : entries) {
     const std::string& key = e.first;
     auto slash = key.find('/');
     if (slash == std::string::npos) {
-      top << key << " = " << e.second << "\n";
-    } else if (key.compare(0, slash, "camera") == 0) {
-      camera << key.substr(slash + 1) << " = " << e.second << "\n";
+      top += key + " = " + e.second + "\n";
     } else {
-      primitives << key.substr(slash + 1) << " = " << e.second << "\n";
+      tables[key.substr(0, slash)] += key.substr(slash + 1) + " = " + e.second + "\n";
     }
   }
-  return top.str() + "[camera]\n" + camera.str() + "[primitives]\n" + primitives.str();
+  for (const auto& t : tables) top += "[" + t.first + "]\n" + t.second;
+  return top;
 }
 
 const char* lastError() { return nbv_last_error(); }
@@ -186,26 +182,33 @@ ThresholdPlanner::ThresholdPlanner() : PlannerShim(NBV_PLANNER_KIND_THRESHOLD, "
 std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   // Each parameter is checked alone, so that one bad value is reported by
   // name and falls back to its default without discarding the others.
+  // The list is the core's own (every field of its parameter struct), so a
+  // new parameter is settable from ROS without being listed here.
   std::vector<std::pair<std::string, std::string>> good;
-  for (const auto& spec : kParams) {
+  const size_t count = nbv_param_count();
+  for (size_t i = 0; i < count; ++i) {
+    NbvParamInfo info{};
+    if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
+    const char* name = info.name;
+    const Kind kind = kindOf(info.kind);
     XmlRpc::XmlRpcValue v;
-    if (!nh.getParam(spec.name, v)) continue;
+    if (!nh.getParam(name, v)) continue;
     bool ok = false;
-    std::string value = tomlValue(v, spec.kind, &ok);
+    std::string value = tomlValue(v, kind, &ok);
     if (!ok) {
       ROS_ERROR("%s: parameter %s/%s has the wrong type (%s expected); using the default", class_name_.c_str(),
-                nh.getNamespace().c_str(), spec.name, kindName(spec.kind));
+                nh.getNamespace().c_str(), name, kindName(kind));
       continue;
     }
-    std::vector<std::pair<std::string, std::string>> one{{spec.name, value}};
+    std::vector<std::pair<std::string, std::string>> one{{name, value}};
     NbvPlannerHandle* probe = nbv_planner_new(kind_, toml(one).c_str());
     if (!probe) {
       ROS_ERROR("%s: parameter %s/%s = %s rejected (%s); using the default", class_name_.c_str(),
-                nh.getNamespace().c_str(), spec.name, value.c_str(), lastError());
+                nh.getNamespace().c_str(), name, value.c_str(), lastError());
       continue;
     }
     nbv_planner_free(probe);
-    good.emplace_back(spec.name, value);
+    good.emplace_back(name, value);
   }
   // In move_base every call is bounded by default: the core ends it within
   // the budget (the core's own default, for reproducible experiments, is
@@ -372,7 +375,7 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   // without which there is no plan ends the call with
   // NBV_STATUS_TIME_BUDGET. Say also when the call still ran long.
   const std::string reason = nbv_planner_reason(handle_);
-  if (reason.find("time budget") != std::string::npos) {
+  if (nbv_planner_budget_hit(handle_)) {
     ROS_WARN("%s: %s", class_name_.c_str(), reason.c_str());
   } else if (time_budget_ms_ > 0 && ms > time_budget_ms_) {
     ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms,

@@ -85,6 +85,9 @@ impl GlobalPlanner for ThresholdPlanner {
             Err(f) => {
                 let e = search_error(f, &req.goal);
                 report.reason = e.to_string();
+                if let PlanError::TimeBudget(step) = &e {
+                    report.cut_short.push(step.clone());
+                }
                 Err(e)
             }
         };

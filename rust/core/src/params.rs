@@ -19,6 +19,47 @@ pub struct ParamError {
     pub reason: String,
 }
 
+/// The type of a parameter's value, as TOML and the parameter server have it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldKind {
+    Number,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// One parameter of [`Params::fields`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    /// Dotted for the nested tables (`camera.range_m`); `/` on the
+    /// parameter server (`camera/range_m`).
+    pub name: String,
+    pub kind: FieldKind,
+    /// The default as a TOML value (`0.18`, `"paper"`, `true`).
+    pub default: String,
+}
+
+fn collect_fields(table: &toml::Table, prefix: &str, out: &mut Vec<Field>) {
+    for (key, value) in table {
+        let name = format!("{prefix}{key}");
+        let kind = match value {
+            toml::Value::Table(t) => {
+                collect_fields(t, &format!("{name}."), out);
+                continue;
+            }
+            toml::Value::Float(_) => FieldKind::Number,
+            toml::Value::Integer(_) => FieldKind::Integer,
+            toml::Value::Boolean(_) => FieldKind::Boolean,
+            _ => FieldKind::String,
+        };
+        out.push(Field {
+            name,
+            kind,
+            default: value.to_string(),
+        });
+    }
+}
+
 impl ParamError {
     fn new(field: &str, reason: impl Into<String>) -> Self {
         Self {
@@ -476,6 +517,18 @@ impl Params {
         toml::to_string(self).unwrap_or_default()
     }
 
+    /// Every parameter, sorted by name, with its kind and the paper's
+    /// default as TOML text: the one list the C ABI exports, from which the
+    /// plugin reads its ROS parameters and against which the shipped YAML
+    /// is checked. Derived from the struct itself (its TOML form), so a new
+    /// field appears here without being listed anywhere else.
+    pub fn fields() -> Vec<Field> {
+        let table = toml::Table::try_from(Params::default()).unwrap_or_default();
+        let mut out = Vec::new();
+        collect_fields(&table, "", &mut out);
+        out
+    }
+
     /// Heading tolerance at the NBV pose (rad).
     pub fn nbv_yaw_tolerance_rad(&self) -> f64 {
         self.nbv_yaw_tolerance_deg * PI / 180.0
@@ -485,6 +538,39 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_field_list_is_the_struct() {
+        let fields = Params::fields();
+        let get = |n: &str| fields.iter().find(|f| f.name == n).cloned().unwrap();
+        assert_eq!(get("p_l").kind, FieldKind::Number);
+        assert_eq!(get("p_l").default, "0.18");
+        assert_eq!(get("c_n").kind, FieldKind::Integer);
+        assert_eq!(get("nbv_reached_driving").kind, FieldKind::Boolean);
+        assert_eq!(get("variant").default, "\"paper\"");
+        assert_eq!(get("camera.range_m").default, "7.0");
+        assert_eq!(get("primitives.turn_in_place_deg").kind, FieldKind::Number);
+        // Every field, set to its default by name, reads back as the defaults.
+        let mut top = String::new();
+        let mut tables: std::collections::BTreeMap<&str, String> = Default::default();
+        for f in &fields {
+            match f.name.split_once('.') {
+                Some((t, k)) => *tables.entry(t).or_default() += &format!("{k} = {}\n", f.default),
+                None => top += &format!("{} = {}\n", f.name, f.default),
+            }
+        }
+        for (t, body) in tables {
+            top += &format!("[{t}]\n{body}");
+        }
+        assert_eq!(Params::from_toml(&top).unwrap(), Params::default());
+        // And the list has every leaf of the TOML form, once.
+        let leaves = Params::default()
+            .to_toml()
+            .lines()
+            .filter(|l| l.contains(" = "))
+            .count();
+        assert_eq!(fields.len(), leaves);
+    }
 
     #[test]
     fn defaults_are_the_papers_and_valid() {

@@ -514,6 +514,7 @@ impl NbvPlanner {
             }
         }
         report.reason = reason;
+        report.cut_short = self.state_cut_short(&state);
         self.state = state;
         Ok(plan)
     }
@@ -628,6 +629,15 @@ impl NbvPlanner {
             last.yaw = yaw;
         }
         Ok(Some(plan))
+    }
+
+    /// What the budget cut short in the Stage 1 now held in `state`.
+    fn state_cut_short(&self, state: &State) -> Vec<String> {
+        match state {
+            State::ToNbv(n) => n.stage1.cut_short.clone(),
+            State::Replanning(Some(s1)) => s1.cut_short.clone(),
+            _ => Vec::new(),
+        }
     }
 
     /// Whether pose `p` is within the NBV tolerances of `target` (position,
@@ -771,6 +781,9 @@ impl GlobalPlanner for NbvPlanner {
         report.timings.total_ms = ms(t0);
         if let Err(e) = &result {
             report.reason = e.to_string();
+            if let PlanError::TimeBudget(step) = e {
+                report.cut_short.push(step.clone());
+            }
         }
         self.report = Some(report);
         let planned = result.map(|plan| Planned {

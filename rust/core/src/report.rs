@@ -124,8 +124,13 @@ pub struct Timings {
 pub struct Report {
     /// Stage the planner is in after this call.
     pub stage: Stage,
-    /// One line saying what was decided and why.
+    /// One line saying what was decided and why (for people: programs read
+    /// the fields).
     pub reason: String,
+    /// What the call's time budget cut short, each step with what it got
+    /// done; empty when the budget did not bite. A call that failed on the
+    /// budget names the step it could not finish.
+    pub cut_short: Vec<String>,
     /// The current hypotheses (shortest first); in Stage 3, the path followed.
     pub hypotheses: Vec<HypothesisReport>,
     /// Scored candidates, best first (from the last Stage 1).
@@ -143,10 +148,16 @@ pub struct Report {
 }
 
 impl Report {
+    /// Whether the time budget bit during the call.
+    pub fn budget_hit(&self) -> bool {
+        !self.cut_short.is_empty()
+    }
+
     pub fn new(stage: Stage, reason: impl Into<String>) -> Self {
         Self {
             stage,
             reason: reason.into(),
+            cut_short: Vec::new(),
             hypotheses: Vec::new(),
             candidates: Vec::new(),
             nbv: None,

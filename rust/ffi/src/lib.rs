@@ -19,6 +19,7 @@
 //! other call on the same handle.
 
 use nbv_core::cells::CellClass;
+use nbv_core::params::FieldKind;
 use nbv_core::OccupancyMap;
 use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
@@ -127,6 +128,8 @@ struct Inner {
     plan: Vec<Pose2>,
     report: Option<Report>,
     reason: CString,
+    /// Whether the last plan call's time budget bit (see nbv_planner_budget_hit()).
+    budget_hit: bool,
 }
 
 /// An opaque planner handle.
@@ -265,6 +268,7 @@ pub unsafe extern "C" fn nbv_planner_new(
             plan: Vec::new(),
             report: None,
             reason: CString::default(),
+            budget_hit: false,
         };
         out = Box::into_raw(Box::new(NbvPlannerHandle {
             map: Mutex::new(None),
@@ -297,6 +301,86 @@ pub unsafe extern "C" fn nbv_planner_free(h: *mut NbvPlannerHandle) {
 unsafe fn handle<'a>(h: *const NbvPlannerHandle) -> Result<&'a NbvPlannerHandle, NbvStatus> {
     // SAFETY: the caller passes a live handle or NULL.
     unsafe { h.as_ref() }.ok_or_else(|| fail(NbvStatus::InvalidArgument, "null planner handle"))
+}
+
+/// The type of a planner parameter's value.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NbvParamKind {
+    Number = 0,
+    Integer = 1,
+    Boolean = 2,
+    String = 3,
+}
+
+/// One planner parameter: its name on the parameter server (`c_n`,
+/// `camera/range_m`), the type of its value and its default as TOML text
+/// (`2`, `7.0`, `"paper"`). The strings are static.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct NbvParamInfo {
+    pub name: *const c_char,
+    pub kind: NbvParamKind,
+    pub default_toml: *const c_char,
+}
+
+/// The core's parameter list (`Params::fields`) as C strings, made once.
+fn param_list() -> &'static [(CString, NbvParamKind, CString)] {
+    static LIST: std::sync::OnceLock<Vec<(CString, NbvParamKind, CString)>> =
+        std::sync::OnceLock::new();
+    LIST.get_or_init(|| {
+        nbv_core::Params::fields()
+            .into_iter()
+            .filter_map(|f| {
+                let kind = match f.kind {
+                    FieldKind::Number => NbvParamKind::Number,
+                    FieldKind::Integer => NbvParamKind::Integer,
+                    FieldKind::Boolean => NbvParamKind::Boolean,
+                    FieldKind::String => NbvParamKind::String,
+                };
+                Some((
+                    CString::new(f.name.replace('.', "/")).ok()?,
+                    kind,
+                    CString::new(f.default).ok()?,
+                ))
+            })
+            .collect()
+    })
+}
+
+/// How many planner parameters there are: every field of the core's
+/// parameter struct, so a caller that reads them all by this list never
+/// misses a new one.
+#[no_mangle]
+pub extern "C" fn nbv_param_count() -> usize {
+    catch_unwind(|| param_list().len()).unwrap_or(0)
+}
+
+/// Parameter `index` (0 ≤ index < nbv_param_count()).
+///
+/// # Safety
+/// `info` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(info) = (unsafe { info.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        let list = param_list();
+        let Some((name, kind, default)) = list.get(index) else {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("parameter index {index} out of range (0..{})", list.len()),
+            );
+        };
+        *info = NbvParamInfo {
+            name: name.as_ptr(),
+            kind: *kind,
+            default_toml: default.as_ptr(),
+        };
+        NbvStatus::Ok
+    })
 }
 
 /// How the 2-D planning grid is read off the OctoMap (metres): the ground
@@ -546,6 +630,11 @@ pub unsafe extern "C" fn nbv_planner_plan(
             .map(|r| r.reason.clone())
             .unwrap_or_default();
         inner.reason = CString::new(reason.replace('\0', " ")).unwrap_or_default();
+        inner.budget_hit = match &result {
+            Err(PlanError::TimeBudget(_)) => true,
+            Ok(_) => inner.report.as_ref().is_some_and(|r| r.budget_hit()),
+            Err(_) => false,
+        };
         match result {
             Ok(p) => {
                 inner.plan = p.plan;
@@ -648,6 +737,17 @@ pub unsafe extern "C" fn nbv_planner_stage(h: *const NbvPlannerHandle) -> u8 {
 pub unsafe extern "C" fn nbv_planner_reason(h: *const NbvPlannerHandle) -> *const c_char {
     static EMPTY: &CStr = c"";
     read(h, |i| Some(i.reason.as_ptr())).unwrap_or(EMPTY.as_ptr())
+}
+
+/// Whether the time budget bit in the last planning call: a step was cut
+/// short (the reason names it) or the call failed with
+/// NBV_STATUS_TIME_BUDGET. Callers decide on this, not on the reason text.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_budget_hit(h: *const NbvPlannerHandle) -> bool {
+    read(h, |i| i.budget_hit)
 }
 
 /// Wall-clock time of the last planning call (ms), grid extraction excluded.
@@ -1002,6 +1102,27 @@ mod tests {
             let bad = c"alpha = 7.0";
             assert!(nbv_planner_new(NbvPlannerKind::Nbv, bad.as_ptr()).is_null());
             assert!(err().contains("alpha"), "{}", err());
+            // The parameter list is the core's, every field of it.
+            let n = nbv_param_count();
+            assert_eq!(n, nbv_core::Params::fields().len());
+            let mut info = NbvParamInfo {
+                name: std::ptr::null(),
+                kind: NbvParamKind::Number,
+                default_toml: std::ptr::null(),
+            };
+            let names: Vec<String> = (0..n)
+                .map(|i| {
+                    assert_eq!(nbv_param_info(i, &mut info), NbvStatus::Ok);
+                    CStr::from_ptr(info.name).to_string_lossy().into_owned()
+                })
+                .collect();
+            assert!(names.iter().any(|n| n == "camera/range_m"), "{names:?}");
+            assert!(names.iter().any(|n| n == "variant"), "{names:?}");
+            assert_eq!(nbv_param_info(n, &mut info), NbvStatus::InvalidArgument);
+            assert_eq!(
+                nbv_param_info(0, std::ptr::null_mut()),
+                NbvStatus::InvalidArgument
+            );
             // The variant is a parameter like the others.
             let unknown = c"variant = \"fastest\"";
             assert!(nbv_planner_new(NbvPlannerKind::Nbv, unknown.as_ptr()).is_null());
@@ -1131,6 +1252,9 @@ mod tests {
                 "{}",
                 err()
             );
+            // No budget in the planner's own defaults: nothing cut short.
+            assert!(!nbv_planner_budget_hit(h));
+            assert!(!nbv_planner_budget_hit(std::ptr::null()));
             let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
             assert!(n > 5);
             let mut poses = vec![NbvPose::default(); n];
