@@ -36,7 +36,7 @@ pub struct EpisodeArgs {
     deterministic: bool,
     /// How the noise model's update is read: `literal` (the paper's text as
     /// printed), `depth`, `additive`, `square`, `sigma-std` or `no-band-top`
-    /// (docs/DESIGN.md, "Noise readings").
+    /// (docs/DESIGN.md §25).
     #[arg(long, default_value = "literal")]
     reading: String,
 }
@@ -143,7 +143,7 @@ pub struct ExperimentArgs {
     #[arg(long)]
     deterministic: bool,
     /// How the noise model's update is read: `literal`, `depth`, `additive`,
-    /// `square`, `sigma-std` or `no-band-top` (docs/DESIGN.md, "Noise readings").
+    /// `square`, `sigma-std` or `no-band-top` (docs/DESIGN.md §25).
     #[arg(long, default_value = "literal")]
     reading: String,
 }

@@ -1,8 +1,8 @@
 //! The footprint c(p) of a pose (Sec. III) and the collision rules built on it.
 //!
 //! c(p) is the set of cells that the disc of the robot's circumscribed
-//! radius around the pose's position touches (docs/DESIGN.md, open
-//! point 2): "the neighborhood shape and size are chosen in order to fully
+//! radius around the pose's position touches (docs/DESIGN.md §2):
+//! "the neighborhood shape and size are chosen in order to fully
 //! contain the robot's footprint" (Sec. III). Counting only cells whose
 //! *centres* lie in the disc would let a pose sit a quarter cell from an
 //! obstacle cell's corner — closer than the robot's own radius.

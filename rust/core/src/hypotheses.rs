@@ -38,7 +38,7 @@ impl Hypothesis {
         }
     }
 
-    /// U + N cells crossed (the quantity Stage 2 compares, point 11).
+    /// U + N cells crossed (the quantity Stage 2 compares, docs/DESIGN.md §11).
     pub fn unsure_cells(&self) -> usize {
         self.unknown_cells + self.uncertain_cells
     }
@@ -132,7 +132,7 @@ pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
         .collect()
 }
 
-/// The D_HYP mask (docs/DESIGN.md, open point 4): cells within Manhattan
+/// The D_HYP mask (docs/DESIGN.md §4): cells within Manhattan
 /// distance `d_hyp` of any seed cell, except those whose centres lie within
 /// `protect_radius_m` of one of the `protected` points (start and goal).
 ///
@@ -266,7 +266,7 @@ pub fn generate(
         .ok_or(SearchFailure::StartOffGrid)?;
     // A goal region blocked only by uncertain cells is what a view should
     // resolve, not a failure: plan with uncertain cells tolerated then
-    // (docs/DESIGN.md, "Uncertain goal regions").
+    // (docs/DESIGN.md §19).
     let relaxed;
     let (path1, passable) = match astar.search(g, &snap.passable, start_cell, goal) {
         Err(SearchFailure::GoalBlocked) => {

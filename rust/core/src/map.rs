@@ -3,7 +3,7 @@
 //! constructors for tests.
 //!
 //! The planner never touches OctoMap: the OctoMap bridge extracts a 2-D
-//! planning grid (docs/DESIGN.md, open point 1) and hands it over through
+//! planning grid (docs/DESIGN.md §1) and hands it over through
 //! [`OccupancyMap`].
 
 use serde::{Deserialize, Serialize};

@@ -9,8 +9,8 @@
 //! C(p): the U and N cells in the footprints of the hypotheses' poses that
 //! pass the camera-plane test at p; C′(p): those with V > γ. k(c) = 1 for
 //! cells on the shorter hypothesis, 2 for cells only on the longer one
-//! (point 8). η_H, η_d: each term's maximum over the candidates, so J ∈ [0, 1];
-//! a term that is zero everywhere contributes zero (point 7).
+//! (docs/DESIGN.md §8). η_H, η_d: each term's maximum over the candidates, so J ∈ [0, 1];
+//! a term that is zero everywhere contributes zero (docs/DESIGN.md §7).
 //!
 //! Candidates are scored in parallel with rayon. Each candidate's sums are
 //! computed sequentially in a fixed cell order, so the result does not

@@ -117,7 +117,7 @@ impl CameraParams {
 
 /// The kinematic motion primitives the RRTs of Sec. IV-A are grown with:
 /// forward arcs of curvature {−1/r, 0, +1/r} of one length, plus turns in
-/// place (docs/DESIGN.md, open point 5). A Jackal is a skid-steer robot
+/// place (docs/DESIGN.md §5). A Jackal is a skid-steer robot
 /// that can turn in place, so the turns are kinematically feasible.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -142,7 +142,7 @@ impl Default for PrimitiveParams {
 
 /// Which NBV planner runs: the paper's (the reference), or `opt`, which
 /// drives distance-optimised segments and looks only when the view's
-/// expected saving exceeds its detour (docs/DESIGN.md, "nbv-opt").
+/// expected saving exceeds its detour (docs/DESIGN.md §26).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Variant {
@@ -224,8 +224,7 @@ pub struct Params {
     pub goal_tolerance_m: f64,
     /// Stage 2: a map update taken with the robot within this distance (m)
     /// of the NBV pose, and within `nbv_yaw_tolerance_deg` of its heading,
-    /// is the view Stage 2 decides on (docs/DESIGN.md, "Stage 2 in
-    /// move_base").
+    /// is the view Stage 2 decides on (docs/DESIGN.md §16).
     pub nbv_position_tolerance_m: f64,
     /// Stage 2: heading tolerance at the NBV pose (degrees).
     pub nbv_yaw_tolerance_deg: f64,
@@ -395,7 +394,7 @@ impl Params {
     ///
     /// The ranges follow from what the planner can do with a value, so that
     /// no valid configuration can hang, abort or exhaust a planning call
-    /// (docs/DESIGN.md, "Bounded work"):
+    /// (docs/DESIGN.md §22):
     /// * sizes that set how much work a call does (`num_candidates`,
     ///   `rrt_tries_per_node`, `relink_max_nodes`) have a ceiling far above
     ///   any useful value, and `time_budget_ms` bounds the time they take;

@@ -1,5 +1,5 @@
-//! The stateful NBV planner that move_base drives (docs/DESIGN.md, open
-//! point 15): each call takes the current map, the robot pose and the goal
+//! The stateful NBV planner that move_base drives (docs/DESIGN.md §15):
+//! each call takes the current map, the robot pose and the goal
 //! and returns a plan; the three stages are a state machine across calls,
 //! reset by a new goal.
 //!
@@ -17,7 +17,7 @@
 //! *last* pose of the global plan, so every plan handed out here ends in the
 //! goal region. In Stage 2 that is the common segment to the NBV pose
 //! followed by the relinked route along the shortest hypothesis to the goal
-//! (docs/DESIGN.md, "Stage 2 in move_base"). The robot therefore does not
+//! (docs/DESIGN.md §16). The robot therefore does not
 //! stop at the NBV pose: it passes through it, and the view that Stage 2
 //! needs is the first map update whose measurements were taken with the
 //! robot within the NBV tolerances (position and heading). Callers report
@@ -289,8 +289,8 @@ impl ToNbv {
 /// the NBV heading's half-plane to count as driven into forward.
 const FORWARD_CHECK_M: f64 = 1.0;
 
-/// The route the plan follows after the NBV pose (docs/DESIGN.md, "Stage 2
-/// in move_base"). It only keeps the plan ending at the goal — Stage 2
+/// The route the plan follows after the NBV pose (docs/DESIGN.md §16).
+/// It only keeps the plan ending at the goal — Stage 2
 /// decides on the view, not on the route — so it is the shortest
 /// hypothesis's, unless the robot passes NBV poses driving (`driving`):
 /// then it is the shortest route the robot can drive into forward from the
@@ -684,7 +684,7 @@ impl NbvPlanner {
 /// the region's rim and move_base's local planner would add its own goal
 /// tolerance on top. The local planner, which checks the robot's true
 /// shape against its costmap, takes the last few centimetres
-/// (docs/DESIGN.md, "Plans end on the goal").
+/// (docs/DESIGN.md §17).
 pub(crate) fn end_on_goal(
     snap: &Snapshot,
     mut plan: Vec<Pose2>,

@@ -1,6 +1,6 @@
 //! Relinking (Sec. IV-A): the best candidates, in order of J, try to grow
 //! an RRT from the candidate NBV pose that reaches both hypotheses
-//! (docs/DESIGN.md, open point 9). The first that succeeds becomes the NBV
+//! (docs/DESIGN.md §9). The first that succeeds becomes the NBV
 //! pose; its links say how the robot gets from the NBV pose back onto each
 //! hypothesis.
 //!

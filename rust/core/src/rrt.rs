@@ -6,7 +6,7 @@
 //! tree node closest to it (distance plus a heading term, so a node already
 //! facing the target wins), and applies the primitive whose end lands
 //! closest. An extension is kept only when every pose along the primitive
-//! is safe (no O, no U, at most C_N N in the footprint — point 5) and stays
+//! is safe (no O, no U, at most C_N N in the footprint — docs/DESIGN.md §5) and stays
 //! within the radius; near-duplicates of existing nodes are dropped so the
 //! candidates spread out.
 
@@ -52,7 +52,7 @@ impl Primitive {
     }
 }
 
-/// The primitive set of docs/DESIGN.md, open point 5: arcs of curvature
+/// The primitive set of docs/DESIGN.md §5: arcs of curvature
 /// {−1/r, 0, +1/r} and, if enabled, turns in place to either side.
 pub fn primitive_set(p: &PrimitiveParams) -> Vec<Primitive> {
     let k = 1.0 / p.turn_radius_m;

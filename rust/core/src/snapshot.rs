@@ -244,7 +244,7 @@ impl Snapshot {
 
     /// The A\* bitmap with the goal region's poses valid whenever no
     /// obstacle cell lies in their footprint, however many uncertain cells
-    /// it holds (docs/DESIGN.md, "Uncertain goal regions"). Everywhere else
+    /// it holds (docs/DESIGN.md §19). Everywhere else
     /// the usual rule holds, so a path still never crosses more than C_N
     /// uncertain cells on its way.
     pub fn passable_with_uncertain_goal(&self, goal: &GoalRegion) -> Passable {

@@ -357,7 +357,7 @@ pub fn run(
     })
 }
 
-/// nbv-opt's choice among the candidates (docs/DESIGN.md, "nbv-opt").
+/// nbv-opt's choice among the candidates (docs/DESIGN.md §26).
 struct OptCandidates<'a> {
     snap: &'a Snapshot,
     prior: &'a worth::Prior,

@@ -7,7 +7,7 @@
 //! 3. None left: check that the goal is reachable (A\* with U free, point
 //!    12); if not, abort; if so, follow the new path (Stage 3).
 //! 4. Some left: compute one or two new hypotheses from the NBV pose. They
-//!    replace the old ones only if they cross fewer U and N cells (point 11;
+//!    replace the old ones only if they cross fewer U and N cells (docs/DESIGN.md §11;
 //!    totals over each set), then commit to the only one or the shortest.
 //!
 //! The hypotheses are examined from the robot's position on: each is the

@@ -25,8 +25,7 @@ pub fn replan(
         // is not proof that the goal is blocked: seen only from afar, a
         // region stays uncertain (the far clamp keeps it below p_h) until the
         // robot comes close. Head for it with the region's uncertain cells
-        // tolerated; only obstacle cells block a pose there (docs/DESIGN.md,
-        // "Uncertain goal regions").
+        // tolerated; only obstacle cells block a pose there (docs/DESIGN.md §19).
         Err(SearchFailure::GoalBlocked) => {
             astar.search(g, &snap.passable_with_uncertain_goal(goal), start, goal)?
         }

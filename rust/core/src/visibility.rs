@@ -10,7 +10,7 @@
 //!   c_l a ray from the camera to the cell's centroid traverses, excluding
 //!   the cell the camera stands in and the target cell itself; unknown
 //!   cells count with p = 0.5. Rays are cast on the 2-D planning grid
-//!   (docs/DESIGN.md, open point 6) with an exact grid traversal
+//!   (docs/DESIGN.md §6) with an exact grid traversal
 //!   (Amanatides & Woo), so every traversed cell counts once.
 
 use crate::cells::ClassGrid;

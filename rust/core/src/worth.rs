@@ -1,5 +1,5 @@
 //! nbv-opt: what a view is worth, and distance-optimised segments
-//! (docs/DESIGN.md, "nbv-opt"). Not in the paper; the paper's planner
+//! (docs/DESIGN.md §26). Not in the paper; the paper's planner
 //! ([`crate::params::Variant::Paper`]) never calls this module.
 //!
 //! The paper's planner looks whenever two hypotheses exist. A look costs

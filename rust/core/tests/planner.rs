@@ -177,7 +177,7 @@ fn reveal(after: &nbv_core::map::AsciiMap) -> (NbvPlanner, Result<nbv_core::Plan
         ..req
     };
     let waiting = p.plan(&after.grid, &at_nbv).unwrap();
-    // Sec. IV-B / point 10: the decision waits for a map update from the NBV pose.
+    // Sec. IV-B, docs/DESIGN.md §10: the decision waits for a map update from the NBV pose.
     assert_eq!(waiting.stage, Stage::NavigateToNbv);
     let decided = p.plan(
         &after.grid,

@@ -1,4 +1,4 @@
-//! The 2-D planning grid (docs/DESIGN.md, open point 1).
+//! The 2-D planning grid (docs/DESIGN.md §1).
 //!
 //! The robot drives on the ground, so it plans on a 2-D grid at the map's
 //! resolution. A column's occupancy p(c) is the highest probability among

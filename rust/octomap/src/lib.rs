@@ -7,8 +7,8 @@
 //!   ray casts, leaves, scan updates, serialisation);
 //! * [`io`]: `.ot` files and `octomap_msgs/Octomap` data, validated before
 //!   OctoMap parses them;
-//! * [`grid`]: the 2-D planning grid the core plans on (docs/DESIGN.md,
-//!   open point 1), implementing `nbv_core::OccupancyMap`;
+//! * [`grid`]: the 2-D planning grid the core plans on (docs/DESIGN.md §1),
+//!   implementing `nbv_core::OccupancyMap`;
 //! * [`mapping`]: cloud insertion with the paper's range-aware clamping
 //!   (Sec. V-B), shared by the simulator and the ROS mapping node.
 

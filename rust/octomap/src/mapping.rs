@@ -7,7 +7,7 @@
 //! 3. The far clamp: voxels hit from beyond the reliable range (3.5 m) and
 //!    above the ground may rise to 0.7 at most. The *increase* is capped,
 //!    not the value: a voxel that near hits already raised above 0.7 keeps
-//!    its value (docs/DESIGN.md, open point 14), while plain clamping
+//!    its value (docs/DESIGN.md §14), while plain clamping
 //!    would lower it. Far measurements alone therefore never make a cell an
 //!    obstacle for the NBV planner (p_h = 0.75): only a near look can.
 //!

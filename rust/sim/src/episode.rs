@@ -150,8 +150,8 @@ impl EpisodeConfig {
     }
 }
 
-/// The readings of the noise model a run can use (docs/DESIGN.md, "Noise
-/// readings"): `literal` (the default), the four alternatives of
+/// The readings of the noise model a run can use (docs/DESIGN.md §25):
+/// `literal` (the default), the four alternatives of
 /// [`crate::noise::Reading::named`], and `no-band-top`, the literal
 /// reading with no upper limit on the height band the grid is read from.
 pub const READINGS: [&str; 6] = [

@@ -21,7 +21,7 @@
 //! obstacles into uncertain cells.
 //!
 //! The formula admits other readings; [`Reading`] makes the defensible ones
-//! selectable (docs/DESIGN.md, "Noise readings"), today's literal one
+//! selectable (docs/DESIGN.md §25), today's literal one
 //! being the default.
 
 use crate::camera::{DepthImage, Hit};

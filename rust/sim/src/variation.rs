@@ -1,6 +1,6 @@
 //! Sources of run-to-run variation that a real run has and the paper's
-//! noise model alone does not give (docs/DESIGN.md, "Run-to-run
-//! variation"). Without them the runs from one start differ only by the
+//! noise model alone does not give (docs/DESIGN.md §24).
+//! Without them the runs from one start differ only by the
 //! Gaussian term on far edge pixels, and twenty runs are twenty copies of
 //! one: their confidence intervals say nothing about a robot.
 //!
