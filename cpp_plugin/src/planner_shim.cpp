@@ -215,7 +215,10 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   // no budget).
   bool budget = false;
   for (const auto& g : good) budget |= g.first == "time_budget_ms";
-  if (!budget) good.emplace_back("time_budget_ms", "100.0");
+  if (!budget) {
+    bool ok = false;
+    good.emplace_back("time_budget_ms", tomlValue(XmlRpc::XmlRpcValue(kDefaultBudgetMs), Kind::Number, &ok));
+  }
   for (const auto& g : good) {
     if (g.first == "time_budget_ms") time_budget_ms_ = std::stod(g.second);
   }

@@ -41,12 +41,15 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
 
   // A failure repeated within this time is not logged again.
   static constexpr double kErrorRepeatS = 5.0;
+  // The time budget of a call in move_base when none is configured (ms):
+  // move_base holds its costmap lock while the planner runs.
+  static constexpr double kDefaultBudgetMs = 100.0;
 
   const NbvPlannerKind kind_;
   const std::string class_name_;
   NbvPlannerHandle* handle_ = nullptr;
   bool initialized_ = false;
-  double time_budget_ms_ = 100.0;
+  double time_budget_ms_ = kDefaultBudgetMs;
   std::string base_frame_ = "base_link";
   std::string last_error_;
   int last_stage_ = -1;

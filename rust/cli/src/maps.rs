@@ -273,7 +273,7 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
     let t = Instant::now();
     let window = cfg.window_around(&[(a.start.x, a.start.y), (a.goal.x, a.goal.y)])?;
     let grid = extract(&tree, window, &cfg)?;
-    let extract_ms = t.elapsed().as_secs_f64() * 1e3;
+    let extract_ms = nbv_core::budget::elapsed_ms(t);
     let mut planner: Box<dyn GlobalPlanner> = match a.planner.as_str() {
         "baseline" => Box::new(ThresholdPlanner::new(params.clone())?),
         "nbv-opt" => Box::new(NbvPlanner::new(nbv_core::Params {

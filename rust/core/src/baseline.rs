@@ -5,7 +5,7 @@
 
 use crate::astar::AStar;
 use crate::astar::GoalRegion;
-use crate::budget::Deadline;
+use crate::budget::{elapsed_ms, Deadline};
 use crate::cells::Thresholds;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
@@ -59,7 +59,7 @@ impl GlobalPlanner for ThresholdPlanner {
             &deadline,
             &mut self.buffers,
         )?;
-        let snapshot_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let snapshot_ms = elapsed_ms(t0);
         let region = GoalRegion {
             x: req.goal.x,
             y: req.goal.y,
@@ -67,7 +67,7 @@ impl GlobalPlanner for ThresholdPlanner {
         };
         let t = Instant::now();
         let path = stage3::replan(&snap, &mut self.astar, req.start, &region, req.goal.yaw);
-        let astar_ms = t.elapsed().as_secs_f64() * 1e3;
+        let astar_ms = elapsed_ms(t);
         let mut report = Report::new(Stage::Replanning, "");
         report.cells = Some(cells_report(&snap));
         let result = match path {
@@ -91,7 +91,7 @@ impl GlobalPlanner for ThresholdPlanner {
                 Err(e)
             }
         };
-        report.timings = timings(snapshot_ms, astar_ms, t0.elapsed().as_secs_f64() * 1e3);
+        report.timings = timings(snapshot_ms, astar_ms, elapsed_ms(t0));
         self.report = Some(report);
         self.buffers.recycle(snap);
         result

@@ -42,15 +42,6 @@ impl BitGrid {
         }
     }
 
-    /// All cells set (the padding clear).
-    pub fn filled(width: usize, height: usize) -> Self {
-        let mut grid = Self::new(width, height);
-        let words = grid.stride / 64;
-        grid.words[words..(height + 1) * words].fill(u64::MAX);
-        grid.clear_padding();
-        grid
-    }
-
     /// `f(index)` for every cell (row-major, unpadded index).
     pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize) -> bool) -> Self {
         let mut grid = Self::new(width, height);
@@ -164,31 +155,6 @@ impl BitGrid {
         let last = (self.height + 1) * words;
         self.words[last..].fill(0);
         self.clear_padding();
-    }
-
-    /// Sets cell (ix, iy) of row `iy` where `f(ix)` holds, for the row's
-    /// cells taken 64 at a time (a word per chunk rather than a bit per
-    /// cell). The row's cells must be clear.
-    pub fn fill_row(&mut self, iy: usize, mut f: impl FnMut(usize) -> bool) {
-        let base = (iy + 1) * self.stride + 1;
-        let mut x0 = 0;
-        while x0 < self.width {
-            let n = (self.width - x0).min(64);
-            let mut word = 0u64;
-            for b in 0..n {
-                word |= u64::from(f(x0 + b)) << b;
-            }
-            if word != 0 {
-                // Cells x0.. start at bit base + x0: straddles two words.
-                let p = base + x0;
-                let (w, s) = (p / 64, p % 64);
-                self.words[w] |= word << s;
-                if s != 0 {
-                    self.words[w + 1] |= word >> (64 - s);
-                }
-            }
-            x0 += 64;
-        }
     }
 
     /// Sets the cells of row `iy` whose code in `codes` (one per cell)
@@ -551,11 +517,7 @@ mod tests {
         for (w, h) in [(1, 1), (63, 3), (64, 2), (130, 5)] {
             let mut r = lcg((w + h) as u64);
             let cells: Vec<bool> = (0..w * h).map(|_| r() % 3 == 0).collect();
-            let mut g = BitGrid::new(w, h);
-            for y in 0..h {
-                g.fill_row(y, |x| cells[y * w + x]);
-            }
-            assert_eq!(g, BitGrid::from_fn(w, h, |i| cells[i]));
+            let mut g = BitGrid::from_fn(w, h, |i| cells[i]);
             g.complement();
             assert_eq!(g, BitGrid::from_fn(w, h, |i| !cells[i]));
             let codes: Vec<u8> = (0..w * h).map(|_| (r() % 4) as u8).collect();
@@ -568,7 +530,7 @@ mod tests {
             }
             let mut full = BitGrid::new(w, h);
             full.complement();
-            assert_eq!(full, BitGrid::filled(w, h));
+            assert_eq!(full, BitGrid::from_fn(w, h, |_| true));
         }
     }
 

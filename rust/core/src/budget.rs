@@ -68,6 +68,11 @@ impl Deadline {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OutOfTime(pub &'static str);
 
+/// Milliseconds since `since`: what the reports' timings are measured in.
+pub fn elapsed_ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

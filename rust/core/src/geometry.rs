@@ -1,6 +1,5 @@
 //! Poses in the plane of the map.
 
-use nalgebra::{Isometry2, Vector2};
 use serde::{Deserialize, Serialize};
 
 /// A planar pose: position (m) and heading (rad, counter-clockwise from +x),
@@ -20,11 +19,6 @@ impl Pose2 {
     /// True when every component is a finite number.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
-    }
-
-    /// `world_from_robot`: maps robot coordinates into map coordinates.
-    pub fn isometry(&self) -> Isometry2<f64> {
-        Isometry2::new(Vector2::new(self.x, self.y), self.yaw)
     }
 
     pub fn distance_to(&self, x: f64, y: f64) -> f64 {

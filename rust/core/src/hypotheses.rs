@@ -25,7 +25,7 @@ pub struct Hypothesis {
 impl Hypothesis {
     /// A hypothesis through `poses`, with its U/N counts read off `snap`.
     pub fn from_poses(snap: &Snapshot, poses: Vec<Pose2>) -> Self {
-        let cells = uncertain_cells_along(snap, &poses);
+        let cells = unsure_cells_along(snap, &poses);
         let unknown_cells = cells
             .iter()
             .filter(|&&c| snap.classes.class(c) == CellClass::Unknown)
@@ -103,7 +103,7 @@ pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>)
 /// a bit grid and read back in order: a long path over unknown space
 /// touches hundreds of thousands of footprint cells, and sorting them took
 /// longer than the search that found the path.
-pub fn uncertain_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
+pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     let g = snap.geometry();
     let mut seen = BitGrid::new(g.width, g.height);
     let mut any = false;
@@ -284,7 +284,7 @@ pub fn generate(
             second_cut_short: false,
         });
     }
-    let seeds = uncertain_cells_along(snap, &first.poses);
+    let seeds = unsure_cells_along(snap, &first.poses);
     // Hypothesis 1 is a plan already: when the budget runs out on the way
     // to hypothesis 2, the call goes on without it and says so.
     let protected = [(start.x, start.y), (goal.x, goal.y)];

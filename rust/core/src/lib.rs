@@ -54,6 +54,7 @@ pub mod planner;
 pub mod relink;
 pub mod report;
 pub mod rrt;
+#[cfg(feature = "scenes")]
 pub mod scenes;
 pub mod snapshot;
 pub mod stage1;

@@ -18,7 +18,7 @@
 
 use crate::cells::CellClass;
 use crate::geometry::Pose2;
-use crate::hypotheses::{uncertain_cells_along, Hypothesis};
+use crate::hypotheses::{unsure_cells_along, Hypothesis};
 use crate::params::CameraParams;
 use crate::snapshot::Snapshot;
 use crate::visibility::{visibility, Camera};
@@ -59,7 +59,7 @@ pub fn target_cells(
     let g = snap.geometry();
     let mut rank_of: Vec<(usize, u32)> = Vec::new();
     for (k, h) in ranked.iter().enumerate() {
-        for c in uncertain_cells_along(snap, &h.poses) {
+        for c in unsure_cells_along(snap, &h.poses) {
             rank_of.push((c, k as u32 + 1));
         }
     }

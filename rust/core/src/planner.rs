@@ -31,9 +31,9 @@
 //! `nbv_max_calls` calls.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
-use crate::budget::{Deadline, OutOfTime};
+use crate::budget::{elapsed_ms, Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
-use crate::geometry::{angle_diff, Pose2};
+use crate::geometry::Pose2;
 use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
@@ -41,8 +41,8 @@ use crate::report::{
     edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Report, Stage, Timings,
 };
 use crate::snapshot::{Buffers, Snapshot, SnapshotError};
-use crate::stage1::{self, NbvChoice, Stage1, Stage1Result};
-use crate::stage2::{self, Commitment};
+use crate::stage1::{self, Stage1, Stage1Result};
+use crate::stage2::{self, Approach, Commitment, Step, Tolerances};
 use crate::stage3;
 use std::sync::Arc;
 use std::time::Instant;
@@ -225,139 +225,11 @@ pub(crate) fn cells_report(snap: &Snapshot) -> Arc<CellsReport> {
     })
 }
 
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
-
-/// Stage 2's progress through the NBV pose.
-#[derive(Debug, Clone)]
-struct ToNbv {
-    stage1: Stage1,
-    choice: NbvChoice,
-    /// The plan handed out: the common segment, then the route along the
-    /// shortest hypothesis to the goal.
-    plan: Vec<Pose2>,
-    /// Index of the NBV pose in `plan` (the segment's last pose).
-    nbv_index: usize,
-    calls: u32,
-    /// Index of the plan pose the robot was last closest to.
-    progress: usize,
-    /// The robot has come within twice the position tolerance of the NBV
-    /// pose (at a call or in a reported view). Until then progress stops at
-    /// the NBV pose: a route that doubles back past the robot must not make
-    /// the NBV pose look passed.
-    near: bool,
-    /// Whether the caller reports map viewpoints ([`GlobalPlanner::observe`]).
-    views_reported: bool,
-    /// Stamp of the first map update taken within the NBV tolerances.
-    seen_stamp: Option<u64>,
-    /// The reported viewpoint nearest to the NBV pose: distance (m) and
-    /// heading difference (rad), for the reason given when none qualified.
-    nearest_view: Option<(f64, f64)>,
-    /// Without reported viewpoints: the map stamp on the first call made
-    /// within the NBV tolerances.
-    arrived_stamp: Option<u64>,
-}
-
-impl ToNbv {
-    fn new(stage1: Stage1, choice: NbvChoice, goal_yaw: Option<f64>, driving: bool) -> Self {
-        let mut plan = choice.segment.clone();
-        let nbv_index = plan.len() - 1;
-        if let Some(route) = continuation(&choice.routes, &choice.pose, driving) {
-            plan.extend_from_slice(route.get(1..).unwrap_or_default());
-        }
-        if let (Some(last), Some(yaw)) = (plan.last_mut(), goal_yaw) {
-            last.yaw = yaw;
-        }
-        Self {
-            stage1,
-            choice,
-            plan,
-            nbv_index,
-            calls: 0,
-            progress: 0,
-            near: false,
-            views_reported: false,
-            seen_stamp: None,
-            nearest_view: None,
-            arrived_stamp: None,
-        }
-    }
-}
-
-/// Path length (m) over which a route must move away from the NBV pose in
-/// the NBV heading's half-plane to count as driven into forward.
-const FORWARD_CHECK_M: f64 = 1.0;
-
-/// The route the plan follows after the NBV pose (docs/DESIGN.md §16).
-/// It only keeps the plan ending at the goal — Stage 2
-/// decides on the view, not on the route — so it is the shortest
-/// hypothesis's, unless the robot passes NBV poses driving (`driving`):
-/// then it is the shortest route the robot can drive into forward from the
-/// NBV pose. A local planner that cannot turn on the spot mid-plan cuts
-/// across a route that doubles back at the NBV pose and never gets there.
-/// `routes` are shortest first and start at `nbv`.
-fn continuation<'a>(
-    routes: &'a [Vec<Pose2>],
-    nbv: &Pose2,
-    driving: bool,
-) -> Option<&'a Vec<Pose2>> {
-    if driving {
-        if let Some(route) = routes.iter().find(|r| leaves_forward(r, nbv)) {
-            return Some(route);
-        }
-    }
-    routes.first()
-}
-
-/// Whether `route` (starting at `from`) stays in front of `from`'s heading
-/// for its first [`FORWARD_CHECK_M`] of length.
-fn leaves_forward(route: &[Pose2], from: &Pose2) -> bool {
-    let (c, s) = (from.yaw.cos(), from.yaw.sin());
-    let mut along = 0.0;
-    for w in route.windows(2) {
-        along += w[0].distance(&w[1]);
-        let ahead = (w[1].x - from.x) * c + (w[1].y - from.y) * s;
-        if ahead < -1e-9 {
-            return false;
-        }
-        if along >= FORWARD_CHECK_M {
-            break;
-        }
-    }
-    true
-}
-
-/// How far ahead of the last progress index the robot is looked for (m of
-/// path): far enough for a second of driving, short enough that a route
-/// passing near its own start again is not mistaken for progress.
-const PROGRESS_WINDOW_M: f64 = 2.0;
-
-/// The index of the pose of `path` nearest to `robot`, among those from
-/// `from` on within [`PROGRESS_WINDOW_M`] of path length.
-fn advance(path: &[Pose2], from: usize, robot: &Pose2) -> usize {
-    let mut best = (from, f64::INFINITY);
-    let mut along = 0.0;
-    for i in from..path.len() {
-        if i > from {
-            along += path[i - 1].distance(&path[i]);
-            if along > PROGRESS_WINDOW_M {
-                break;
-            }
-        }
-        let d = robot.distance(&path[i]);
-        if d < best.1 {
-            best = (i, d);
-        }
-    }
-    best.0
-}
-
 #[derive(Debug, Clone)]
 enum State {
     /// A goal without a Stage 1 yet.
     Fresh,
-    ToNbv(Box<ToNbv>),
+    ToNbv(Box<Approach>),
     /// Stage 3; the Stage-1 results are kept for display.
     Replanning(Option<Box<Stage1>>),
 }
@@ -458,8 +330,8 @@ impl NbvPlanner {
                     s1.candidates.len()
                 );
                 let choice = (**choice).clone();
-                let to_nbv = ToNbv::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
-                let plan = to_nbv.plan.clone();
+                let to_nbv = Approach::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
+                let plan = to_nbv.plan().to_vec();
                 (State::ToNbv(Box::new(to_nbv)), plan, reason)
             }
             Stage1Result::Certain => (
@@ -526,95 +398,56 @@ impl NbvPlanner {
         report: &mut Report,
         deadline: &Deadline,
     ) -> Result<Option<Vec<Pose2>>, PlanError> {
-        let region = self.region(&req.goal);
-        let settings = self.settings();
-        let max_calls = self.params.nbv_max_calls;
-        let position_tol = self.params.nbv_position_tolerance_m;
-        let within = self.nbv_tolerances();
-        let State::ToNbv(nbv) = &mut self.state else {
-            return Ok(None);
-        };
-        nbv.calls += 1;
-        describe_stage1(&nbv.stage1, report);
-        let target = nbv.choice.pose;
-        let robot = req.start;
-        nbv.near |= robot.distance(&target) <= 2.0 * position_tol;
-        let reach = if nbv.near {
-            nbv.plan.len()
-        } else {
-            nbv.nbv_index + 1
-        };
-        nbv.progress = advance(&nbv.plan[..reach], nbv.progress, &robot);
-        let progress = nbv.progress;
-        let passed = nbv.near && progress > nbv.nbv_index && !within(&target, &robot, false);
-        let blocked = nbv.plan[progress.min(nbv.nbv_index)..=nbv.nbv_index]
-            .iter()
-            .any(|p| snap.footprint.counts_at(&snap.classes, p.x, p.y).obstacle > 0);
-        let why = if nbv.seen_stamp.is_some_and(|s| req.map_stamp >= s) {
-            Some("map updated from within the NBV tolerances")
-        } else if !nbv.views_reported && within(&target, &robot, true) {
-            match nbv.arrived_stamp {
-                None => {
-                    nbv.arrived_stamp = Some(req.map_stamp);
-                    None
-                }
-                Some(s) if req.map_stamp > s => Some("NBV reached and the map updated from it"),
-                Some(_) => None,
+        let mut approach = match std::mem::replace(&mut self.state, State::Fresh) {
+            State::ToNbv(a) => a,
+            other => {
+                self.state = other;
+                return Ok(None);
             }
-        } else if passed {
-            Some("NBV pose passed without a map update within its tolerances")
-        } else if blocked {
-            Some("the common segment now collides")
-        } else if nbv.calls > max_calls {
-            Some("NBV not reached within nbv_max_calls")
-        } else {
-            None
         };
-        let Some(why) = why else {
-            let mut plan = vec![robot];
-            plan.extend_from_slice(&nbv.plan[(progress + 1).min(nbv.plan.len() - 1)..]);
-            report.reason = if progress >= nbv.nbv_index {
-                "Stage 2: at the NBV pose, waiting for a map update taken from it".to_owned()
-            } else {
-                format!(
-                    "Stage 2: through the NBV pose ({:.2} m away) to the goal",
-                    robot.distance(&target)
-                )
-            };
-            return Ok(Some(plan));
+        describe_stage1(&approach.stage1, report);
+        let robot = req.start;
+        let tolerances = self.tolerances();
+        let why = match approach.step(
+            snap,
+            robot,
+            req.map_stamp,
+            &tolerances,
+            self.params.nbv_max_calls,
+        ) {
+            Step::Follow { plan, at_nbv } => {
+                report.reason = if at_nbv {
+                    "Stage 2: at the NBV pose, waiting for a map update taken from it".to_owned()
+                } else {
+                    format!(
+                        "Stage 2: through the NBV pose ({:.2} m away) to the goal",
+                        robot.distance(&approach.choice.pose)
+                    )
+                };
+                self.state = State::ToNbv(approach);
+                return Ok(Some(plan));
+            }
+            Step::Decide(why) => why,
         };
         let t = Instant::now();
-        // Each route starts at the NBV pose; the robot may be past it.
-        let routes: Vec<Vec<Pose2>> = nbv
-            .choice
-            .routes
-            .iter()
-            .map(|r| r[advance(r, 0, &robot)..].to_vec())
-            .collect();
+        let region = self.region(&req.goal);
+        let settings = self.settings();
         let decision = stage2::decide(
             snap,
             &mut self.astar,
             robot,
             &region,
-            &routes,
+            &approach.routes_from(&robot),
             settings,
             deadline,
         );
-        report.timings.decision_ms = ms(t);
-        let nearest = match nbv.nearest_view {
-            Some((d, yaw)) if nbv.seen_stamp.is_none() => {
-                format!("; nearest view {d:.2} m and {:.0}° off", yaw.to_degrees())
-            }
-            _ => String::new(),
-        };
+        report.timings.decision_ms = elapsed_ms(t);
         let reason = format!(
-            "Stage 2 ({why}{nearest}): {}",
+            "Stage 2 ({why}{}): {}",
+            approach.nearest_view_note(),
             decision.commitment.reason(decision.dropped)
         );
-        let State::ToNbv(nbv) = std::mem::replace(&mut self.state, State::Fresh) else {
-            return Ok(None);
-        };
-        self.state = State::Replanning(Some(Box::new(nbv.stage1)));
+        self.state = State::Replanning(Some(Box::new(approach.stage1)));
         report.stage = Stage::Replanning;
         report.reason = reason.clone();
         let route = match decision.commitment {
@@ -640,15 +473,10 @@ impl NbvPlanner {
         }
     }
 
-    /// Whether pose `p` is within the NBV tolerances of `target` (position,
-    /// and heading when `heading` is set).
-    fn nbv_tolerances(&self) -> impl Fn(&Pose2, &Pose2, bool) -> bool {
-        let (position, yaw) = (
-            self.params.nbv_position_tolerance_m,
-            self.params.nbv_yaw_tolerance_rad(),
-        );
-        move |target, p, heading| {
-            p.distance(target) <= position && (!heading || angle_diff(p.yaw, target.yaw) <= yaw)
+    fn tolerances(&self) -> Tolerances {
+        Tolerances {
+            position_m: self.params.nbv_position_tolerance_m,
+            yaw_rad: self.params.nbv_yaw_tolerance_rad(),
         }
     }
 
@@ -664,7 +492,7 @@ impl NbvPlanner {
         let t = Instant::now();
         let region = self.region(&req.goal);
         let path = stage3::replan(snap, &mut self.astar, req.start, &region, req.goal.yaw);
-        report.timings.astar_ms = ms(t);
+        report.timings.astar_ms = elapsed_ms(t);
         let path = path.map_err(|f| search_error(f, &req.goal))?;
         report.reason = format!(
             "Stage 3: A* replanned ({:.2} m, {} U/N cells)",
@@ -752,7 +580,7 @@ impl GlobalPlanner for NbvPlanner {
             &deadline,
             &mut self.buffers,
         )?;
-        let snapshot_ms = ms(t0);
+        let snapshot_ms = elapsed_ms(t0);
         if self.goal != Some(req.goal) {
             self.goal = Some(req.goal);
             self.state = State::Fresh;
@@ -778,7 +606,7 @@ impl GlobalPlanner for NbvPlanner {
         };
         report.stage = self.stage();
         report.timings.snapshot_ms = snapshot_ms;
-        report.timings.total_ms = ms(t0);
+        report.timings.total_ms = elapsed_ms(t0);
         if let Err(e) = &result {
             report.reason = e.to_string();
             if let PlanError::TimeBudget(step) = e {
@@ -809,21 +637,9 @@ impl GlobalPlanner for NbvPlanner {
     }
 
     fn observe(&mut self, view: MapView) {
-        let within = self.nbv_tolerances();
-        if let State::ToNbv(nbv) = &mut self.state {
-            nbv.views_reported = true;
-            let target = nbv.choice.pose;
-            let off = (
-                view.pose.distance(&target),
-                angle_diff(view.pose.yaw, target.yaw),
-            );
-            if nbv.nearest_view.is_none_or(|(d, _)| off.0 < d) {
-                nbv.nearest_view = Some(off);
-            }
-            nbv.near |= off.0 <= 2.0 * self.params.nbv_position_tolerance_m;
-            if nbv.seen_stamp.is_none() && within(&nbv.choice.pose, &view.pose, true) {
-                nbv.seen_stamp = Some(view.stamp);
-            }
+        let tolerances = self.tolerances();
+        if let State::ToNbv(approach) = &mut self.state {
+            approach.observe(view, &tolerances);
         }
     }
 }
@@ -835,46 +651,5 @@ pub(crate) fn timings(snapshot_ms: f64, astar_ms: f64, total_ms: f64) -> Timings
         astar_ms,
         total_ms,
         ..Timings::default()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn line(from: (f64, f64), to: (f64, f64), n: usize) -> Vec<Pose2> {
-        let yaw = (to.1 - from.1).atan2(to.0 - from.0);
-        (0..=n)
-            .map(|i| {
-                let t = i as f64 / n as f64;
-                Pose2::new(
-                    from.0 + t * (to.0 - from.0),
-                    from.1 + t * (to.1 - from.1),
-                    yaw,
-                )
-            })
-            .collect()
-    }
-
-    #[test]
-    fn a_driving_robot_continues_along_the_route_in_front_of_the_nbv_pose() {
-        // NBV pose at the origin facing +y; the shorter route doubles back
-        // (a dead end seen from its mouth), the longer one carries on.
-        let nbv = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
-        let mut back = line((0.0, 0.0), (0.0, 0.2), 2);
-        back.extend(line((0.0, 0.2), (1.0, -2.0), 10).into_iter().skip(1));
-        let ahead = line((0.0, 0.0), (0.5, 6.0), 30);
-        let routes = vec![back, ahead];
-        assert!(!leaves_forward(&routes[0], &nbv));
-        assert!(leaves_forward(&routes[1], &nbv));
-        assert_eq!(continuation(&routes, &nbv, true), Some(&routes[1]));
-        // As in the paper, the plan follows the shortest hypothesis.
-        assert_eq!(continuation(&routes, &nbv, false), Some(&routes[0]));
-        // With no route in front, the shortest it is.
-        assert_eq!(continuation(&routes[..1], &nbv, true), Some(&routes[0]));
-        // A turn on the spot at the NBV pose is not doubling back.
-        let mut turn = vec![nbv, Pose2::new(0.0, 0.0, 1.0)];
-        turn.extend(line((0.0, 0.0), (2.0, 2.0), 10).into_iter().skip(1));
-        assert!(leaves_forward(&turn, &nbv));
     }
 }

@@ -11,7 +11,7 @@
 //!    it is the common segment handed to move_base. None → Stage 3.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
-use crate::budget::Deadline;
+use crate::budget::{elapsed_ms, Deadline};
 use crate::geometry::path_length;
 use crate::geometry::Pose2;
 use crate::hypotheses::{generate, masked_passable, Hypothesis, HypothesisSet, HypothesisSettings};
@@ -99,10 +99,6 @@ impl Stage1 {
     }
 }
 
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
-
 /// Runs Stage 1 from `start`. `stream` separates the random streams of
 /// successive Stage-1 runs under one seed.
 pub fn run(
@@ -121,7 +117,7 @@ pub fn run(
         protect_radius_m: params.mask_protect_radius_m,
     };
     let hypotheses = generate(snap, astar, start, goal, settings, deadline)?;
-    timings.hypotheses_ms = ms(t);
+    timings.hypotheses_ms = elapsed_ms(t);
     let done = |hypotheses: HypothesisSet, result, timings| {
         let cut_short = if hypotheses.second_cut_short {
             vec!["hypothesis 2 (not found in time)".to_string()]
@@ -173,7 +169,7 @@ pub fn run(
         safe,
         |_| false,
     );
-    timings.rrt_ms = ms(t);
+    timings.rrt_ms = elapsed_ms(t);
     let t_rrt_end = Instant::now();
 
     // The objective over every candidate (Eq. 1).
@@ -226,7 +222,7 @@ pub fn run(
             score: scores[i],
         })
         .collect();
-    timings.objective_ms = ms(t);
+    timings.objective_ms = elapsed_ms(t);
 
     let t = Instant::now();
     let relink_settings = RelinkSettings {
@@ -339,7 +335,7 @@ pub fn run(
             }
         }
     };
-    timings.relink_ms = ms(t);
+    timings.relink_ms = elapsed_ms(t);
 
     if deadline.expired() {
         cut_short.push(match &result {

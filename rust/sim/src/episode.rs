@@ -257,7 +257,8 @@ pub struct EpisodeTrace {
     pub tree: OcTree,
 }
 
-fn ms(t: Instant) -> f64 {
+/// Seconds since `t` (the episode's wall-clock breakdown is in seconds).
+fn elapsed_s(t: Instant) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
@@ -342,14 +343,14 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         if step % map_every == map_phase {
             let t0 = Instant::now();
             let image = renderer.render(&world, &robot.pose);
-            wall.render_s += ms(t0);
+            wall.render_s += elapsed_s(t0);
             let t0 = Instant::now();
             let mut range = match &cfg.noise {
                 Some(n) => n.apply(&image, cfg.camera.background_m, &cosines, &mut noise_rng),
                 None => image.range_m.clone(),
             };
             stereo.apply(&image, &mut range, &cosines, cfg.cloud_stride);
-            wall.noise_s += ms(t0);
+            wall.noise_s += elapsed_s(t0);
             let t0 = Instant::now();
             let (origin, cloud) = renderer.cloud(&range, &believed, cfg.cloud_stride);
             mapper
@@ -362,7 +363,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
                 stamp: frames,
                 pose: believed,
             });
-            wall.mapping_s += ms(t0);
+            wall.mapping_s += elapsed_s(t0);
         }
         if step < warmup {
             continue;
@@ -380,7 +381,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
                 .window_around(&[(believed.x, believed.y), (goal.x, goal.y)])
                 .map_err(|e| e.to_string())?;
             let grid = extract(&tree, window, &cfg.extraction).map_err(|e| e.to_string())?;
-            wall.extract_s += ms(t0);
+            wall.extract_s += elapsed_s(t0);
             let t0 = Instant::now();
             let req = PlanRequest {
                 start: believed,
@@ -388,7 +389,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
                 map_stamp: frames,
             };
             let result = planner.plan(&grid, &req);
-            wall.planning_s += ms(t0);
+            wall.planning_s += elapsed_s(t0);
             calls += 1;
             if let Some(r) = planner.last_report() {
                 call_ms.push(r.timings.total_ms);
@@ -456,7 +457,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         if step % map_every == 0 {
             trace.trajectory.push(robot.pose);
         }
-        wall.control_s += ms(t0);
+        wall.control_s += elapsed_s(t0);
         // Stuck: no progress within the window.
         progress.push((t_run, robot.pose));
         while progress.len() > 1 && progress[0].0 < t_run - cfg.stuck_window_s {
@@ -485,7 +486,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
             v.iter().sum::<f64>() / v.len() as f64
         }
     };
-    wall.total_s = ms(t_total);
+    wall.total_s = elapsed_s(t_total);
     let result = EpisodeResult {
         world: cfg.world.name.clone(),
         planner: cfg.planner,
