@@ -11,7 +11,9 @@
 //! A handle is not thread-safe: the node drives it from one thread.
 
 use nbv_core::Pose2;
-use nbv_planner_ffi::{fail, guarded, opt_str, NbvPoint, NbvPose, NbvStatus};
+use nbv_planner_ffi::{
+    fail, free_handle, guarded, handle_mut, opt_str, NbvPoint, NbvPose, NbvStatus,
+};
 use nbv_sim::noise::NoiseModel;
 use nbv_sim::robot::{Robot, RobotModel};
 use nbv_sim::{CameraModel, Renderer, World};
@@ -106,19 +108,15 @@ pub unsafe extern "C" fn nbv_sim_new(
 /// `h` must be NULL or a handle from nbv_sim_new(), not used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn nbv_sim_free(h: *mut NbvSimHandle) {
-    if !h.is_null() {
-        // SAFETY: the caller owns the handle and gives it up.
-        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            drop(unsafe { Box::from_raw(h) })
-        }));
-    }
+    // SAFETY: forwarded from the caller.
+    unsafe { free_handle(h) }
 }
 
 /// # Safety
 /// `h` must be NULL or a live handle used by this thread only.
 unsafe fn sim<'a>(h: *mut NbvSimHandle) -> Result<&'a mut NbvSimHandle, NbvStatus> {
     // SAFETY: forwarded from the caller.
-    unsafe { h.as_mut() }.ok_or_else(|| fail(NbvStatus::InvalidArgument, "null sim handle"))
+    unsafe { handle_mut(h, "sim") }
 }
 
 /// Advances the robot by `dt_s` under the velocity command (`v_mps`

@@ -1,0 +1,679 @@
+//! The planner handle: parameters, the map (an OctoMap message, read into
+//! an OcTree), the grid settings, planning calls and the read-back of what
+//! the last call produced, for the plugin and rviz.
+
+use super::*;
+
+struct MapState {
+    tree: OcTree,
+    stamp: u64,
+}
+
+struct Inner {
+    planner: Box<dyn GlobalPlanner>,
+    extraction: GridExtraction,
+    /// Points (map frame) whose planning-grid cells count as obstacles on
+    /// top of the OctoMap: a costmap's lethal cells, when the plugin is
+    /// asked to honour them.
+    extra_obstacles: Vec<(f64, f64)>,
+    plan: Vec<Pose2>,
+    report: Option<Report>,
+    reason: CString,
+    /// Whether the last plan call's time budget bit (see nbv_planner_budget_hit()).
+    budget_hit: bool,
+}
+
+/// An opaque planner handle.
+pub struct NbvPlannerHandle {
+    map: Mutex<Option<MapState>>,
+    /// Viewpoints of the maps set since the last plan call, oldest first.
+    views: Mutex<Vec<MapView>>,
+    inner: Mutex<Inner>,
+}
+
+/// Viewpoints kept between two plan calls: at 1 Hz planning and a map rate
+/// of a few Hz a handful arrive; a caller that stops planning must not make
+/// the list grow without bound.
+const MAX_PENDING_VIEWS: usize = 64;
+
+/// A new planner. `params_toml` may be NULL (the paper's parameters) or a
+/// TOML document with any subset of them. NULL on failure, with the
+/// offending parameter named in nbv_last_error().
+///
+/// # Safety
+/// `params_toml` must be NULL or a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_new(
+    kind: NbvPlannerKind,
+    params_toml: *const c_char,
+) -> *mut NbvPlannerHandle {
+    let mut out: *mut NbvPlannerHandle = std::ptr::null_mut();
+    let status = guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let toml = match unsafe { opt_str(params_toml) } {
+            Ok(t) => t,
+            Err(s) => return s,
+        };
+        let params = match toml
+            .map(Params::from_toml)
+            .unwrap_or_else(|| Ok(Params::default()))
+        {
+            Ok(p) => p,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let planner: Box<dyn GlobalPlanner> = match kind {
+            NbvPlannerKind::Nbv => match NbvPlanner::new(params) {
+                Ok(p) => Box::new(p),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            },
+            NbvPlannerKind::Threshold => match ThresholdPlanner::new(params) {
+                Ok(p) => Box::new(p),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            },
+        };
+        let inner = Inner {
+            planner,
+            extraction: GridExtraction::default(),
+            extra_obstacles: Vec::new(),
+            plan: Vec::new(),
+            report: None,
+            reason: CString::default(),
+            budget_hit: false,
+        };
+        out = Box::into_raw(Box::new(NbvPlannerHandle {
+            map: Mutex::new(None),
+            views: Mutex::new(Vec::new()),
+            inner: Mutex::new(inner),
+        }));
+        NbvStatus::Ok
+    });
+    if status == NbvStatus::Ok {
+        out
+    } else {
+        std::ptr::null_mut()
+    }
+}
+
+/// Destroys a planner (NULL is ignored).
+///
+/// # Safety
+/// `h` must be NULL or a handle from nbv_planner_new(), not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_free(h: *mut NbvPlannerHandle) {
+    // SAFETY: forwarded from the caller.
+    unsafe { free_handle(h) }
+}
+
+/// # Safety
+/// `h` must be NULL or a live handle.
+unsafe fn handle<'a>(h: *const NbvPlannerHandle) -> Result<&'a NbvPlannerHandle, NbvStatus> {
+    // SAFETY: forwarded from the caller.
+    unsafe { handle_ref(h, "planner") }
+}
+
+/// How the 2-D planning grid is read off the OctoMap (metres): the ground
+/// height, the obstacle band above it, the margin of the planning window
+/// around robot and goal, and the window's largest side.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NbvGridSettings {
+    pub ground_z_m: f64,
+    pub band_min_z_m: f64,
+    pub band_max_z_m: f64,
+    pub window_margin_m: f64,
+    pub max_window_m: f64,
+}
+
+impl From<GridExtraction> for NbvGridSettings {
+    fn from(g: GridExtraction) -> Self {
+        Self {
+            ground_z_m: g.ground_z_m,
+            band_min_z_m: g.band_min_z_m,
+            band_max_z_m: g.band_max_z_m,
+            window_margin_m: g.window_margin_m,
+            max_window_m: g.max_window_m,
+        }
+    }
+}
+
+/// The default grid settings: callers read their overrides on top of these,
+/// so the defaults live in one place.
+#[no_mangle]
+pub extern "C" fn nbv_grid_defaults() -> NbvGridSettings {
+    GridExtraction::default().into()
+}
+
+/// Sets how the planning grid is read off the map. Invalid settings are
+/// refused (status and nbv_last_error()) and the previous ones kept.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_grid(
+    h: *mut NbvPlannerHandle,
+    settings: NbvGridSettings,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        let cfg = GridExtraction {
+            ground_z_m: settings.ground_z_m,
+            band_min_z_m: settings.band_min_z_m,
+            band_max_z_m: settings.band_max_z_m,
+            window_margin_m: settings.window_margin_m,
+            max_window_m: settings.max_window_m,
+        };
+        if let Err(e) = cfg.validate() {
+            return fail(NbvStatus::InvalidArgument, e.to_string());
+        }
+        lock(&h.inner).extraction = cfg;
+        NbvStatus::Ok
+    })
+}
+
+/// Replaces the map with an `octomap_msgs/Octomap` message's fields: `id`,
+/// `resolution`, `binary` and the `len` bytes of `data`. `stamp` must grow
+/// with every new map (e.g. the message's sequence number). `view` is the
+/// robot's pose in the map frame when the map's latest measurements were
+/// taken (NULL when unknown): Stage 2 of the NBV planner decides on the
+/// first map taken within the NBV tolerances. On error nothing changes.
+///
+/// # Safety
+/// `h` must be a live handle, `id` a NUL-terminated string, `data` NULL
+/// (with `len` 0) or `len` readable bytes, `view` NULL or readable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_map(
+    h: *mut NbvPlannerHandle,
+    id: *const c_char,
+    resolution: f64,
+    binary: bool,
+    data: *const u8,
+    len: usize,
+    stamp: u64,
+    view: *const NbvPose,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes NULL or a readable pose.
+        let view = unsafe { view.as_ref() }.map(|v| Pose2::new(v.x, v.y, v.yaw));
+        if view.is_some_and(|v| !v.is_finite()) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("map viewpoint {view:?} is not finite"),
+            );
+        }
+        // SAFETY: forwarded from the caller.
+        let id = match unsafe { opt_str(id) } {
+            Ok(Some(id)) => id,
+            Ok(None) => return fail(NbvStatus::InvalidArgument, "null map id"),
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes `len` readable bytes or NULL with 0.
+        let bytes = match unsafe { slice_arg(data, len, "map data") } {
+            Ok(b) => b,
+            Err(s) => return s,
+        };
+        let tree = match OcTree::from_message(id, resolution, binary, bytes, None) {
+            Ok(t) => t,
+            Err(e @ OctomapError::BinaryMap) => return fail(NbvStatus::BinaryMap, e.to_string()),
+            Err(e) => return fail(NbvStatus::InvalidMap, e.to_string()),
+        };
+        *lock(&h.map) = Some(MapState { tree, stamp });
+        if let Some(pose) = view {
+            let mut views = lock(&h.views);
+            if views.len() >= MAX_PENDING_VIEWS {
+                views.remove(0);
+            }
+            views.push(MapView { stamp, pose });
+        }
+        NbvStatus::Ok
+    })
+}
+
+fn to_pose(p: &Pose2) -> NbvPose {
+    NbvPose {
+        x: p.x,
+        y: p.y,
+        yaw: p.yaw,
+    }
+}
+
+/// Sets the points (map frame, `n` of them; NULL with 0 clears them) whose
+/// planning-grid cells count as obstacle cells in the following plan calls,
+/// on top of the OctoMap — e.g. the lethal cells of move_base's costmap, so
+/// that obstacles seen by another sensor are not planned through. On error
+/// nothing changes.
+///
+/// # Safety
+/// `h` a live handle; `points` NULL (with `n` 0) or `n` readable points.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_obstacles(
+    h: *mut NbvPlannerHandle,
+    points: *const NbvPoint,
+    n: usize,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes `n` readable points or NULL with 0.
+        let pts = match unsafe { slice_arg(points, n, "obstacle points") } {
+            Ok(p) => p,
+            Err(s) => return s,
+        };
+        if let Some(p) = pts.iter().find(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("obstacle point ({}, {}) is not finite", p.x, p.y),
+            );
+        }
+        lock(&h.inner).extra_obstacles = pts.iter().map(|p| (p.x, p.y)).collect();
+        NbvStatus::Ok
+    })
+}
+
+/// Plans from `start` to `goal` (its yaw is used when `use_goal_yaw`) on the
+/// current map. Read the result back with the functions below.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_plan(
+    h: *mut NbvPlannerHandle,
+    start: NbvPose,
+    goal: NbvPose,
+    use_goal_yaw: bool,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { handle(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        let start = Pose2::new(start.x, start.y, start.yaw);
+        let goal = Goal {
+            x: goal.x,
+            y: goal.y,
+            yaw: use_goal_yaw.then_some(goal.yaw),
+        };
+        if !start.is_finite()
+            || !goal.x.is_finite()
+            || !goal.y.is_finite()
+            || !goal.yaw.is_none_or(f64::is_finite)
+        {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("start {start:?} or goal {goal:?} is not finite"),
+            );
+        }
+        let mut inner = lock(&h.inner);
+        let window = match inner
+            .extraction
+            .window_around(&[(start.x, start.y), (goal.x, goal.y)])
+        {
+            Ok(w) => w,
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        };
+        let (mut grid, stamp) = {
+            let map = lock(&h.map);
+            let Some(map) = map.as_ref() else {
+                return fail(NbvStatus::NoMap, "no map received yet");
+            };
+            match extract(&map.tree, window, &inner.extraction) {
+                Ok(g) => (g, map.stamp),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            }
+        };
+        // Extra obstacles: certainly occupied, for both planners' thresholds.
+        let g = grid.geometry();
+        for &(x, y) in &inner.extra_obstacles {
+            if let Some((ix, iy)) = g.cell_of(x, y) {
+                grid.set(ix, iy, 1.0);
+            }
+        }
+        for view in std::mem::take(&mut *lock(&h.views)) {
+            inner.planner.observe(view);
+        }
+        let result = inner.planner.plan(
+            &grid,
+            &PlanRequest {
+                start,
+                goal,
+                map_stamp: stamp,
+            },
+        );
+        inner.report = inner.planner.last_report().cloned();
+        let reason = inner
+            .report
+            .as_ref()
+            .map(|r| r.reason.clone())
+            .unwrap_or_default();
+        inner.reason = CString::new(reason.replace('\0', " ")).unwrap_or_default();
+        inner.budget_hit = match &result {
+            Err(PlanError::TimeBudget(_)) => true,
+            Ok(_) => inner.report.as_ref().is_some_and(|r| r.budget_hit()),
+            Err(_) => false,
+        };
+        match result {
+            Ok(p) => {
+                inner.plan = p.plan;
+                NbvStatus::Ok
+            }
+            Err(e) => {
+                inner.plan.clear();
+                let status = match &e {
+                    PlanError::InvalidInput(_) => NbvStatus::InvalidArgument,
+                    PlanError::InvalidMap(_) => NbvStatus::InvalidMap,
+                    PlanError::GoalBlocked(_) => NbvStatus::GoalBlocked,
+                    PlanError::Unreachable(_) => NbvStatus::Unreachable,
+                    PlanError::TimeBudget(_) => NbvStatus::TimeBudget,
+                };
+                fail(status, e.to_string())
+            }
+        }
+    })
+}
+
+/// Forgets the current goal and its stage.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_reset(h: *mut NbvPlannerHandle) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        match unsafe { handle(h) } {
+            Ok(h) => {
+                let mut inner = lock(&h.inner);
+                inner.planner.reset();
+                inner.plan.clear();
+                inner.report = None;
+                NbvStatus::Ok
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+/// Copies up to `capacity` items into `out` (may be NULL when `capacity`
+/// is 0) and returns how many there are.
+fn copy_out<T: Copy>(items: &[T], out: *mut T, capacity: usize) -> usize {
+    if !out.is_null() {
+        for (k, item) in items.iter().take(capacity).enumerate() {
+            // SAFETY: the caller provides `capacity` writable slots.
+            unsafe { out.add(k).write(*item) };
+        }
+    }
+    items.len()
+}
+
+/// Reads the last call's products under the planner lock; 0 / nothing on
+/// a null handle or a caught panic.
+fn read<R: Default>(h: *const NbvPlannerHandle, f: impl FnOnce(&Inner) -> R) -> R {
+    catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller passes a live handle or NULL.
+        match unsafe { h.as_ref() } {
+            Some(h) => f(&lock(&h.inner)),
+            None => R::default(),
+        }
+    }))
+    .unwrap_or_default()
+}
+
+/// The last plan: poses from the robot on. Returns the pose count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_plan_poses(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        copy_out(
+            &i.plan.iter().map(to_pose).collect::<Vec<_>>(),
+            out,
+            capacity,
+        )
+    })
+}
+
+/// The stage after the last call: 1, 2 or 3 (0 before any call).
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_stage(h: *const NbvPlannerHandle) -> u8 {
+    read(h, |i| i.report.as_ref().map_or(0, |r| r.stage.number()))
+}
+
+/// One line saying what the last call decided and why.
+///
+/// # Safety
+/// `h` a live handle. The string lives until the next plan call.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_reason(h: *const NbvPlannerHandle) -> *const c_char {
+    static EMPTY: &CStr = c"";
+    read(h, |i| Some(i.reason.as_ptr())).unwrap_or(EMPTY.as_ptr())
+}
+
+/// Whether the time budget bit in the last planning call: a step was cut
+/// short (the reason names it) or the call failed with
+/// NBV_STATUS_TIME_BUDGET. Callers decide on this, not on the reason text.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_budget_hit(h: *const NbvPlannerHandle) -> bool {
+    read(h, |i| i.budget_hit)
+}
+
+/// Wall-clock time of the last planning call (ms), grid extraction excluded.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_time_ms(h: *const NbvPlannerHandle) -> f64 {
+    read(h, |i| i.report.as_ref().map_or(0.0, |r| r.timings.total_ms))
+}
+
+/// Number of current hypotheses (in Stage 3: the path followed).
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_hypothesis_count(h: *const NbvPlannerHandle) -> usize {
+    read(h, |i| i.report.as_ref().map_or(0, |r| r.hypotheses.len()))
+}
+
+/// The poses of hypothesis `k` (shortest first). Returns the pose count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_hypothesis(
+    h: *const NbvPlannerHandle,
+    k: usize,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let poses: Vec<NbvPose> = i
+            .report
+            .as_ref()
+            .and_then(|r| r.hypotheses.get(k))
+            .map(|hy| hy.poses.iter().map(to_pose).collect())
+            .unwrap_or_default();
+        copy_out(&poses, out, capacity)
+    })
+}
+
+/// The scored candidate NBV poses, best first. Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable candidates.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_candidates(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvCandidate,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let c: Vec<NbvCandidate> = i
+            .report
+            .as_ref()
+            .map(|r| {
+                r.candidates
+                    .iter()
+                    .map(|c| NbvCandidate {
+                        pose: to_pose(&c.pose),
+                        j: c.j,
+                        j_h: c.j_h,
+                        j_d: c.j_d,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        copy_out(&c, out, capacity)
+    })
+}
+
+/// The chosen NBV pose and its score; false when there is none.
+///
+/// # Safety
+/// `h` a live handle; `pose` and `score` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_nbv(
+    h: *const NbvPlannerHandle,
+    pose: *mut NbvPose,
+    score: *mut f64,
+) -> bool {
+    read(h, |i| {
+        match i.report.as_ref().and_then(|r| r.nbv.as_ref()) {
+            Some(n) => {
+                // SAFETY: the caller passes writable pointers or NULL.
+                unsafe {
+                    if let Some(p) = pose.as_mut() {
+                        *p = to_pose(&n.pose);
+                    }
+                    if let Some(s) = score.as_mut() {
+                        *s = n.score.j;
+                    }
+                }
+                true
+            }
+            None => false,
+        }
+    })
+}
+
+/// The common segment from the robot to the NBV pose (the first part of
+/// the plan while Stage 2 runs). Returns the pose count; copies at most
+/// `capacity` poses into `out`.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable poses.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_nbv_segment(
+    h: *const NbvPlannerHandle,
+    out: *mut NbvPose,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let poses: Vec<NbvPose> = i
+            .report
+            .as_ref()
+            .and_then(|r| r.nbv.as_ref())
+            .map(|n| n.segment.iter().map(to_pose).collect())
+            .unwrap_or_default();
+        copy_out(&poses, out, capacity)
+    })
+}
+
+/// Edges of the candidate RRT (`relink` false) or of the relinking RRT
+/// (`relink` true). Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable edges.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_rrt_edges(
+    h: *const NbvPlannerHandle,
+    relink: bool,
+    out: *mut NbvEdge,
+    capacity: usize,
+) -> usize {
+    read(h, |i| {
+        let e: Vec<NbvEdge> = i
+            .report
+            .as_ref()
+            .map(|r| {
+                if relink {
+                    &r.relink_edges
+                } else {
+                    &r.rrt_edges
+                }
+                .iter()
+                .map(|e| NbvEdge {
+                    x0: e[0],
+                    y0: e[1],
+                    x1: e[2],
+                    y1: e[3],
+                })
+                .collect()
+            })
+            .unwrap_or_default();
+        copy_out(&e, out, capacity)
+    })
+}
+
+/// Centres of the planning grid's cells of one class, and the grid's
+/// resolution in `resolution` (if not NULL). Returns their count.
+///
+/// # Safety
+/// `h` a live handle; `out` NULL or `capacity` writable points;
+/// `resolution` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_cells(
+    h: *const NbvPlannerHandle,
+    class: NbvCellClass,
+    out: *mut NbvPoint,
+    capacity: usize,
+    resolution: *mut f64,
+) -> usize {
+    read(h, |i| {
+        let Some(cells) = i.report.as_ref().and_then(|r| r.cells.as_ref()) else {
+            return 0;
+        };
+        let want = match class {
+            NbvCellClass::Unknown => CellClass::Unknown,
+            NbvCellClass::Obstacle => CellClass::Obstacle,
+            NbvCellClass::Free => CellClass::Free,
+            NbvCellClass::Uncertain => CellClass::Uncertain,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        if let Some(r) = unsafe { resolution.as_mut() } {
+            *r = cells.geometry.resolution;
+        }
+        let pts: Vec<NbvPoint> = cells
+            .classes
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c == want)
+            .map(|(k, _)| {
+                let (x, y) = cells.geometry.center_of_index(k);
+                NbvPoint { x, y }
+            })
+            .collect();
+        copy_out(&pts, out, capacity)
+    })
+}

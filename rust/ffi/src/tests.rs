@@ -1,0 +1,285 @@
+//! The C ABI exercised as C callers use it.
+
+use super::*;
+
+/// nbv_planner_set_map() of a 0.25 m map without a viewpoint.
+unsafe fn set_map(
+    h: *mut NbvPlannerHandle,
+    id: *const c_char,
+    binary: bool,
+    data: *const u8,
+    len: usize,
+) -> NbvStatus {
+    unsafe { nbv_planner_set_map(h, id, 0.25, binary, data, len, 1, std::ptr::null()) }
+}
+
+fn err() -> String {
+    // SAFETY: nbv_last_error returns a valid NUL-terminated string.
+    unsafe { CStr::from_ptr(nbv_last_error()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn bad_arguments_are_statuses_not_crashes() {
+    unsafe {
+        let bad = c"alpha = 7.0";
+        assert!(nbv_planner_new(NbvPlannerKind::Nbv, bad.as_ptr()).is_null());
+        assert!(err().contains("alpha"), "{}", err());
+        // The parameter list is the core's, every field of it.
+        let n = nbv_param_count();
+        assert_eq!(n, nbv_core::Params::fields().len());
+        let mut info = NbvParamInfo {
+            name: std::ptr::null(),
+            kind: NbvParamKind::Number,
+            default_toml: std::ptr::null(),
+        };
+        let names: Vec<String> = (0..n)
+            .map(|i| {
+                assert_eq!(nbv_param_info(i, &mut info), NbvStatus::Ok);
+                CStr::from_ptr(info.name).to_string_lossy().into_owned()
+            })
+            .collect();
+        assert!(names.iter().any(|n| n == "camera/range_m"), "{names:?}");
+        assert!(names.iter().any(|n| n == "variant"), "{names:?}");
+        assert_eq!(nbv_param_info(n, &mut info), NbvStatus::InvalidArgument);
+        assert_eq!(
+            nbv_param_info(0, std::ptr::null_mut()),
+            NbvStatus::InvalidArgument
+        );
+        // The variant is a parameter like the others.
+        let unknown = c"variant = \"fastest\"";
+        assert!(nbv_planner_new(NbvPlannerKind::Nbv, unknown.as_ptr()).is_null());
+        assert!(err().contains("variant"), "{}", err());
+        let opt = nbv_planner_new(NbvPlannerKind::Nbv, c"variant = \"opt\"".as_ptr());
+        assert!(!opt.is_null());
+        nbv_planner_free(opt);
+        let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
+        assert!(!h.is_null());
+        let p = NbvPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        assert_eq!(
+            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+            NbvStatus::NoMap
+        );
+        assert_eq!(
+            nbv_planner_plan(h, NbvPose { x: f64::NAN, ..p }, p, false),
+            NbvStatus::InvalidArgument
+        );
+        assert_eq!(
+            set_map(h, c"OcTree".as_ptr(), true, std::ptr::null(), 0),
+            NbvStatus::BinaryMap
+        );
+        assert!(err().contains("octomap_full"));
+        assert_eq!(
+            nbv_planner_set_map(
+                h,
+                c"OcTree".as_ptr(),
+                0.25,
+                false,
+                [1u8, 2, 3].as_ptr(),
+                3,
+                1,
+                std::ptr::null()
+            ),
+            NbvStatus::InvalidMap
+        );
+        assert_eq!(
+            set_map(h, c"ColorOcTree".as_ptr(), false, std::ptr::null(), 0),
+            NbvStatus::InvalidMap
+        );
+        assert_eq!(
+            set_map(h, std::ptr::null(), false, std::ptr::null(), 0),
+            NbvStatus::InvalidArgument
+        );
+        assert_eq!(
+            set_map(h, c"OcTree".as_ptr(), false, std::ptr::null(), 4),
+            NbvStatus::InvalidArgument
+        );
+        assert_eq!(
+            nbv_planner_plan(std::ptr::null_mut(), p, p, false),
+            NbvStatus::InvalidArgument
+        );
+        // A NaN viewpoint is refused before the map is even parsed.
+        let nan = NbvPose { x: f64::NAN, ..p };
+        assert_eq!(
+            nbv_planner_set_map(
+                h,
+                c"OcTree".as_ptr(),
+                0.25,
+                false,
+                std::ptr::null(),
+                0,
+                1,
+                &nan
+            ),
+            NbvStatus::InvalidArgument
+        );
+        assert!(err().contains("viewpoint"), "{}", err());
+        assert_eq!(
+            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+            NbvStatus::NoMap
+        );
+        assert_eq!(
+            nbv_planner_plan_poses(std::ptr::null(), std::ptr::null_mut(), 0),
+            0
+        );
+        assert_eq!(nbv_planner_stage(h), 0);
+        nbv_planner_free(h);
+        nbv_planner_free(std::ptr::null_mut());
+    }
+}
+
+#[test]
+fn plans_on_a_full_octomap_message() {
+    // A map of one free view of an empty world: straight to Stage 3.
+    let mapper = nbv_octomap::RangeAwareMapper::default();
+    let mut tree = mapper.new_tree().unwrap();
+    let mut cloud = Vec::new();
+    for i in 0..60 {
+        for k in 0..8 {
+            let a = -0.9 + 1.8 * f64::from(i) / 59.0;
+            let z = -0.35 + 0.05 * f64::from(k);
+            cloud.push([
+                (6.0 * a.cos()) as f32,
+                (6.0 * a.sin()) as f32,
+                (0.4 + z * 6.0).max(0.0) as f32,
+            ]);
+        }
+    }
+    for _ in 0..3 {
+        mapper.insert(&mut tree, [0.0, 0.0, 0.4], &cloud).unwrap();
+    }
+    let data = tree.full_data().unwrap();
+    unsafe {
+        let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
+        assert_eq!(
+            set_map(h, c"OcTree".as_ptr(), false, data.as_ptr(), data.len()),
+            NbvStatus::Ok
+        );
+        let start = NbvPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        let goal = NbvPose {
+            x: 3.0,
+            y: 0.0,
+            yaw: 0.5,
+        };
+        assert_eq!(
+            nbv_planner_plan(h, start, goal, true),
+            NbvStatus::Ok,
+            "{}",
+            err()
+        );
+        // No budget in the planner's own defaults: nothing cut short.
+        assert!(!nbv_planner_budget_hit(h));
+        assert!(!nbv_planner_budget_hit(std::ptr::null()));
+        let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
+        assert!(n > 5);
+        let mut poses = vec![NbvPose::default(); n];
+        assert_eq!(nbv_planner_plan_poses(h, poses.as_mut_ptr(), n), n);
+        assert_eq!((poses[0].x, poses[0].y), (0.0, 0.0));
+        let mut nbv = NbvPose::default();
+        match nbv_planner_stage(h) {
+            // Stage 2: the plan runs through the NBV pose to the goal.
+            2 => {
+                assert!(nbv_planner_nbv(h, &mut nbv, std::ptr::null_mut()));
+                let k = nbv_planner_nbv_segment(h, std::ptr::null_mut(), 0);
+                let mut segment = vec![NbvPose::default(); k];
+                assert_eq!(nbv_planner_nbv_segment(h, segment.as_mut_ptr(), k), k);
+                assert_eq!(segment[k - 1], nbv);
+                assert_eq!(poses[..k], segment[..]);
+                assert!((poses[n - 1].x - 3.0).abs() < 1e-9 && poses[n - 1].yaw == 0.5);
+                assert_eq!(nbv_planner_hypothesis_count(h), 2);
+                assert!(nbv_planner_candidates(h, std::ptr::null_mut(), 0) > 0);
+                assert!(nbv_planner_rrt_edges(h, false, std::ptr::null_mut(), 0) > 0);
+            }
+            // Stage 3: to the goal, with its heading.
+            3 => assert!((poses[n - 1].x - 3.0).abs() < 0.5 && poses[n - 1].yaw == 0.5),
+            s => panic!("stage {s}"),
+        }
+        assert!(!CStr::from_ptr(nbv_planner_reason(h)).to_bytes().is_empty());
+        // Obstacles from elsewhere (a costmap's lethal cells): a wall
+        // across the way at x = 1.5 with a gap at y > 1.5 only.
+        let wall: Vec<NbvPoint> = (-40..=6)
+            .map(|k| NbvPoint {
+                x: 1.5,
+                y: 0.25 * f64::from(k),
+            })
+            .collect();
+        assert_eq!(
+            nbv_planner_set_obstacles(h, wall.as_ptr(), wall.len()),
+            NbvStatus::Ok
+        );
+        let bad = [NbvPoint {
+            x: f64::NAN,
+            y: 0.0,
+        }];
+        assert_eq!(
+            nbv_planner_set_obstacles(h, bad.as_ptr(), 1),
+            NbvStatus::InvalidArgument
+        );
+        nbv_planner_reset(h);
+        assert_eq!(
+            nbv_planner_plan(h, start, goal, true),
+            NbvStatus::Ok,
+            "{}",
+            err()
+        );
+        let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
+        let mut poses = vec![NbvPose::default(); n];
+        nbv_planner_plan_poses(h, poses.as_mut_ptr(), n);
+        assert!(
+            poses.iter().any(|p| p.y > 1.5),
+            "the plan goes round the extra wall"
+        );
+        assert_eq!(
+            nbv_planner_set_obstacles(h, std::ptr::null(), 0),
+            NbvStatus::Ok
+        );
+        assert!(
+            nbv_planner_cells(
+                h,
+                NbvCellClass::Free,
+                std::ptr::null_mut(),
+                0,
+                std::ptr::null_mut()
+            ) > 10
+        );
+        nbv_planner_free(h);
+    }
+}
+
+#[test]
+fn the_mapper_builds_full_maps_the_planner_reads() {
+    unsafe {
+        assert!(nbv_mapper_new(0.25, f64::NAN, 3.5, 0.0).is_null());
+        let m = nbv_mapper_new(0.25, 7.0, 3.5, 0.0);
+        assert!(!m.is_null());
+        let origin = [0.0, 0.0, 0.4];
+        let pts: Vec<f32> = (0..200)
+            .flat_map(|k| [2.0f32, -1.0 + 0.01 * k as f32, 0.5])
+            .collect();
+        assert_eq!(
+            nbv_mapper_insert(m, origin.as_ptr(), pts.as_ptr(), 200),
+            NbvStatus::Ok
+        );
+        let bad = [f32::NAN, 0.0, 0.0];
+        assert_eq!(
+            nbv_mapper_insert(m, origin.as_ptr(), bad.as_ptr(), 1),
+            NbvStatus::InvalidArgument
+        );
+        let (mut p, mut n) = (std::ptr::null(), 0usize);
+        assert_eq!(nbv_mapper_full_data(m, &mut p, &mut n), NbvStatus::Ok);
+        assert!(n > 10);
+        let h = nbv_planner_new(NbvPlannerKind::Threshold, std::ptr::null());
+        assert_eq!(set_map(h, c"OcTree".as_ptr(), false, p, n), NbvStatus::Ok);
+        nbv_planner_free(h);
+        nbv_mapper_free(m);
+    }
+}
