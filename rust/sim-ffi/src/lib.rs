@@ -14,20 +14,18 @@ use nbv_core::Pose2;
 use nbv_planner_ffi::{
     fail, free_handle, guarded, handle_mut, opt_str, NbvPoint, NbvPose, NbvStatus,
 };
+use nbv_sim::episode::NOISE_STREAM;
 use nbv_sim::noise::NoiseModel;
 use nbv_sim::robot::{Robot, RobotModel};
-use nbv_sim::{CameraModel, Renderer, World};
+use nbv_sim::{CameraModel, Sensor, World};
 use std::ffi::c_char;
 
 /// A simulated robot in a world, with its camera.
 pub struct NbvSimHandle {
     world: World,
     model: RobotModel,
-    renderer: Renderer,
-    /// Each pixel's cosine to the optical axis (for the noise model).
-    cosines: Vec<f32>,
-    noise: Option<NoiseModel>,
-    rng: rand_pcg::Pcg64Mcg,
+    /// The depth camera with the paper's noise model (the episodes' own).
+    sensor: Sensor,
     robot: Robot,
     /// The last cloud, x y z interleaved, in the camera frame.
     cloud: Vec<f32>,
@@ -90,10 +88,13 @@ pub unsafe extern "C" fn nbv_sim_new(
         out = Box::into_raw(Box::new(NbvSimHandle {
             world,
             model,
-            renderer: CameraModel::default().renderer(),
-            cosines: CameraModel::default().renderer().cosines(),
-            noise,
-            rng: nbv_core::rrt::rng_for(seed, 0x5EED),
+            sensor: Sensor::new(
+                &CameraModel::default(),
+                noise,
+                nbv_core::rrt::rng_for(seed, NOISE_STREAM),
+                None,
+                1,
+            ),
             robot: Robot::new(start),
             cloud: Vec::new(),
         }));
@@ -196,17 +197,9 @@ pub unsafe extern "C" fn nbv_sim_cloud(
         if stride == 0 {
             return fail(NbvStatus::InvalidArgument, "stride must be at least 1");
         }
-        let image = h.renderer.render(&h.world, &h.robot.pose);
-        let range = match &h.noise {
-            Some(n) => n.apply(
-                &image,
-                h.renderer.model.background_m,
-                &h.cosines,
-                &mut h.rng,
-            ),
-            None => image.range_m,
-        };
-        let points = h.renderer.cloud_in_camera(&range, stride);
+        h.sensor.set_stride(stride);
+        let (range, _, _) = h.sensor.frame(&h.world, &h.robot.pose);
+        let points = h.sensor.cloud_in_camera(&range);
         h.cloud = points.into_iter().flatten().collect();
         *xyz = h.cloud.as_ptr();
         *count = h.cloud.len() / 3;
@@ -233,7 +226,7 @@ pub unsafe extern "C" fn nbv_sim_camera(
         let Some(camera) = (unsafe { camera.as_mut() }) else {
             return fail(NbvStatus::InvalidArgument, "null output pointer");
         };
-        let m = &h.renderer.model;
+        let m = &h.sensor.renderer().model;
         *camera = NbvSimCamera {
             height_m: m.height_m,
             hfov_deg: m.hfov_deg,

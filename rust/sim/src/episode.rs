@@ -13,6 +13,7 @@
 use crate::camera::CameraModel;
 use crate::noise::NoiseModel;
 use crate::robot::{ControllerParams, Robot, RobotModel};
+use crate::sensor::Sensor;
 use crate::variation::Variation;
 use crate::world::World;
 use nbv_core::DenseGrid;
@@ -257,6 +258,10 @@ pub struct EpisodeTrace {
     pub tree: OcTree,
 }
 
+/// The random stream of the paper's noise model in an episode (and in the
+/// simulator's C ABI, so that a seed gives the same noise in both).
+pub const NOISE_STREAM: u64 = 0x5EED;
+
 /// Seconds since `t` (the episode's wall-clock breakdown is in seconds).
 fn elapsed_s(t: Instant) -> f64 {
     t.elapsed().as_secs_f64()
@@ -293,7 +298,6 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         ..RangeAwareMapper::default()
     };
     let mut tree = mapper.new_tree().map_err(|e| e.to_string())?;
-    let mut noise_rng = nbv_core::rrt::rng_for(cfg.seed, 0x5EED);
     let v = &cfg.variation;
     let offset = v.grid_offset(cfg.seed, mapper.resolution_m);
     let world = cfg.world.translated(offset.0, offset.1);
@@ -309,10 +313,13 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     };
     let mut odometry = v.odometry(cfg.seed, start);
     let mut actuation = v.actuation(cfg.seed);
-    let mut stereo = v.stereo(cfg.seed, cfg.camera.focal_px());
-
-    let renderer = cfg.camera.renderer();
-    let cosines = renderer.cosines();
+    let mut sensor = Sensor::new(
+        &cfg.camera,
+        cfg.noise,
+        nbv_core::rrt::rng_for(cfg.seed, NOISE_STREAM),
+        Some(v.stereo(cfg.seed, cfg.camera.focal_px())),
+        cfg.cloud_stride,
+    );
     let mut robot = Robot::new(start);
     let mut trace = EpisodeTrace {
         trajectory: vec![cfg.start],
@@ -341,18 +348,11 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         // placed with the estimated one.
         let believed = odometry.estimate;
         if step % map_every == map_phase {
+            let (range, _, times) = sensor.frame(&world, &robot.pose);
+            wall.render_s += times.render_s;
+            wall.noise_s += times.noise_s;
             let t0 = Instant::now();
-            let image = renderer.render(&world, &robot.pose);
-            wall.render_s += elapsed_s(t0);
-            let t0 = Instant::now();
-            let mut range = match &cfg.noise {
-                Some(n) => n.apply(&image, cfg.camera.background_m, &cosines, &mut noise_rng),
-                None => image.range_m.clone(),
-            };
-            stereo.apply(&image, &mut range, &cosines, cfg.cloud_stride);
-            wall.noise_s += elapsed_s(t0);
-            let t0 = Instant::now();
-            let (origin, cloud) = renderer.cloud(&range, &believed, cfg.cloud_stride);
+            let (origin, cloud) = sensor.cloud_in_map(&range, &believed);
             mapper
                 .insert(&mut tree, origin, &cloud)
                 .map_err(|e| e.to_string())?;

@@ -10,10 +10,12 @@ pub mod experiment;
 pub mod noise;
 pub mod robot;
 pub mod sensitivity;
+pub mod sensor;
 pub mod variation;
 pub mod world;
 
 pub use camera::{CameraModel, DepthImage, Renderer};
+pub use sensor::Sensor;
 pub use variation::Variation;
 pub use world::{Aabb, Start, World};
 
@@ -30,10 +32,10 @@ pub fn map_views(
     stride: usize,
 ) -> nbv_octomap::Result<OcTree> {
     let mut tree = mapper.new_tree()?;
-    let renderer = camera.renderer();
+    let mut sensor = Sensor::exact(camera, stride);
     for pose in views {
-        let image = renderer.render(world, pose);
-        let (origin, cloud) = renderer.cloud(&image.range_m, pose, stride);
+        let (range, _, _) = sensor.frame(world, pose);
+        let (origin, cloud) = sensor.cloud_in_map(&range, pose);
         mapper.insert(&mut tree, origin, &cloud)?;
     }
     Ok(tree)
