@@ -63,14 +63,17 @@ impl Passable {
         (self.rows, self.cols)
     }
 
+    /// Width of the grid (cells).
     pub fn width(&self) -> usize {
         self.rows.width()
     }
 
+    /// Height of the grid (cells).
     pub fn height(&self) -> usize {
         self.rows.height()
     }
 
+    /// Whether a pose at the centre of cell (ix, iy) is valid.
     pub fn get(&self, ix: usize, iy: usize) -> bool {
         self.rows.get(ix, iy)
     }
@@ -105,12 +108,16 @@ impl Passable {
 /// The goal region X_goal: a disc around the goal position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GoalRegion {
+    /// Centre of the region, x (m).
     pub x: f64,
+    /// Centre of the region, y (m).
     pub y: f64,
+    /// Radius of the region (m).
     pub radius_m: f64,
 }
 
 impl GoalRegion {
+    /// Whether the point (x, y) lies in the region.
     pub fn contains(&self, x: f64, y: f64) -> bool {
         (x - self.x).hypot(y - self.y) <= self.radius_m
     }
@@ -138,6 +145,7 @@ impl GoalRegion {
 /// A path of cell indices (row-major, unpadded) from start to goal region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridPath {
+    /// The cells along the path, from the start's to the goal region's.
     pub cells: Vec<usize>,
     /// Travelled distance through the cell centres (m).
     pub length_m: f64,
@@ -189,6 +197,7 @@ pub struct AStar {
 }
 
 impl AStar {
+    /// A search with jump-point successors (the default method).
     pub fn new() -> Self {
         Self::default()
     }

@@ -29,6 +29,44 @@ pub struct ThresholdPlanner {
 }
 
 impl ThresholdPlanner {
+    /// A baseline planner; the parameters are validated first.
+    ///
+    /// It treats unknown cells as free and anything at or above the
+    /// threshold (0.3) as an obstacle, so it goes straight through the
+    /// unknown gap:
+    ///
+    /// ```
+    /// use nbv_core::{DenseGrid, GlobalPlanner, Goal, Params, PlanRequest, Pose2, ThresholdPlanner};
+    /// let rows = [
+    ///     "########################",
+    ///     "#..........G...........#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "########???#########...#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#..........S...........#",
+    ///     "#......................#",
+    ///     "########################",
+    /// ];
+    /// let map = DenseGrid::from_ascii(&rows.join("\n"), 0.25).unwrap();
+    /// let (sx, sy) = map.marks[&'S'];
+    /// let (gx, gy) = map.marks[&'G'];
+    /// let req = PlanRequest {
+    ///     start: Pose2::new(sx, sy, std::f64::consts::FRAC_PI_2),
+    ///     goal: Goal { x: gx, y: gy, yaw: None },
+    ///     map_stamp: 0,
+    /// };
+    /// let mut planner = ThresholdPlanner::new(Params::default()).unwrap();
+    /// let plan = planner.plan(&map.grid, &req).unwrap().plan;
+    /// let length: f64 = plan.windows(2).map(|w| w[0].distance(&w[1])).sum();
+    /// assert!(length < 4.0, "{length}"); // up through the gap, not round by the right
+    /// ```
     pub fn new(params: Params) -> Result<Self, ParamError> {
         params.validate()?;
         Ok(Self {

@@ -55,10 +55,12 @@ impl BitGrid {
         grid
     }
 
+    /// Width of the grid (cells).
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Height of the grid (cells).
     pub fn height(&self) -> usize {
         self.height
     }
@@ -86,11 +88,13 @@ impl BitGrid {
     }
 
     #[inline]
+    /// The bit at padded index `p`.
     pub fn get_bit(&self, p: usize) -> bool {
         self.words[p / 64] >> (p % 64) & 1 == 1
     }
 
     #[inline]
+    /// Sets the bit at padded index `p`.
     pub fn set_bit(&mut self, p: usize, value: bool) {
         let (w, b) = (p / 64, p % 64);
         if value {

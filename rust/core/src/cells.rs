@@ -55,9 +55,17 @@ impl CellClass {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Thresholds {
     /// The NBV planner's two thresholds p_l < p_h.
-    Uncertainty { p_l: f64, p_h: f64 },
+    Uncertainty {
+        /// p(c) ≤ p_l is F.
+        p_l: f64,
+        /// p(c) ≥ p_h is O; between the two, N.
+        p_h: f64,
+    },
     /// The traditional planner's single threshold; unknown cells are free.
-    Single { threshold: f64 },
+    Single {
+        /// p(c) ≥ threshold is O, anything else F.
+        threshold: f64,
+    },
 }
 
 /// A snapshot of the map: each cell's class and the probability used in
@@ -75,13 +83,18 @@ pub struct ClassGrid {
 /// Counts of each class over a set of cells.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ClassCounts {
+    /// U cells.
     pub unknown: usize,
+    /// O cells.
     pub obstacle: usize,
+    /// F cells.
     pub free: usize,
+    /// N cells.
     pub uncertain: usize,
 }
 
 impl ClassCounts {
+    /// Counts one more cell of class `c`.
     pub fn add(&mut self, c: CellClass) {
         match c {
             CellClass::Unknown => self.unknown += 1,
@@ -178,14 +191,17 @@ impl ClassGrid {
         (self.classes, self.probs)
     }
 
+    /// The grid's geometry.
     pub fn geometry(&self) -> &GridGeometry {
         &self.geometry
     }
 
+    /// Every cell's class, row-major.
     pub fn classes(&self) -> &[CellClass] {
         &self.classes
     }
 
+    /// The class of cell `index` (row-major).
     pub fn class(&self, index: usize) -> CellClass {
         self.classes[index]
     }
@@ -195,6 +211,7 @@ impl ClassGrid {
         self.probs[index]
     }
 
+    /// How many cells of each class the grid has.
     pub fn counts(&self) -> ClassCounts {
         let mut c = ClassCounts::default();
         for &k in self.classes.iter() {

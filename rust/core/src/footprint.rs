@@ -41,9 +41,13 @@ pub struct Footprint {
 /// Per-class cell counts inside one footprint.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct FootprintCounts {
+    /// O cells in the footprint.
     pub obstacle: u32,
+    /// N cells in the footprint.
     pub uncertain: u32,
+    /// U cells in the footprint.
     pub unknown: u32,
+    /// F cells in the footprint.
     pub free: u32,
 }
 
@@ -137,6 +141,7 @@ impl Footprint {
         Ok(f)
     }
 
+    /// The radius the footprint was made for (m).
     pub fn radius_m(&self) -> f64 {
         self.radius_m
     }

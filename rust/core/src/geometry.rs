@@ -6,12 +6,16 @@ use serde::{Deserialize, Serialize};
 /// in the map's frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pose2 {
+    /// Position, x (m).
     pub x: f64,
+    /// Position, y (m).
     pub y: f64,
+    /// Heading (rad, counter-clockwise from +x).
     pub yaw: f64,
 }
 
 impl Pose2 {
+    /// A pose from its position and heading.
     pub const fn new(x: f64, y: f64, yaw: f64) -> Self {
         Self { x, y, yaw }
     }
@@ -21,6 +25,7 @@ impl Pose2 {
         self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
     }
 
+    /// Distance (m) from the pose's position to the point (x, y).
     pub fn distance_to(&self, x: f64, y: f64) -> f64 {
         // sqrt of squares: libm's hypot guards against overflow we cannot
         // meet with map coordinates and costs several times more.
@@ -28,6 +33,7 @@ impl Pose2 {
         (dx * dx + dy * dy).sqrt()
     }
 
+    /// Distance (m) between the two poses' positions.
     pub fn distance(&self, other: &Pose2) -> f64 {
         self.distance_to(other.x, other.y)
     }

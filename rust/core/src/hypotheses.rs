@@ -14,7 +14,9 @@ use serde::Serialize;
 /// the U and N cells its footprints cross.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Hypothesis {
+    /// Poses from the robot to the goal region.
     pub poses: Vec<Pose2>,
+    /// Travelled distance along the poses (m).
     pub length_m: f64,
     /// Distinct U cells in the footprints c(p_i) of the poses.
     pub unknown_cells: usize,
@@ -222,6 +224,7 @@ pub fn mask_cells(
 /// The outcome of hypothesis generation.
 #[derive(Debug, Clone)]
 pub struct HypothesisSet {
+    /// Hypothesis 1: A\* with U free.
     pub first: Hypothesis,
     /// None when hypothesis 1 is certain or no second path exists.
     pub second: Option<Hypothesis>,
@@ -246,7 +249,9 @@ impl HypothesisSet {
 /// Settings of hypothesis generation, from [`crate::Params`].
 #[derive(Debug, Clone, Copy)]
 pub struct HypothesisSettings {
+    /// D_HYP (cells).
     pub d_hyp: u32,
+    /// Radius (m) round start and goal that the mask spares.
     pub protect_radius_m: f64,
 }
 

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # nbv-core
 //!
 //! The next-best-view (NBV) path planner of Banfi, Woo and Campbell, "Is it

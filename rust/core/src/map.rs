@@ -14,18 +14,25 @@ use std::collections::BTreeMap;
 /// row-major index `iy · width + ix`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GridGeometry {
+    /// x of the grid's lower-left corner (m).
     pub origin_x: f64,
+    /// y of the grid's lower-left corner (m).
     pub origin_y: f64,
+    /// Side of a cell (m).
     pub resolution: f64,
+    /// Cells along x.
     pub width: usize,
+    /// Cells along y.
     pub height: usize,
 }
 
 impl GridGeometry {
+    /// Number of cells.
     pub fn len(&self) -> usize {
         self.width * self.height
     }
 
+    /// Whether the grid has no cells.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -59,10 +66,12 @@ impl GridGeometry {
         )
     }
 
+    /// Row-major index of cell (ix, iy).
     pub fn index(&self, ix: usize, iy: usize) -> usize {
         iy * self.width + ix
     }
 
+    /// Cell (ix, iy) of a row-major index.
     pub fn coords(&self, index: usize) -> (usize, usize) {
         (index % self.width, index / self.width)
     }
@@ -75,11 +84,13 @@ impl GridGeometry {
         )
     }
 
+    /// Centre (m) of the cell with row-major index `index`.
     pub fn center_of_index(&self, index: usize) -> (f64, f64) {
         let (ix, iy) = self.coords(index);
         self.center(ix, iy)
     }
 
+    /// Whether the point (x, y) lies on the grid.
     pub fn contains(&self, x: f64, y: f64) -> bool {
         self.cell_of(x, y).is_some()
     }
@@ -116,7 +127,9 @@ impl GridGeometry {
 /// `occupancy` returns `None` for a cell that never received a measurement
 /// (class U) and the occupancy probability p(c) ∈ [0, 1] otherwise.
 pub trait OccupancyMap {
+    /// The grid's geometry.
     fn geometry(&self) -> GridGeometry;
+    /// Occupancy probability of cell (ix, iy); None for unknown.
     fn occupancy(&self, ix: usize, iy: usize) -> Option<f32>;
 
     /// Row `iy` into `out` (one value per column, NaN for unknown): how a
@@ -149,6 +162,7 @@ pub const ASCII_FAR_OCCUPIED: f32 = 0.7;
 /// A grid drawn as ASCII art plus the positions of its letter marks.
 #[derive(Debug, Clone)]
 pub struct AsciiMap {
+    /// The grid.
     pub grid: DenseGrid,
     /// Centre of each cell marked with an upper-case letter (e.g. `S`, `G`);
     /// marked cells are free.
@@ -172,6 +186,7 @@ impl DenseGrid {
         }
     }
 
+    /// A grid from row-major cell probabilities (NaN for unknown); an error when the count or a value is wrong.
     pub fn from_cells(geometry: GridGeometry, cells: Vec<f32>) -> Result<Self, String> {
         geometry.validate()?;
         if cells.len() != geometry.len() {
@@ -264,6 +279,7 @@ impl DenseGrid {
         }
     }
 
+    /// Every cell's probability, row-major (NaN for unknown).
     pub fn cells(&self) -> &[f32] {
         &self.cells
     }

@@ -29,8 +29,11 @@ use std::time::Instant;
 /// A cell the NBV should look at.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetCell {
+    /// Row-major index of the cell.
     pub index: usize,
+    /// Centre of the cell, x (m).
     pub x: f64,
+    /// Centre of the cell, y (m).
     pub y: f64,
     /// H(c), Eq. 2.
     pub entropy: f64,
@@ -90,8 +93,11 @@ pub fn target_cells(
 /// The value of J and its two raw terms for one candidate.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Score {
+    /// J (Eq. 1), normalised over the candidates.
     pub j: f64,
+    /// J_H (Eq. 4), raw.
     pub j_h: f64,
+    /// J_d (Eq. 5), raw.
     pub j_d: f64,
     /// |C(p)|: target cells inside the camera plane.
     pub cells_in_view: u32,

@@ -22,9 +22,13 @@ pub struct ParamError {
 /// The type of a parameter's value, as TOML and the parameter server have it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FieldKind {
+    /// A floating-point number.
     Number,
+    /// An integer.
     Integer,
+    /// `true` or `false`.
     Boolean,
+    /// A string.
     String,
 }
 
@@ -34,6 +38,7 @@ pub struct Field {
     /// Dotted for the nested tables (`camera.range_m`); `/` on the
     /// parameter server (`camera/range_m`).
     pub name: String,
+    /// The type of the value.
     pub kind: FieldKind,
     /// The default as a TOML value (`0.18`, `"paper"`, `true`).
     pub default: String,

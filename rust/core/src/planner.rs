@@ -50,7 +50,9 @@ use std::time::Instant;
 /// The goal of a planning request.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Goal {
+    /// Goal position, x (m).
     pub x: f64,
+    /// Goal position, y (m).
     pub y: f64,
     /// Heading wanted at the goal, if any (the last plan pose gets it).
     pub yaw: Option<f64>,
@@ -61,6 +63,7 @@ pub struct Goal {
 pub struct PlanRequest {
     /// The robot's current pose, in the map's frame.
     pub start: Pose2,
+    /// The goal.
     pub goal: Goal,
     /// Increases whenever the map has been updated with new measurements
     /// (e.g. the map message's sequence number). Stage 2 waits for an
@@ -74,6 +77,7 @@ pub struct PlanRequest {
 pub struct MapView {
     /// The [`PlanRequest::map_stamp`] of the first map that includes the update.
     pub stamp: u64,
+    /// The pose.
     pub pose: Pose2,
 }
 
@@ -82,6 +86,7 @@ pub struct MapView {
 pub struct Planned {
     /// Poses with headings, from the robot's position on.
     pub plan: Vec<Pose2>,
+    /// The stage the planner is in after the call.
     pub stage: Stage,
 }
 
@@ -90,12 +95,16 @@ pub struct Planned {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     #[error("invalid input: {0}")]
+    /// A malformed request (a pose off the map or not finite).
     InvalidInput(String),
     #[error("invalid map: {0}")]
+    /// The map cannot be planned on.
     InvalidMap(String),
     #[error("goal blocked: {0}")]
+    /// No valid pose in the goal region.
     GoalBlocked(String),
     #[error("goal unreachable: {0}")]
+    /// No path to the goal, even with unknown space free.
     Unreachable(String),
     /// The call's `time_budget_ms` ran out before a step without which
     /// there is no plan (named) was done.
@@ -122,6 +131,7 @@ pub trait GlobalPlanner: Send {
     /// Notes that the map was updated from `view` (see [`MapView`]). Call it
     /// for every update, before the plan call that uses the updated map.
     fn observe(&mut self, _view: MapView) {}
+    /// The parameters the planner runs with.
     fn params(&self) -> &Params;
 }
 
@@ -249,6 +259,48 @@ pub struct NbvPlanner {
 }
 
 impl NbvPlanner {
+    /// An NBV planner; the parameters are validated first.
+    ///
+    /// A wall between the robot (S) and the goal (G) with a way through
+    /// unknown cells (`?`) right above the robot and a known-free one far to
+    /// the right: the paper's planner takes a look at the unknown gap
+    /// (Stage 2); nbv-opt, which sees the gap in plain sight of the robot,
+    /// does not pay for the detour and heads for it (Stage 3).
+    ///
+    /// ```
+    /// use nbv_core::{DenseGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Stage, Variant};
+    /// let rows = [
+    ///     "########################",
+    ///     "#..........G...........#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "########???#########...#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#......................#",
+    ///     "#..........S...........#",
+    ///     "#......................#",
+    ///     "########################",
+    /// ];
+    /// let map = DenseGrid::from_ascii(&rows.join("\n"), 0.25).unwrap();
+    /// let (sx, sy) = map.marks[&'S'];
+    /// let (gx, gy) = map.marks[&'G'];
+    /// let req = PlanRequest {
+    ///     start: Pose2::new(sx, sy, std::f64::consts::FRAC_PI_2),
+    ///     goal: Goal { x: gx, y: gy, yaw: None },
+    ///     map_stamp: 0,
+    /// };
+    /// let mut paper = NbvPlanner::new(Params::default()).unwrap();
+    /// assert_eq!(paper.plan(&map.grid, &req).unwrap().stage, Stage::NavigateToNbv);
+    /// let mut opt = NbvPlanner::new(Params { variant: Variant::Opt, ..Params::default() }).unwrap();
+    /// assert_eq!(opt.plan(&map.grid, &req).unwrap().stage, Stage::Replanning);
+    /// // Both report what they decided, with the fields behind the reason.
+    /// assert!(opt.last_report().unwrap().hypotheses.len() == 2);
+    /// ```
     pub fn new(params: Params) -> Result<Self, ParamError> {
         params.validate()?;
         Ok(Self {

@@ -26,7 +26,9 @@ pub struct Link {
 /// per hypothesis (same order as the hypotheses given).
 #[derive(Debug, Clone)]
 pub struct Relinked {
+    /// The tree grown from the candidate.
     pub tree: Tree,
+    /// Where it reaches each hypothesis.
     pub links: Vec<Link>,
 }
 
@@ -44,7 +46,9 @@ impl Relinked {
 /// Settings of one relinking attempt.
 #[derive(Debug, Clone, Copy)]
 pub struct RelinkSettings {
+    /// How the relinking tree grows.
     pub growth: Growth,
+    /// How close (m) a node must come to a hypothesis pose to reach it.
     pub tolerance_m: f64,
 }
 

@@ -28,6 +28,7 @@ impl Serialize for Stage {
 }
 
 impl Stage {
+    /// The stage's number in the paper (1, 2, 3).
     pub fn number(self) -> u8 {
         self as u8
     }
@@ -36,9 +37,13 @@ impl Stage {
 /// A hypothesis as reported.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct HypothesisReport {
+    /// Travelled distance (m).
     pub length_m: f64,
+    /// U cells in its footprints.
     pub unknown_cells: usize,
+    /// N cells in its footprints.
     pub uncertain_cells: usize,
+    /// Its poses.
     pub poses: Vec<Pose2>,
 }
 
@@ -56,9 +61,13 @@ impl From<&Hypothesis> for HypothesisReport {
 /// A scored candidate NBV pose.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CandidateReport {
+    /// The candidate pose.
     pub pose: Pose2,
+    /// J (Eq. 1).
     pub j: f64,
+    /// J_H (Eq. 4), raw.
     pub j_h: f64,
+    /// J_d (Eq. 5), raw.
     pub j_d: f64,
 }
 
@@ -76,7 +85,9 @@ impl From<&Candidate> for CandidateReport {
 /// The chosen NBV pose.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NbvReport {
+    /// The NBV pose.
     pub pose: Pose2,
+    /// Its score.
     pub score: Score,
     /// Rank of the chosen candidate by J (0 = best; higher when better
     /// candidates failed to relink).
@@ -90,6 +101,7 @@ pub struct NbvReport {
 /// The classified grid the call planned on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellsReport {
+    /// The grid's geometry.
     pub geometry: GridGeometry,
     /// Shared with the planning call's snapshot, not copied.
     pub classes: Arc<Vec<CellClass>>,
@@ -109,13 +121,21 @@ impl Serialize for CellsReport {
 /// Wall-clock time of each step of the call (ms; zero when not run).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Timings {
+    /// Classifying the map and the footprint dilations.
     pub snapshot_ms: f64,
+    /// The hypotheses.
     pub hypotheses_ms: f64,
+    /// The candidate RRT.
     pub rrt_ms: f64,
+    /// Scoring the candidates.
     pub objective_ms: f64,
+    /// Relinking.
     pub relink_ms: f64,
+    /// The Stage-2 decision.
     pub decision_ms: f64,
+    /// A\* (Stage 3 and the baseline).
     pub astar_ms: f64,
+    /// The whole call.
     pub total_ms: f64,
 }
 
@@ -135,6 +155,7 @@ pub struct Report {
     pub hypotheses: Vec<HypothesisReport>,
     /// Scored candidates, best first (from the last Stage 1).
     pub candidates: Vec<CandidateReport>,
+    /// The NBV pose, while there is one.
     pub nbv: Option<NbvReport>,
     /// Edges of the candidate RRT as [x0, y0, x1, y1].
     pub rrt_edges: Vec<[f64; 4]>,
@@ -143,7 +164,9 @@ pub struct Report {
     /// Cells the D_HYP mask marked for hypothesis 2.
     pub mask_cells: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    /// The classified grid the call planned on.
     pub cells: Option<Arc<CellsReport>>,
+    /// How long each step took (ms).
     pub timings: Timings,
 }
 
@@ -153,6 +176,7 @@ impl Report {
         !self.cut_short.is_empty()
     }
 
+    /// A report of `stage` saying `reason`, otherwise empty.
     pub fn new(stage: Stage, reason: impl Into<String>) -> Self {
         Self {
             stage,

@@ -19,8 +19,11 @@ use serde::Serialize;
 /// turn in place by `turn_rad` when `length_m` is zero.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Primitive {
+    /// Curvature of the arc (1/m; 0 straight).
     pub curvature: f64,
+    /// Arc length (m; 0 for a turn in place).
     pub length_m: f64,
+    /// Heading change of a turn in place (rad).
     pub turn_rad: f64,
 }
 
@@ -93,15 +96,20 @@ pub fn primitive_set(p: &PrimitiveParams) -> Vec<Primitive> {
 /// primitive leading to it and the path length from the root.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Node {
+    /// The node's pose.
     pub pose: Pose2,
+    /// Index of its parent (the root is its own).
     pub parent: u32,
+    /// The primitive that reached it (None for the root).
     pub primitive: Option<Primitive>,
+    /// Path length from the root (m).
     pub cost_m: f64,
 }
 
 /// A tree of motion primitives.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Tree {
+    /// The nodes; the root is node 0.
     pub nodes: Vec<Node>,
 }
 
@@ -144,6 +152,7 @@ fn score(pose: &Pose2, tx: f64, ty: f64) -> f64 {
 }
 
 impl Tree {
+    /// A tree holding only its root.
     pub fn new(root: Pose2) -> Self {
         Self {
             nodes: vec![Node {
@@ -155,6 +164,7 @@ impl Tree {
         }
     }
 
+    /// The root's pose.
     pub fn root(&self) -> Pose2 {
         self.nodes[0].pose
     }

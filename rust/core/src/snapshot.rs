@@ -23,12 +23,15 @@ pub enum SnapshotError {
 /// The map as one planning call sees it.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
+    /// The cell classes of the map.
     pub classes: ClassGrid,
+    /// The footprint c(p).
     pub footprint: Footprint,
     /// Poses at cell centres whose footprint holds no O cell.
     pub clear: BitGrid,
     /// A\* validity (no O, at most C_N N, U free) of a pose at each cell centre.
     pub passable: Passable,
+    /// C_N.
     pub c_n: u32,
 }
 
@@ -92,6 +95,8 @@ impl Buffers {
 }
 
 impl Snapshot {
+    /// The snapshot of `map` (the robot, if given, at `robot`: its own
+    /// footprint holds no U or N), allocating its own buffers.
     pub fn new<M: OccupancyMap + ?Sized>(
         map: &M,
         thresholds: Thresholds,
@@ -233,6 +238,7 @@ impl Snapshot {
         result.map(|()| (clear, passable))
     }
 
+    /// The grid's geometry.
     pub fn geometry(&self) -> &GridGeometry {
         self.classes.geometry()
     }

@@ -34,19 +34,24 @@ const OBJECTIVE_SHARE: f64 = 0.75;
 /// A scored candidate NBV pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
+    /// The candidate pose.
     pub pose: Pose2,
+    /// Its score.
     pub score: Score,
 }
 
 /// The chosen NBV pose and what it links to.
 #[derive(Debug, Clone)]
 pub struct NbvChoice {
+    /// The NBV pose.
     pub pose: Pose2,
+    /// Its score.
     pub score: Score,
     /// Rank of the chosen candidate in the J ordering (0 = best).
     pub rank: usize,
     /// The common segment: the RRT branch from the robot to the NBV pose.
     pub segment: Vec<Pose2>,
+    /// The relinking tree and its links to the hypotheses.
     pub relinked: Relinked,
     /// The route from the NBV pose along each hypothesis (shortest first).
     pub routes: Vec<Vec<Pose2>>,
@@ -57,9 +62,13 @@ pub struct NbvChoice {
 /// Wall-clock time of each step (ms).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Stage1Timings {
+    /// The hypotheses.
     pub hypotheses_ms: f64,
+    /// The candidate RRT.
     pub rrt_ms: f64,
+    /// Scoring the candidates.
     pub objective_ms: f64,
+    /// Relinking (and, for nbv-opt, what the views are worth).
     pub relink_ms: f64,
 }
 
@@ -82,11 +91,15 @@ pub enum Stage1Result {
 /// Everything Stage 1 computed.
 #[derive(Debug, Clone)]
 pub struct Stage1 {
+    /// The hypotheses.
     pub hypotheses: HypothesisSet,
     /// Candidates sorted by decreasing J (ties by growth order).
     pub candidates: Vec<Candidate>,
+    /// The candidate RRT (None when Stage 1 ended before it).
     pub tree: Option<Tree>,
+    /// How Stage 1 ended.
     pub result: Stage1Result,
+    /// How long each step took.
     pub timings: Stage1Timings,
     /// The steps the time budget cut short, each with what it got done.
     pub cut_short: Vec<String>,

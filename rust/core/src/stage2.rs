@@ -28,17 +28,31 @@ use crate::stage1::{NbvChoice, Stage1};
 #[derive(Debug, Clone)]
 pub enum Commitment {
     /// Hypothesis `index` (of those given) is safe and is followed.
-    Safe { index: usize, route: Hypothesis },
+    Safe {
+        /// Which hypothesis (0 = the shortest).
+        index: usize,
+        /// Its route from the robot.
+        route: Hypothesis,
+    },
     /// Some hypotheses survived; `route` is the one committed to.
     Kept {
+        /// The route committed to.
         route: Hypothesis,
+        /// Whether new hypotheses from here replaced the survivors.
         replaced: bool,
+        /// How many hypotheses were left to choose from.
         survivors: usize,
     },
     /// Every hypothesis collides; the goal is still reachable along `route`.
-    NewPath { route: Hypothesis },
+    NewPath {
+        /// A\* from the robot with U free.
+        route: Hypothesis,
+    },
     /// Every hypothesis collides and the goal is unreachable.
-    Unreachable { failure: SearchFailure },
+    Unreachable {
+        /// Why A\* found no path.
+        failure: SearchFailure,
+    },
 }
 
 impl Commitment {
@@ -94,7 +108,9 @@ impl Status {
 /// The decision and how many hypotheses were dropped as colliding.
 #[derive(Debug, Clone)]
 pub struct Decision {
+    /// What was decided.
     pub commitment: Commitment,
+    /// Hypotheses dropped as colliding.
     pub dropped: usize,
 }
 
@@ -199,7 +215,9 @@ pub fn decide(
 /// within `yaw_rad` of its heading, where the heading counts) is there.
 #[derive(Debug, Clone, Copy)]
 pub struct Tolerances {
+    /// Position tolerance (m).
     pub position_m: f64,
+    /// Heading tolerance (rad).
     pub yaw_rad: f64,
 }
 
@@ -217,7 +235,12 @@ impl Tolerances {
 pub enum Step {
     /// Hand out `plan` (from the robot through the NBV pose to the goal);
     /// `at_nbv` once the robot is at the NBV pose, waiting for a view.
-    Follow { plan: Vec<Pose2>, at_nbv: bool },
+    Follow {
+        /// The plan, from the robot's pose on.
+        plan: Vec<Pose2>,
+        /// The robot is at the NBV pose.
+        at_nbv: bool,
+    },
     /// Decide now, for this reason.
     Decide(&'static str),
 }
@@ -227,6 +250,7 @@ pub enum Step {
 pub struct Approach {
     /// The Stage 1 that chose the NBV pose (kept for display).
     pub stage1: Stage1,
+    /// The chosen NBV pose and its routes.
     pub choice: NbvChoice,
     /// The plan handed out: the common segment, then the route along the
     /// shortest hypothesis to the goal.

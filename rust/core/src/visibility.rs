@@ -30,6 +30,7 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// The camera `model` at `pose`.
     pub fn at(pose: &Pose2, model: &CameraParams) -> Self {
         let world_from_camera = Isometry3::from_parts(
             Translation3::new(pose.x, pose.y, model.height_m),

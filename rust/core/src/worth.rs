@@ -84,6 +84,7 @@ pub struct Worth {
 }
 
 impl Worth {
+    /// What a look is worth with `prior`, the view's v(p), G(p) and Δ(p).
     pub fn new(prior: &Prior, shows: f64, other_way_m: f64, detour_m: f64) -> Self {
         Self {
             blocked: prior.blocked,
