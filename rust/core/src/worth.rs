@@ -372,7 +372,7 @@ const PULL_WINDOW: usize = 64;
 /// footprint centre may go): `poses[..=keep]` stay as they are (the motion
 /// primitive that sets a heading), `poses[keep..=end]` are shortcut by
 /// greedy string pulling — from each kept pose straight on to the farthest
-/// later pose (up to `end`, at most [`PULL_WINDOW`] ahead) the drive to
+/// later pose (up to `end`, at most 64 poses ahead) the drive to
 /// which passes `ok` — and the poses after `end` follow unchanged.
 /// Consecutive poses stay joined as they were, so the result is never
 /// longer than the input. Past `until` the rest is left as it is.
