@@ -3,6 +3,7 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <nav_core/base_global_planner.h>
+#include <nav_msgs/GetPlan.h>
 #include <nav_msgs/Path.h>
 #include <nbv_planner/nbv_planner_ffi.h>
 #include <nbv_planner/octomap_message.h>
@@ -213,6 +214,40 @@ TEST(Plugin, EndsOnTheGoalPlansFromATightSpotAndThrottlesItsErrors) {
     if (m.level == rosgraph_msgs::Log::ERROR && m.msg.find("ThresholdPlanner") != std::string::npos) ++errors;
   }
   EXPECT_EQ(errors, 1);
+}
+
+TEST(Plugin, AnswersMakePlanQueriesAsNavfnDoes) {
+  ros::NodeHandle nh, pnh("~");
+  for (const char* cls : {"nbv_planner/ThresholdPlanner", "nbv_planner/NBVPlanner"}) {
+    const std::string name = std::string(cls).substr(12) + "5";
+    auto planner = make(cls, name);
+    ros::ServiceClient client = nh.serviceClient<nav_msgs::GetPlan>(pnh.getNamespace() + "/" + name + "/make_plan");
+    ASSERT_TRUE(client.waitForExistence(ros::Duration(5.0))) << name;
+    ros::Publisher pub = octomapMessage("", false).advertise(nh, "octomap_full", 1, true);
+    pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
+    // move_base's own planning goes on as usual.
+    std::vector<geometry_msgs::PoseStamped> plan;
+    ASSERT_TRUE(planWhenReady(*planner, pose(0, 0, 0), pose(2, 0.5, 0.7), plan)) << name;
+    // A query: a plan to the goal, in the map frame.
+    nav_msgs::GetPlan srv;
+    srv.request.start = pose(0, 0, 0);
+    srv.request.goal = pose(2, -0.5, 0.3);
+    ASSERT_TRUE(client.call(srv)) << name;
+    ASSERT_FALSE(srv.response.plan.poses.empty()) << name;
+    EXPECT_EQ(srv.response.plan.header.frame_id, "map");
+    EXPECT_NEAR(srv.response.plan.poses.back().pose.position.x, 2.0, 1e-6) << name;
+    EXPECT_NEAR(srv.response.plan.poses.back().pose.position.y, -0.5, 1e-6) << name;
+    EXPECT_NEAR(srv.response.plan.poses.front().pose.position.x, 0.0, 1e-6) << name;
+    // A goal inside the wall: the call succeeds with an empty plan.
+    srv.request.goal = pose(3.2, 0, 0);
+    ASSERT_TRUE(client.call(srv)) << name;
+    EXPECT_TRUE(srv.response.plan.poses.empty()) << name;
+    // A NaN start is refused the same way.
+    srv.request.start.pose.position.x = std::nan("");
+    srv.request.goal = pose(2, -0.5, 0.3);
+    ASSERT_TRUE(client.call(srv)) << name;
+    EXPECT_TRUE(srv.response.plan.poses.empty()) << name;
+  }
 }
 
 #ifdef NBV_HAVE_COSTMAP_2D

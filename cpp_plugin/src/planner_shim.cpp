@@ -173,7 +173,9 @@ PlannerShim::PlannerShim(NbvPlannerKind kind, const char* class_name) : kind_(ki
 
 PlannerShim::~PlannerShim() {
   map_sub_.shutdown();  // no callback may run once the handle is gone
+  make_plan_srv_.shutdown();
   nbv_planner_free(handle_);
+  nbv_planner_free(service_handle_);
 }
 
 NBVPlanner::NBVPlanner() : PlannerShim(NBV_PLANNER_KIND_NBV, "NBVPlanner") {}
@@ -249,6 +251,9 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   if (nbv_planner_set_grid(handle_, grid) != NBV_STATUS_OK) {
     ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
   }
+  // The ~make_plan planner: the same parameters and grid settings.
+  service_handle_ = nbv_planner_new(kind_, params.c_str());
+  if (service_handle_) nbv_planner_set_grid(service_handle_, grid);
   std::string map_topic = "octomap_full";
   pnh.param("map_topic", map_topic, map_topic);
   pnh.param("robot_base_frame", base_frame_, base_frame_);
@@ -284,6 +289,7 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   stage_pub_ = pnh.advertise<std_msgs::String>("stage", 1, true);
   stage_marker_pub_ = pnh.advertise<visualization_msgs::Marker>("stage_marker", 1, true);
   params_pub_ = pnh.advertise<std_msgs::String>("effective_params", 1, true);
+  if (service_handle_) make_plan_srv_ = pnh.advertiseService("make_plan", &PlannerShim::onMakePlan, this);
   std_msgs::String p;
   p.data = params;
   params_pub_.publish(p);
@@ -324,6 +330,16 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
   {
     std::lock_guard<std::mutex> lock(frame_mutex_);
     map_frame_ = m.frame_id;
+  }
+  {
+    // A copy for ~make_plan, parsed only if a query comes.
+    std::lock_guard<std::mutex> lock(service_mutex_);
+    pending_map_.id = m.id;
+    pending_map_.resolution = m.resolution;
+    pending_map_.binary = m.binary;
+    pending_map_.data.assign(m.data, m.data + m.size);
+    pending_map_.stamp = stamp;
+    map_pending_ = true;
   }
   map_count_.store(stamp);
 }
@@ -369,7 +385,7 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   if (!toMapFrame(start, s) || !toMapFrame(goal, g)) return false;
   NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
-  if (use_costmap_obstacles_ && !setCostmapObstacles(s.header.frame_id)) return false;
+  if (use_costmap_obstacles_ && !setCostmapObstacles(handle_, s.header.frame_id)) return false;
   auto t0 = std::chrono::steady_clock::now();
   NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -433,7 +449,7 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   return ok && !plan.empty();
 }
 
-bool PlannerShim::setCostmapObstacles(const std::string& map_frame) {
+bool PlannerShim::setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame) {
 #ifdef NBV_HAVE_COSTMAP_2D
   // move_base holds the costmap's lock during makePlan.
   std::vector<NbvPoint> points = lethalCells(*costmap_ros_->getCostmap());
@@ -455,15 +471,63 @@ bool PlannerShim::setCostmapObstacles(const std::string& map_frame) {
       p.y = q.y();
     }
   }
-  if (nbv_planner_set_obstacles(handle_, points.data(), points.size()) != NBV_STATUS_OK) {
+  if (nbv_planner_set_obstacles(h, points.data(), points.size()) != NBV_STATUS_OK) {
     ROS_ERROR_THROTTLE(5.0, "%s: costmap obstacles refused: %s", class_name_.c_str(), lastError());
     return false;
   }
   return true;
 #else
+  (void)h;
   (void)map_frame;
   return true;
 #endif
+}
+
+bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res) {
+  // As navfn and global_planner do: the call succeeds, and a plan that
+  // cannot be made comes back empty (with the reason logged).
+  res.plan.header.stamp = ros::Time::now();
+  res.plan.poses.clear();
+  std::lock_guard<std::mutex> lock(service_mutex_);
+  if (map_pending_) {
+    const PendingMap& m = pending_map_;
+    if (nbv_planner_set_map(service_handle_, m.id.c_str(), m.resolution, m.binary, m.data.data(), m.data.size(),
+                            m.stamp, nullptr) != NBV_STATUS_OK) {
+      ROS_ERROR("%s: make_plan: map refused: %s", class_name_.c_str(), lastError());
+      return true;
+    }
+    map_pending_ = false;
+  }
+  if (map_count_.load() == 0) {
+    ROS_ERROR("%s: make_plan: no full OctoMap received yet on %s", class_name_.c_str(), map_sub_.getTopic().c_str());
+    return true;
+  }
+  if (!finitePose(req.start) || !finitePose(req.goal)) {
+    ROS_ERROR("%s: make_plan: start or goal pose is not finite", class_name_.c_str());
+    return true;
+  }
+  geometry_msgs::PoseStamped s, g;
+  if (!toMapFrame(req.start, s) || !toMapFrame(req.goal, g)) return true;
+  res.plan.header.frame_id = s.header.frame_id;
+#ifdef NBV_HAVE_COSTMAP_2D
+  if (use_costmap_obstacles_) {
+    // Outside makePlan move_base does not hold the costmap's lock: take it.
+    boost::unique_lock<costmap_2d::Costmap2D::mutex_t> costmap_lock(*costmap_ros_->getCostmap()->getMutex());
+    if (!setCostmapObstacles(service_handle_, s.header.frame_id)) return true;
+  }
+#endif
+  NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
+  NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
+  // Every query is a goal of its own: a fresh Stage 1.
+  nbv_planner_reset(service_handle_);
+  if (nbv_planner_plan(service_handle_, sp, gp, true) != NBV_STATUS_OK) {
+    ROS_ERROR("%s: make_plan: %s", class_name_.c_str(), lastError());
+    return true;
+  }
+  std::vector<NbvPose> poses(nbv_planner_plan_poses(service_handle_, nullptr, 0));
+  nbv_planner_plan_poses(service_handle_, poses.data(), poses.size());
+  for (const auto& p : poses) res.plan.poses.push_back(toMsg(p, s.header.frame_id, res.plan.header.stamp));
+  return true;
 }
 
 void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool ok) {

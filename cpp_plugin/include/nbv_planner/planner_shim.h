@@ -7,6 +7,7 @@
 #define NBV_PLANNER_PLANNER_SHIM_H
 
 #include <nav_core/base_global_planner.h>
+#include <nav_msgs/GetPlan.h>
 #include <nbv_planner/nbv_planner_ffi.h>
 #include <ros/ros.h>
 #include <tf2_ros/buffer.h>
@@ -36,8 +37,13 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::string readParams(const ros::NodeHandle& nh);
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
   void publish(const std::string& frame, const ros::Time& stamp, bool ok);
-  // With use_costmap_obstacles: hands the costmap's lethal cells to the core.
-  bool setCostmapObstacles(const std::string& map_frame);
+  // With use_costmap_obstacles: hands the costmap's lethal cells to planner `h`.
+  bool setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame);
+  // ~make_plan (nav_msgs/GetPlan), as navfn and global_planner offer: a
+  // fresh Stage 1 from the request's start on the latest map, on a planner
+  // of its own, so that a query never disturbs the stages move_base's
+  // navigation is in.
+  bool onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res);
 
   // A failure repeated within this time is not logged again.
   static constexpr double kErrorRepeatS = 5.0;
@@ -61,6 +67,20 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::mutex frame_mutex_;
   std::string map_frame_;
   std::atomic<uint64_t> map_count_{0};
+
+  // The ~make_plan planner and the latest map message it has not seen yet
+  // (copied by the map callback, read into it when a query comes).
+  std::mutex service_mutex_;
+  NbvPlannerHandle* service_handle_ = nullptr;
+  struct PendingMap {
+    std::string id;
+    double resolution = 0.0;
+    bool binary = false;
+    std::vector<uint8_t> data;
+    uint64_t stamp = 0;
+  } pending_map_;
+  bool map_pending_ = false;
+  ros::ServiceServer make_plan_srv_;
 
   std::unique_ptr<tf2_ros::Buffer> tf_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
