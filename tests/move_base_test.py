@@ -10,6 +10,7 @@ its boxes), ~scenario (nbv_open | nbv_opt_open | threshold_open | wall_nbv | wal
 wall_new_goal | wall_mapper_restart), ~planner
 (NBVPlanner | ThresholdPlanner).
 """
+import json
 import math
 import subprocess
 import tomllib
@@ -45,13 +46,15 @@ class Navigation:
     def __init__(self, planner):
         self.lock = threading.Lock()
         self.poses = []  # (t, x, y, yaw)
-        self.stages = []  # (t, text)
+        self.stages = []  # (t, text): the reasons, for the failure messages
+        self.outcomes = []  # (t, dict): the decisions as fields
         self.nbv = []  # (t, x, y)
         self.maps = []  # t
         self.plans = []  # (t, x, y) of each plan's last pose
         rospy.Subscriber("/move_base/%s/plan" % planner, Path, self.on_plan, queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
         rospy.Subscriber("/move_base/%s/stage" % planner, String, self.on_stage, queue_size=100)
+        rospy.Subscriber("/move_base/%s/outcome" % planner, String, self.on_outcome, queue_size=100)
         rospy.Subscriber("/move_base/%s/nbv_pose" % planner, PoseStamped, self.on_nbv, queue_size=10)
         rospy.Subscriber("octomap_full", rospy.AnyMsg, self.on_map, queue_size=1)
         self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
@@ -66,6 +69,10 @@ class Navigation:
     def on_stage(self, m):
         with self.lock:
             self.stages.append((time.time(), m.data))
+
+    def on_outcome(self, m):
+        with self.lock:
+            self.outcomes.append((time.time(), json.loads(m.data)))
 
     def on_nbv(self, m):
         if m.header.frame_id:
@@ -113,6 +120,11 @@ class Navigation:
                 [n for n in self.nbv if n[0] >= t0],
             )
 
+    def outcomes_since(self, t0):
+        """The planner's decisions (as fields) from t0 on."""
+        with self.lock:
+            return [o for t, o in self.outcomes if t >= t0]
+
     def robot(self):
         with self.lock:
             return self.poses[-1]
@@ -126,14 +138,17 @@ def box_distance(box, x, y):
     return math.hypot(dx, dy)
 
 
-def stage_numbers(stages):
-    """The stage each planner message names ("Stage N..."), in order."""
-    out = []
-    for _, text in stages:
-        text = text.replace("FAILED: ", "")
-        if text.startswith("Stage ") and text[6:7].isdigit():
-            out.append(int(text[6]))
-    return out
+# The stage whose step produced each outcome code.
+STEP = {
+    "certain": 1, "single_hypothesis": 1, "no_relink": 1, "not_worth": 1, "nbv": 1,
+    "to_nbv": 2, "at_nbv": 2, "committed": 2,
+    "replanned": 3,
+}
+
+
+def stage_numbers(outcomes):
+    """The stage each planner decision was taken in, in order."""
+    return [STEP[o["outcome"]] for o in outcomes if o["outcome"] in STEP]
 
 
 def state_name(state):
@@ -180,12 +195,12 @@ class MoveBaseTest(unittest.TestCase):
             ends = [math.hypot(px - x, py - y) for t, px, py in self.nav.plans if t >= t0 + PLAN_GRACE_S]
         self.assertTrue(ends, "no plan was published")
         self.assertLessEqual(max(ends), PLANNER_GOAL_REGION_M, "a plan ended %.2f m from the goal" % max(ends))
-        return poses, stages, nbv
+        return poses, stages, nbv, self.nav.outcomes_since(t0)
 
-    def check_nbv_run(self, poses, stages, nbv):
+    def check_nbv_run(self, poses, stages, nbv, outcomes):
         """Stages 1 -> 2 -> 3, the robot passed by the NBV pose, and Stage 2
         decided on a map update taken there."""
-        numbers = stage_numbers(stages)
+        numbers = stage_numbers(outcomes)
         self.assertIn(1, numbers, [s[1] for s in stages])
         first = {k: numbers.index(k) for k in (1, 2, 3) if k in numbers}
         self.assertEqual(sorted(first), [1, 2, 3], "stages seen: %s" % numbers)
@@ -194,16 +209,15 @@ class MoveBaseTest(unittest.TestCase):
         self.assertTrue(nbv, "no NBV pose was published")
         _, nx, ny = nbv[0]
         closest = min(math.hypot(p[1] - nx, p[2] - ny) for p in poses)
-        decided = [s[1] for s in stages if s[1].startswith("Stage 2 (")]
-        self.assertTrue(decided, "no Stage-2 decision")
-        rospy.loginfo("move_base_test: NBV pose passed at %.2f m; %s", closest, decided[0])
+        decided = [o for o in outcomes if o["outcome"] == "committed"]
+        self.assertTrue(decided, "no Stage-2 decision: %s" % [s[1] for s in stages[-5:]])
+        reasons = [s[1] for s in stages if s[1].startswith("Stage 2 (")]
+        rospy.loginfo("move_base_test: NBV pose passed at %.2f m; %s", closest, reasons[:1])
         self.assertLessEqual(closest, NBV_PASS_M, "the robot passed %.2f m from the NBV pose" % closest)
         # Stage 2 decided on the view taken there, or (the paper's other
         # Stage-2 rule) earlier, when a map update showed the rest of the
         # segment blocked.
-        self.assertTrue(
-            "within the NBV tolerances" in decided[0] or "segment now collides" in decided[0], decided[0]
-        )
+        self.assertIn(decided[0]["trigger"], ("view", "segment_collides"), reasons[:1])
 
 
 class NbvOpen(MoveBaseTest):
@@ -216,23 +230,23 @@ class NbvOpen(MoveBaseTest):
 
 class NbvOptOpen(MoveBaseTest):
     def test_right_start_weighs_the_look_and_reaches_the_goal(self):
-        poses, stages, nbv = self.reach(1.0, 1.0, timeout=240.0)
-        first = [s[1] for s in stages if s[1].startswith("Stage 1")]
+        poses, stages, nbv, outcomes = self.reach(1.0, 1.0, timeout=240.0)
+        first = [o for o in outcomes if STEP.get(o["outcome"]) == 1]
         self.assertTrue(first, [s[1] for s in stages[:3]])
-        # nbv-opt's Stage 1 weighs the look against its detour (or finds no
-        # candidate whose view shows anything, or none that relinks).
-        self.assertTrue("look pays" in first[0] or "no candidate" in first[0], first[0])
-        rospy.loginfo("move_base_test: nbv-opt: %s", first[0])
-        if "the look pays" in first[0]:
-            self.check_nbv_run(poses, stages, nbv)
+        # nbv-opt's Stage 1 weighs the look against its detour: it looks
+        # (nbv), or no look pays (not_worth), or no view relinks.
+        self.assertIn(first[0]["outcome"], ("nbv", "not_worth", "no_relink"), first[0])
+        rospy.loginfo("move_base_test: nbv-opt: %s; %s", first[0], [s[1] for s in stages if s[1].startswith("Stage 1")][:1])
+        if first[0]["outcome"] == "nbv":
+            self.check_nbv_run(poses, stages, nbv, outcomes)
 
 
 class ThresholdOpen(MoveBaseTest):
     def test_right_start_reaches_the_goal(self):
-        _, stages, _ = self.reach(1.0, 1.0, timeout=240.0)
+        _, stages, _, outcomes = self.reach(1.0, 1.0, timeout=240.0)
         # One threshold, A* every call: no stages, no NBV.
-        self.assertTrue(stages)
-        self.assertTrue(all(s[1].startswith("threshold") or "reached" in s[1] for s in stages), stages[:3])
+        self.assertTrue(outcomes)
+        self.assertTrue(all(o["outcome"] in ("replanned", "goal_reached") for o in outcomes), stages[:3])
 
 
 WALL_GOAL = (0.0, 6.6)
@@ -252,7 +266,8 @@ class WallBox(MoveBaseTest):
         state = self.nav.wait(330.0)
         _, stages, _ = self.nav.since(t0)
         self.assertEqual(state_name(state), "ABORTED", [s[1] for s in stages[-3:]])
-        self.assertTrue(any("unreachable" in s[1] for s in stages), [s[1] for s in stages[-3:]])
+        statuses = [o["status"] for o in self.nav.outcomes_since(t0)]
+        self.assertIn("unreachable", statuses, [s[1] for s in stages[-3:]])
         # The plugin keeps answering: the next goal is planned and reached.
         self.reach(2.0, 4.0)
 
@@ -262,10 +277,10 @@ class WallNewGoal(MoveBaseTest):
         self.nav.send(-3.0, 4.0)
         time.sleep(4.0)
         t1 = time.time()
-        _, stages, _ = self.reach(*WALL_GOAL)
+        _, stages, _, outcomes = self.reach(*WALL_GOAL)
         # (A call for the old goal may still land just after the new goal is sent.)
-        texts = [s[1] for s in stages]
-        self.assertTrue(any(t.startswith("Stage 1") for t in texts[:3]), "no fresh Stage 1: %s" % texts[:3])
+        steps = stage_numbers(outcomes[:3])
+        self.assertIn(1, steps, "no fresh Stage 1: %s" % [s[1] for s in stages[:3]])
         self.assertGreaterEqual(stages[0][0], t1)
 
 

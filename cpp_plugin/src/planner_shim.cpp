@@ -137,6 +137,30 @@ std::string toml(const std::vector<std::pair<std::string, std::string>>& entries
 
 const char* lastError() { return nbv_last_error(); }
 
+// A status as the outcome topic names it.
+const char* statusName(NbvStatus s) {
+  switch (s) {
+    case NBV_STATUS_OK:
+      return "ok";
+    case NBV_STATUS_INVALID_ARGUMENT:
+      return "invalid_argument";
+    case NBV_STATUS_INVALID_MAP:
+      return "invalid_map";
+    case NBV_STATUS_BINARY_MAP:
+      return "binary_map";
+    case NBV_STATUS_NO_MAP:
+      return "no_map";
+    case NBV_STATUS_GOAL_BLOCKED:
+      return "goal_blocked";
+    case NBV_STATUS_UNREACHABLE:
+      return "unreachable";
+    case NBV_STATUS_TIME_BUDGET:
+      return "time_budget";
+    default:
+      return "internal";
+  }
+}
+
 geometry_msgs::PoseStamped toMsg(const NbvPose& p, const std::string& frame, const ros::Time& stamp) {
   geometry_msgs::PoseStamped out;
   out.header.frame_id = frame;
@@ -287,6 +311,7 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   rrt_pub_ = pnh.advertise<visualization_msgs::Marker>("rrt", 1, true);
   cells_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("cells", 1, true);
   stage_pub_ = pnh.advertise<std_msgs::String>("stage", 1, true);
+  outcome_pub_ = pnh.advertise<std_msgs::String>("outcome", 10, true);
   stage_marker_pub_ = pnh.advertise<visualization_msgs::Marker>("stage_marker", 1, true);
   params_pub_ = pnh.advertise<std_msgs::String>("effective_params", 1, true);
   if (service_handle_) make_plan_srv_ = pnh.advertiseService("make_plan", &PlannerShim::onMakePlan, this);
@@ -445,7 +470,7 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
     ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
     last_stage_ = stage;
   }
-  publish(s.header.frame_id, start.header.stamp, ok);
+  publish(s.header.frame_id, start.header.stamp, st);
   return ok && !plan.empty();
 }
 
@@ -530,7 +555,8 @@ bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan:
   return true;
 }
 
-void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool ok) {
+void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvStatus status) {
+  const bool ok = status == NBV_STATUS_OK;
   auto path = [&](const std::vector<NbvPose>& poses) {
     nav_msgs::Path p;
     p.header.frame_id = frame;
@@ -640,6 +666,17 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, bool
   os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle_);
   st.data = os.str();
   stage_pub_.publish(st);
+  // The same decision as fields (JSON), for programs: the reason is for people.
+  std_msgs::String outcome;
+  std::string name = nbv_planner_outcome_name(handle_);
+  auto slash = name.find('/');
+  const std::string trigger = slash == std::string::npos ? "null" : "\"" + name.substr(slash + 1) + "\"";
+  std::ostringstream js;
+  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle_)) << ", \"outcome\": \""
+     << name.substr(0, slash) << "\", \"trigger\": " << trigger << ", \"status\": \"" << statusName(status)
+     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle_) ? "true" : "false") << "}";
+  outcome.data = js.str();
+  outcome_pub_.publish(outcome);
   // The same line as text above the robot, for rviz.
   auto text = marker(frame, stamp, "stage", visualization_msgs::Marker::TEXT_VIEW_FACING);
   if (!poses.empty()) {

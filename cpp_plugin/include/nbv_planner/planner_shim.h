@@ -36,7 +36,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   void onMap(const topic_tools::ShapeShifter::ConstPtr& msg);
   std::string readParams(const ros::NodeHandle& nh);
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
-  void publish(const std::string& frame, const ros::Time& stamp, bool ok);
+  void publish(const std::string& frame, const ros::Time& stamp, NbvStatus status);
   // With use_costmap_obstacles: hands the costmap's lethal cells to planner `h`.
   bool setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame);
   // ~make_plan (nav_msgs/GetPlan), as navfn and global_planner offer: a
@@ -86,7 +86,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber map_sub_;
   ros::Publisher plan_pub_, segment_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
-      stage_marker_pub_, params_pub_;
+      stage_marker_pub_, params_pub_, outcome_pub_;
 };
 
 class NBVPlanner : public PlannerShim {

@@ -233,6 +233,16 @@ pub fn decision_json(result: &Result<Planned, PlanError>, report: Option<&Report
         "error": result.as_ref().err().map(|e| e.to_string()),
         "stage": report.map(|r| r.stage.number()),
         "reason": report.map(|r| r.reason.clone()),
+        "outcome": match result {
+            Ok(_) => report.map_or("failed", |r| r.outcome.name()),
+            Err(_) => "failed",
+        },
+        "trigger": report.filter(|_| result.is_ok()).and_then(|r| r.trigger).map(|t| t.name()),
+        "cut_short": report.map(|r| r.cut_short.clone()).unwrap_or_default(),
+        "nbv_worth": report.and_then(|r| r.nbv.as_ref()).and_then(|n| n.worth).map(|w| json!({
+            "blocked": w.blocked, "shows": w.shows, "waste_m": w.waste_m,
+            "other_way_m": w.other_way_m, "detour_m": w.detour_m, "margin_m": w.margin_m,
+        })),
         "hypotheses": report.map(|r| r.hypotheses.iter().map(|h| json!({
             "length_m": h.length_m,
             "unknown_cells": h.unknown_cells,

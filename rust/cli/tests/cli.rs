@@ -230,8 +230,8 @@ fn far_goals_name_the_window_and_huge_searches_end_within_the_default_budget() {
     );
     assert!(code == 0 || code == 4, "{err} {j}");
     if code == 0 {
-        let reason = j["reason"].as_str().unwrap();
-        assert!(reason.contains("cut short"), "{reason}");
+        let cut = j["cut_short"].as_array().unwrap();
+        assert!(!cut.is_empty(), "{j}");
     } else {
         assert_eq!(j["status"], "time_budget");
     }

@@ -13,7 +13,7 @@ use crate::planner::{
     cells_report, check_finite, end_on_goal, search_error, snapshot, timings, GlobalPlanner,
     PlanError, PlanRequest, Planned,
 };
-use crate::report::{HypothesisReport, Report, Stage};
+use crate::report::{HypothesisReport, Outcome, Report, Stage};
 use crate::snapshot::Buffers;
 use crate::stage3;
 use std::time::Instant;
@@ -110,6 +110,7 @@ impl GlobalPlanner for ThresholdPlanner {
         report.cells = Some(cells_report(&snap));
         let result = match path {
             Ok(h) => {
+                report.outcome = Outcome::Replanned;
                 report.reason = format!(
                     "threshold {}: A* path of {:.2} m",
                     self.params.baseline_threshold, h.length_m

@@ -70,4 +70,4 @@ pub use geometry::Pose2;
 pub use map::{DenseGrid, GridGeometry, OccupancyMap};
 pub use params::{ParamError, Params, Variant};
 pub use planner::{GlobalPlanner, Goal, MapView, NbvPlanner, PlanError, PlanRequest, Planned};
-pub use report::{Report, Stage};
+pub use report::{Outcome, Report, Stage, Trigger};

@@ -38,7 +38,8 @@ use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
 use crate::report::{
-    edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Report, Stage, Timings,
+    edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Outcome, Report, Stage,
+    Timings,
 };
 use crate::snapshot::{Buffers, Snapshot, SnapshotError};
 use crate::stage1::{self, Stage1, Stage1Result};
@@ -364,6 +365,13 @@ impl NbvPlanner {
         describe_stage1(&s1, report);
         let shortest = s1.ranked()[0].clone();
         let cut_short = s1.cut_short.join(", ");
+        let outcome = match &s1.result {
+            Stage1Result::Nbv(_) => Outcome::Nbv,
+            Stage1Result::Certain => Outcome::Certain,
+            Stage1Result::SingleHypothesis => Outcome::SingleHypothesis,
+            Stage1Result::NoRelink => Outcome::NoRelink,
+            Stage1Result::NotWorth(_) => Outcome::NotWorth,
+        };
         let (state, plan, reason) = match &s1.result {
             Stage1Result::Nbv(choice) => {
                 let why = match &choice.worth {
@@ -438,6 +446,7 @@ impl NbvPlanner {
             }
         }
         report.reason = reason;
+        report.outcome = outcome;
         report.cut_short = self.state_cut_short(&state);
         self.state = state;
         Ok(plan)
@@ -460,7 +469,7 @@ impl NbvPlanner {
         describe_stage1(&approach.stage1, report);
         let robot = req.start;
         let tolerances = self.tolerances();
-        let why = match approach.step(
+        let trigger = match approach.step(
             snap,
             robot,
             req.map_stamp,
@@ -468,6 +477,11 @@ impl NbvPlanner {
             self.params.nbv_max_calls,
         ) {
             Step::Follow { plan, at_nbv } => {
+                report.outcome = if at_nbv {
+                    Outcome::AtNbv
+                } else {
+                    Outcome::ToNbv
+                };
                 report.reason = if at_nbv {
                     "Stage 2: at the NBV pose, waiting for a map update taken from it".to_owned()
                 } else {
@@ -479,7 +493,7 @@ impl NbvPlanner {
                 self.state = State::ToNbv(approach);
                 return Ok(Some(plan));
             }
-            Step::Decide(why) => why,
+            Step::Decide(trigger) => trigger,
         };
         let t = Instant::now();
         let region = self.region(&req.goal);
@@ -494,8 +508,11 @@ impl NbvPlanner {
             deadline,
         );
         report.timings.decision_ms = elapsed_ms(t);
+        report.outcome = Outcome::Committed;
+        report.trigger = Some(trigger);
         let reason = format!(
-            "Stage 2 ({why}{}): {}",
+            "Stage 2 ({}{}): {}",
+            trigger.text(),
             approach.nearest_view_note(),
             decision.commitment.reason(decision.dropped)
         );
@@ -546,6 +563,7 @@ impl NbvPlanner {
         let path = stage3::replan(snap, &mut self.astar, req.start, &region, req.goal.yaw);
         report.timings.astar_ms = elapsed_ms(t);
         let path = path.map_err(|f| search_error(f, &req.goal))?;
+        report.outcome = Outcome::Replanned;
         report.reason = format!(
             "Stage 3: A* replanned ({:.2} m, {} U/N cells)",
             path.length_m,
@@ -643,6 +661,7 @@ impl GlobalPlanner for NbvPlanner {
         let region = self.region(&req.goal);
         let result = if region.contains(req.start.x, req.start.y) {
             report.reason = "goal region reached".into();
+            report.outcome = Outcome::GoalReached;
             let yaw = req.goal.yaw.unwrap_or(req.start.yaw);
             Ok(vec![req.start, Pose2::new(req.goal.x, req.goal.y, yaw)])
         } else {
@@ -660,6 +679,7 @@ impl GlobalPlanner for NbvPlanner {
         report.timings.snapshot_ms = snapshot_ms;
         report.timings.total_ms = elapsed_ms(t0);
         if let Err(e) = &result {
+            report.outcome = Outcome::Failed;
             report.reason = e.to_string();
             if let PlanError::TimeBudget(step) = e {
                 report.cut_short.push(step.clone());

@@ -139,11 +139,106 @@ pub struct Timings {
     pub total_ms: f64,
 }
 
+/// What a planning call decided, as a code: what programs and tests read
+/// (the reason says the same in words, with the numbers, for people).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The call failed (the error says why).
+    #[default]
+    Failed = 0,
+    /// The robot is in the goal region.
+    GoalReached = 1,
+    /// Stage 1: hypothesis 1 crosses no U or N cell; on to Stage 3.
+    Certain = 2,
+    /// Stage 1: no second hypothesis; on to Stage 3.
+    SingleHypothesis = 3,
+    /// Stage 1: no candidate relinks to both hypotheses; on to Stage 3.
+    NoRelink = 4,
+    /// Stage 1, nbv-opt: no look pays for its detour; on to Stage 3.
+    NotWorth = 5,
+    /// Stage 1: an NBV pose; Stage 2 follows the plan through it.
+    Nbv = 6,
+    /// Stage 2: on the way through the NBV pose.
+    ToNbv = 7,
+    /// Stage 2: at the NBV pose, waiting for a map update taken there.
+    AtNbv = 8,
+    /// Stage 2 decided (on [`Report::trigger`]) and committed; on to Stage 3.
+    Committed = 9,
+    /// Stage 3, or the baseline: A\* replanned.
+    Replanned = 10,
+}
+
+impl Outcome {
+    /// The code's name (`no_relink`, `committed`, …), as the plugin
+    /// publishes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Failed => "failed",
+            Outcome::GoalReached => "goal_reached",
+            Outcome::Certain => "certain",
+            Outcome::SingleHypothesis => "single_hypothesis",
+            Outcome::NoRelink => "no_relink",
+            Outcome::NotWorth => "not_worth",
+            Outcome::Nbv => "nbv",
+            Outcome::ToNbv => "to_nbv",
+            Outcome::AtNbv => "at_nbv",
+            Outcome::Committed => "committed",
+            Outcome::Replanned => "replanned",
+        }
+    }
+}
+
+/// What made Stage 2 decide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Trigger {
+    /// A map update taken within the NBV tolerances is in the map.
+    View = 1,
+    /// Without reported viewpoints: the robot was within the tolerances at
+    /// a call and the map has been updated since.
+    Arrived = 2,
+    /// The robot passed the NBV pose without such an update.
+    Passed = 3,
+    /// The rest of the segment to the NBV pose now collides.
+    SegmentCollides = 4,
+    /// `nbv_max_calls` calls without reaching the NBV pose.
+    MaxCalls = 5,
+}
+
+impl Trigger {
+    /// The trigger in words, for the reason.
+    pub fn text(self) -> &'static str {
+        match self {
+            Trigger::View => "map updated from within the NBV tolerances",
+            Trigger::Arrived => "NBV reached and the map updated from it",
+            Trigger::Passed => "NBV pose passed without a map update within its tolerances",
+            Trigger::SegmentCollides => "the common segment now collides",
+            Trigger::MaxCalls => "NBV not reached within nbv_max_calls",
+        }
+    }
+
+    /// The trigger's name (`view`, `passed`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Trigger::View => "view",
+            Trigger::Arrived => "arrived",
+            Trigger::Passed => "passed",
+            Trigger::SegmentCollides => "segment_collides",
+            Trigger::MaxCalls => "max_calls",
+        }
+    }
+}
+
 /// Everything one planning call decided and why.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Report {
     /// Stage the planner is in after this call.
     pub stage: Stage,
+    /// What the call decided.
+    pub outcome: Outcome,
+    /// With [`Outcome::Committed`]: what made Stage 2 decide.
+    pub trigger: Option<Trigger>,
     /// One line saying what was decided and why (for people: programs read
     /// the fields).
     pub reason: String,
@@ -180,6 +275,8 @@ impl Report {
     pub fn new(stage: Stage, reason: impl Into<String>) -> Self {
         Self {
             stage,
+            outcome: Outcome::Failed,
+            trigger: None,
             reason: reason.into(),
             cut_short: Vec::new(),
             hypotheses: Vec::new(),

@@ -21,6 +21,7 @@ use crate::geometry::angle_diff;
 use crate::geometry::Pose2;
 use crate::hypotheses::{generate, poses_from_cells, Hypothesis, HypothesisSettings};
 use crate::planner::MapView;
+use crate::report::Trigger;
 use crate::snapshot::Snapshot;
 use crate::stage1::{NbvChoice, Stage1};
 
@@ -242,7 +243,7 @@ pub enum Step {
         at_nbv: bool,
     },
     /// Decide now, for this reason.
-    Decide(&'static str),
+    Decide(Trigger),
 }
 
 /// Stage 2's progress through the NBV pose.
@@ -358,22 +359,22 @@ impl Approach {
             .iter()
             .any(|p| snap.footprint.counts_at(&snap.classes, p.x, p.y).obstacle > 0);
         let why = if self.seen_stamp.is_some_and(|s| map_stamp >= s) {
-            Some("map updated from within the NBV tolerances")
+            Some(Trigger::View)
         } else if !self.views_reported && tolerances.within(&target, &robot, true) {
             match self.arrived_stamp {
                 None => {
                     self.arrived_stamp = Some(map_stamp);
                     None
                 }
-                Some(s) if map_stamp > s => Some("NBV reached and the map updated from it"),
+                Some(s) if map_stamp > s => Some(Trigger::Arrived),
                 Some(_) => None,
             }
         } else if passed {
-            Some("NBV pose passed without a map update within its tolerances")
+            Some(Trigger::Passed)
         } else if blocked {
-            Some("the common segment now collides")
+            Some(Trigger::SegmentCollides)
         } else if self.calls > max_calls {
-            Some("NBV not reached within nbv_max_calls")
+            Some(Trigger::MaxCalls)
         } else {
             None
         };

@@ -10,8 +10,8 @@ use nbv_core::geometry::path_length;
 use nbv_core::map::AsciiMap;
 use nbv_core::worth;
 use nbv_core::{
-    ClassGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Stage, Thresholds,
-    Variant,
+    ClassGrid, GlobalPlanner, Goal, NbvPlanner, Outcome, Params, PlanRequest, Pose2, Stage,
+    Thresholds, Variant,
 };
 
 /// A corridor from S to G with a small unknown patch in plain sight of the
@@ -132,7 +132,7 @@ fn a_patch_in_plain_sight_is_worth_no_detour() {
     let out = opt.plan(&m.grid, &req).unwrap();
     let r = opt.last_report().unwrap();
     assert_eq!(out.stage, Stage::Replanning, "{}", r.reason);
-    assert!(r.reason.contains("no look pays"), "{}", r.reason);
+    assert_eq!(r.outcome, Outcome::NotWorth, "{}", r.reason);
     assert!(r.nbv.is_none());
     // Straight along hypothesis 1: no detour at all.
     let h1 = r
@@ -162,6 +162,7 @@ fn a_dead_end_seen_through_a_slit_is_worth_a_look_to_both() {
     let out = opt.plan(&m.grid, &req).unwrap();
     let r = opt.last_report().unwrap();
     assert_eq!(out.stage, Stage::NavigateToNbv, "{}", r.reason);
+    assert_eq!(r.outcome, Outcome::Nbv, "{}", r.reason);
     let nbv = r.nbv.as_ref().unwrap();
     let w = nbv.worth.unwrap();
     assert!(w.margin_m > 0.0 && w.saving_m() > w.detour_m, "{w:?}");

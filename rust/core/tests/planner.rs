@@ -7,8 +7,8 @@ use common::*;
 use nbv_core::cells::CellClass;
 use nbv_core::footprint::Footprint;
 use nbv_core::{
-    ClassGrid, GlobalPlanner, Goal, MapView, NbvPlanner, OccupancyMap, Params, PlanError,
-    PlanRequest, Pose2, Stage, Thresholds,
+    ClassGrid, GlobalPlanner, Goal, MapView, NbvPlanner, OccupancyMap, Outcome, Params, PlanError,
+    PlanRequest, Pose2, Stage, Thresholds, Trigger,
 };
 
 fn planner() -> NbvPlanner {
@@ -204,11 +204,9 @@ fn a_hypothesis_revealed_blocked_is_dropped_and_the_other_committed() {
     assert!(
         out.plan.last().unwrap().distance_to(gx, gy) <= Params::default().goal_tolerance_m + 1e-9
     );
-    assert!(
-        p.last_report().unwrap().reason.contains("Stage 2"),
-        "{}",
-        p.last_report().unwrap().reason
-    );
+    let r = p.last_report().unwrap();
+    assert_eq!(r.outcome, Outcome::Committed, "{}", r.reason);
+    assert!(r.trigger.is_some(), "{}", r.reason);
 }
 
 #[test]
@@ -414,7 +412,12 @@ fn a_time_budget_cuts_stage_1_short_and_says_so() {
     .unwrap();
     let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
     let r = p.last_report().unwrap();
-    assert!(r.reason.contains("cut short: RRT ("), "{}", r.reason);
+    assert!(r.budget_hit());
+    assert!(
+        r.cut_short.iter().any(|c| c.starts_with("RRT (")),
+        "{:?}",
+        r.cut_short
+    );
     assert!(r.candidates.len() < 100_000);
     assert!(collision_free(&m.grid, &out.plan));
 
@@ -493,8 +496,8 @@ fn stage_2_decides_on_the_first_map_update_taken_within_the_nbv_tolerances() {
     };
     let out = p.plan(&after.grid, &past).unwrap();
     assert_eq!(out.stage, Stage::Replanning);
-    let reason = &p.last_report().unwrap().reason;
-    assert!(reason.contains("within the NBV tolerances"), "{reason}");
+    let r = p.last_report().unwrap();
+    assert_eq!(r.trigger, Some(Trigger::View), "{}", r.reason);
     assert!(
         out.plan.iter().any(|q| q.x > 6.0),
         "committed to the detour"
@@ -538,8 +541,8 @@ fn passing_the_nbv_pose_without_a_view_decides_on_the_map_as_it_is() {
             assert_eq!(stage, Stage::NavigateToNbv, "decided before the NBV pose");
         }
         if stage == Stage::Replanning {
-            let reason = &p.last_report().unwrap().reason;
-            assert!(reason.contains("passed"), "{reason}");
+            let r = p.last_report().unwrap();
+            assert_eq!(r.trigger, Some(Trigger::Passed), "{}", r.reason);
             break;
         }
     }

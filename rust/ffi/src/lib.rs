@@ -29,8 +29,8 @@ use nbv_core::cells::CellClass;
 use nbv_core::params::FieldKind;
 use nbv_core::OccupancyMap;
 use nbv_core::{
-    GlobalPlanner, Goal, MapView, NbvPlanner, Params, PlanError, PlanRequest, Pose2, Report,
-    ThresholdPlanner,
+    GlobalPlanner, Goal, MapView, NbvPlanner, Outcome, Params, PlanError, PlanRequest, Pose2,
+    Report, ThresholdPlanner, Trigger,
 };
 use nbv_octomap::grid::extract;
 use nbv_octomap::{GridExtraction, OcTree, OctomapError};

@@ -21,6 +21,9 @@ struct Inner {
     reason: CString,
     /// Whether the last plan call's time budget bit (see nbv_planner_budget_hit()).
     budget_hit: bool,
+    /// What the last plan call decided: the report's codes when it planned,
+    /// `Failed` when it did not (the report may then be an older call's).
+    outcome: Option<(Outcome, Option<Trigger>)>,
 }
 
 /// An opaque planner handle.
@@ -79,6 +82,7 @@ pub unsafe extern "C" fn nbv_planner_new(
             report: None,
             reason: CString::default(),
             budget_hit: false,
+            outcome: None,
         };
         out = Box::into_raw(Box::new(NbvPlannerHandle {
             map: Mutex::new(None),
@@ -358,6 +362,10 @@ pub unsafe extern "C" fn nbv_planner_plan(
             .map(|r| r.reason.clone())
             .unwrap_or_default();
         inner.reason = CString::new(reason.replace('\0', " ")).unwrap_or_default();
+        inner.outcome = match &result {
+            Ok(_) => inner.report.as_ref().map(|r| (r.outcome, r.trigger)),
+            Err(_) => None,
+        };
         inner.budget_hit = match &result {
             Err(PlanError::TimeBudget(_)) => true,
             Ok(_) => inner.report.as_ref().is_some_and(|r| r.budget_hit()),
@@ -465,6 +473,152 @@ pub unsafe extern "C" fn nbv_planner_stage(h: *const NbvPlannerHandle) -> u8 {
 pub unsafe extern "C" fn nbv_planner_reason(h: *const NbvPlannerHandle) -> *const c_char {
     static EMPTY: &CStr = c"";
     read(h, |i| Some(i.reason.as_ptr())).unwrap_or(EMPTY.as_ptr())
+}
+
+/// What the last planning call decided (the codes of the core's report).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NbvOutcome {
+    /// The call failed (see the status and nbv_last_error()).
+    #[default]
+    Failed = 0,
+    /// The robot is in the goal region.
+    GoalReached = 1,
+    /// Stage 1: hypothesis 1 crosses no unknown or uncertain cell.
+    Certain = 2,
+    /// Stage 1: no second hypothesis.
+    SingleHypothesis = 3,
+    /// Stage 1: no candidate relinked.
+    NoRelink = 4,
+    /// Stage 1, nbv-opt: no look pays for its detour.
+    NotWorth = 5,
+    /// Stage 1: an NBV pose.
+    Nbv = 6,
+    /// Stage 2: on the way through the NBV pose.
+    ToNbv = 7,
+    /// Stage 2: at the NBV pose, waiting for a view.
+    AtNbv = 8,
+    /// Stage 2 decided (see nbv_planner_trigger()) and committed.
+    Committed = 9,
+    /// Stage 3 or the baseline: A* replanned.
+    Replanned = 10,
+}
+
+/// What made Stage 2 decide (with NBV_OUTCOME_COMMITTED).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NbvTrigger {
+    /// Not a Stage-2 decision.
+    #[default]
+    None = 0,
+    /// A map update taken within the NBV tolerances.
+    View = 1,
+    /// The robot at the NBV pose at a call, the map updated since.
+    Arrived = 2,
+    /// The NBV pose passed without such an update.
+    Passed = 3,
+    /// The rest of the segment collides.
+    SegmentCollides = 4,
+    /// nbv_max_calls calls without reaching the NBV pose.
+    MaxCalls = 5,
+}
+
+impl From<Outcome> for NbvOutcome {
+    fn from(o: Outcome) -> Self {
+        match o {
+            Outcome::Failed => NbvOutcome::Failed,
+            Outcome::GoalReached => NbvOutcome::GoalReached,
+            Outcome::Certain => NbvOutcome::Certain,
+            Outcome::SingleHypothesis => NbvOutcome::SingleHypothesis,
+            Outcome::NoRelink => NbvOutcome::NoRelink,
+            Outcome::NotWorth => NbvOutcome::NotWorth,
+            Outcome::Nbv => NbvOutcome::Nbv,
+            Outcome::ToNbv => NbvOutcome::ToNbv,
+            Outcome::AtNbv => NbvOutcome::AtNbv,
+            Outcome::Committed => NbvOutcome::Committed,
+            Outcome::Replanned => NbvOutcome::Replanned,
+        }
+    }
+}
+
+impl From<Option<Trigger>> for NbvTrigger {
+    fn from(t: Option<Trigger>) -> Self {
+        match t {
+            None => NbvTrigger::None,
+            Some(Trigger::View) => NbvTrigger::View,
+            Some(Trigger::Arrived) => NbvTrigger::Arrived,
+            Some(Trigger::Passed) => NbvTrigger::Passed,
+            Some(Trigger::SegmentCollides) => NbvTrigger::SegmentCollides,
+            Some(Trigger::MaxCalls) => NbvTrigger::MaxCalls,
+        }
+    }
+}
+
+/// What the last planning call decided.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_outcome(h: *const NbvPlannerHandle) -> NbvOutcome {
+    read(h, |i| {
+        i.outcome.map_or(NbvOutcome::Failed, |(o, _)| o.into())
+    })
+}
+
+/// What made Stage 2 decide in the last call (NBV_TRIGGER_NONE otherwise).
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_trigger(h: *const NbvPlannerHandle) -> NbvTrigger {
+    read(h, |i| i.outcome.map_or(NbvTrigger::None, |(_, t)| t.into()))
+}
+
+/// The last call's outcome and trigger as one name (`nbv`, `committed/view`,
+/// `replanned`, …): static, for logs and topics.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_outcome_name(h: *const NbvPlannerHandle) -> *const c_char {
+    static NAMES: std::sync::OnceLock<Vec<CString>> = std::sync::OnceLock::new();
+    let name = read(h, |i| match i.outcome {
+        Some((o, Some(t))) => format!("{}/{}", o.name(), t.name()),
+        Some((o, None)) => o.name().to_owned(),
+        None => "failed".to_owned(),
+    });
+    let names = NAMES.get_or_init(|| {
+        let mut v = Vec::new();
+        for o in [
+            Outcome::Failed,
+            Outcome::GoalReached,
+            Outcome::Certain,
+            Outcome::SingleHypothesis,
+            Outcome::NoRelink,
+            Outcome::NotWorth,
+            Outcome::Nbv,
+            Outcome::ToNbv,
+            Outcome::AtNbv,
+            Outcome::Committed,
+            Outcome::Replanned,
+        ] {
+            v.push(CString::new(o.name()).unwrap_or_default());
+        }
+        for t in [
+            Trigger::View,
+            Trigger::Arrived,
+            Trigger::Passed,
+            Trigger::SegmentCollides,
+            Trigger::MaxCalls,
+        ] {
+            v.push(CString::new(format!("committed/{}", t.name())).unwrap_or_default());
+        }
+        v
+    });
+    names
+        .iter()
+        .find(|n| n.to_bytes() == name.as_bytes())
+        .map_or(names[0].as_ptr(), |n| n.as_ptr())
 }
 
 /// Whether the time budget bit in the last planning call: a step was cut

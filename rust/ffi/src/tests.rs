@@ -179,6 +179,18 @@ fn plans_on_a_full_octomap_message() {
         // No budget in the planner's own defaults: nothing cut short.
         assert!(!nbv_planner_budget_hit(h));
         assert!(!nbv_planner_budget_hit(std::ptr::null()));
+        // What it decided, as codes.
+        let outcome = nbv_planner_outcome(h);
+        assert!(
+            matches!(outcome, NbvOutcome::Certain | NbvOutcome::Nbv),
+            "{outcome:?}"
+        );
+        let name = CStr::from_ptr(nbv_planner_outcome_name(h))
+            .to_str()
+            .unwrap();
+        assert!(name == "certain" || name == "nbv", "{name}");
+        assert_eq!(nbv_planner_trigger(h), NbvTrigger::None);
+        assert_eq!(nbv_planner_outcome(std::ptr::null()), NbvOutcome::Failed);
         let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
         assert!(n > 5);
         let mut poses = vec![NbvPose::default(); n];
