@@ -114,30 +114,6 @@ fn the_largest_valid_sizes_end_in_bounded_calls() {
     }
 }
 
-#[test]
-fn the_budget_names_what_it_cut_short() {
-    let m = ascii(GAPS);
-    let mut p = NbvPlanner::new(Params {
-        num_candidates: 100_000,
-        relink_max_nodes: 100_000,
-        time_budget_ms: 30.0,
-        ..Params::default()
-    })
-    .unwrap();
-    assert!(p.plan(&m.grid, &request(&m, 0)).is_ok());
-    let r = p.last_report().unwrap();
-    assert!(r.budget_hit());
-    assert!(
-        r.cut_short.iter().any(|c| c.starts_with("RRT (")),
-        "{:?}",
-        r.cut_short
-    );
-    // Without a budget nothing is cut short.
-    let mut p = NbvPlanner::new(Params::default()).unwrap();
-    p.plan(&m.grid, &request(&m, 0)).unwrap();
-    assert!(!p.last_report().unwrap().budget_hit());
-}
-
 /// A random grid of F, O, N and U cells.
 fn grid_strategy() -> impl Strategy<Value = DenseGrid> {
     (6usize..20, 6usize..20).prop_flat_map(|(w, h)| {

@@ -113,25 +113,31 @@ fn all_safe(m: &AsciiMap, poses: &[Pose2]) -> bool {
         .all(|q| f.counts_at(&classes, q.x, q.y).safe(p.c_n))
 }
 
-#[test]
-fn a_patch_in_plain_sight_is_worth_no_detour() {
-    let m = ascii(CORRIDOR);
-    let req = request_facing(&m, 0.0);
+/// The first call of each variant on `m`: the paper's plan (asserted to
+/// be a look, Stage 2) and nbv-opt's planner, with its plan.
+fn both(m: &AsciiMap, req: &PlanRequest) -> (Vec<Pose2>, NbvPlanner, Vec<Pose2>) {
     let mut paper = planner(Variant::Paper);
-    let out = paper.plan(&m.grid, &req).unwrap();
-    // The paper's planner looks at the patch.
+    let out = paper.plan(&m.grid, req).unwrap();
     assert_eq!(
         out.stage,
         Stage::NavigateToNbv,
         "{}",
         paper.last_report().unwrap().reason
     );
-    let paper_len = path_length(&out.plan);
-
     let mut opt = planner(Variant::Opt);
-    let out = opt.plan(&m.grid, &req).unwrap();
+    let opt_plan = opt.plan(&m.grid, req).unwrap().plan;
+    (out.plan, opt, opt_plan)
+}
+
+#[test]
+fn a_patch_in_plain_sight_is_worth_no_detour() {
+    let m = ascii(CORRIDOR);
+    let req = request_facing(&m, 0.0);
+    // The paper's planner looks at the patch.
+    let (paper_plan, opt, plan) = both(&m, &req);
+    let paper_len = path_length(&paper_plan);
     let r = opt.last_report().unwrap();
-    assert_eq!(out.stage, Stage::Replanning, "{}", r.reason);
+    assert_eq!(opt.stage(), Stage::Replanning, "{}", r.reason);
     assert_eq!(r.outcome, Outcome::NotWorth, "{}", r.reason);
     assert!(r.nbv.is_none());
     // Straight along hypothesis 1: no detour at all.
@@ -140,7 +146,7 @@ fn a_patch_in_plain_sight_is_worth_no_detour() {
         .iter()
         .map(|h| h.length_m)
         .fold(f64::INFINITY, f64::min);
-    let opt_len = path_length(&out.plan);
+    let opt_len = path_length(&plan);
     assert!((opt_len - h1).abs() < 1e-6, "{opt_len} vs {h1}");
     assert!(paper_len > opt_len, "paper {paper_len} m, opt {opt_len} m");
 }
@@ -149,19 +155,9 @@ fn a_patch_in_plain_sight_is_worth_no_detour() {
 fn a_dead_end_seen_through_a_slit_is_worth_a_look_to_both() {
     let m = ascii(SLIT);
     let req = request(&m, 0);
-    let mut paper = planner(Variant::Paper);
-    let out = paper.plan(&m.grid, &req).unwrap();
-    assert_eq!(
-        out.stage,
-        Stage::NavigateToNbv,
-        "{}",
-        paper.last_report().unwrap().reason
-    );
-
-    let mut opt = planner(Variant::Opt);
-    let out = opt.plan(&m.grid, &req).unwrap();
+    let (_, opt, _) = both(&m, &req);
     let r = opt.last_report().unwrap();
-    assert_eq!(out.stage, Stage::NavigateToNbv, "{}", r.reason);
+    assert_eq!(opt.stage(), Stage::NavigateToNbv, "{}", r.reason);
     assert_eq!(r.outcome, Outcome::Nbv, "{}", r.reason);
     let nbv = r.nbv.as_ref().unwrap();
     let w = nbv.worth.unwrap();

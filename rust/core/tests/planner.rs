@@ -420,6 +420,10 @@ fn a_time_budget_cuts_stage_1_short_and_says_so() {
     );
     assert!(r.candidates.len() < 100_000);
     assert!(collision_free(&m.grid, &out.plan));
+    // Without a budget nothing is cut short.
+    let mut p = planner();
+    p.plan(&m.grid, &request(&m, 0)).unwrap();
+    assert!(!p.last_report().unwrap().budget_hit());
 
     // A budget too small for the footprint dilations: an error that names the
     // step, and the call changes nothing.
