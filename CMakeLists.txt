@@ -6,7 +6,7 @@ project(nbv_planner)
 # in a workspace holding this repository builds everything: the `nbv` tool,
 # the C ABI staticlib with its cbindgen header, and the move_base plugins.
 
-set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs sensor_msgs std_msgs visualization_msgs topic_tools)
+set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs sensor_msgs std_msgs visualization_msgs topic_tools dynamic_reconfigure)
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
 find_package(octomap REQUIRED)
 

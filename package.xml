@@ -24,6 +24,7 @@
   <depend>std_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>topic_tools</depend>
+  <depend>dynamic_reconfigure</depend>
   <!-- nbv_send_goal.py and the sim demo. -->
   <exec_depend>actionlib</exec_depend>
   <exec_depend>move_base_msgs</exec_depend>

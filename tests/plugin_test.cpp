@@ -1,5 +1,7 @@
 // rostest of the move_base plugins, loaded the way move_base loads them:
 // through pluginlib, by name, as nav_core::BaseGlobalPlanner.
+#include <dynamic_reconfigure/ConfigDescription.h>
+#include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <nav_core/base_global_planner.h>
@@ -248,6 +250,56 @@ TEST(Plugin, AnswersMakePlanQueriesAsNavfnDoes) {
     ASSERT_TRUE(client.call(srv)) << name;
     EXPECT_TRUE(srv.response.plan.poses.empty()) << name;
   }
+}
+
+namespace {
+double doubleIn(const dynamic_reconfigure::Config& c, const std::string& name) {
+  for (const auto& p : c.doubles)
+    if (p.name == name) return p.value;
+  return std::nan("");
+}
+}  // namespace
+
+TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
+  ros::NodeHandle nh, pnh("~");
+  auto planner = make("nbv_planner/NBVPlanner", "NBVPlannerDR");
+  const std::string ns = pnh.getNamespace() + "/NBVPlannerDR";
+  // What rqt_reconfigure draws: every parameter of the core's list.
+  auto d = ros::topic::waitForMessage<dynamic_reconfigure::ConfigDescription>(ns + "/parameter_descriptions",
+                                                                               ros::Duration(5.0));
+  ASSERT_TRUE(d);
+  ASSERT_EQ(d->groups.size(), 1u);
+  EXPECT_EQ(d->groups[0].parameters.size(), nbv_param_count());
+  EXPECT_NEAR(doubleIn(d->dflt, "alpha"), 0.5, 1e-12);
+  EXPECT_NEAR(doubleIn(d->dflt, "camera__range_m"), 7.0, 1e-12);
+  ros::Publisher pub = octomapMessage("", false).advertise(nh, "octomap_full", 1, true);
+  pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
+  std::vector<geometry_msgs::PoseStamped> plan;
+  ASSERT_TRUE(planWhenReady(*planner, pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
+  // A change, as rqt_reconfigure sends it.
+  dynamic_reconfigure::Reconfigure srv;
+  dynamic_reconfigure::DoubleParameter alpha;
+  alpha.name = "alpha";
+  alpha.value = 0.3;
+  srv.request.config.doubles.push_back(alpha);
+  dynamic_reconfigure::StrParameter variant;
+  variant.name = "variant";
+  variant.value = "opt";
+  srv.request.config.strs.push_back(variant);
+  ASSERT_TRUE(ros::service::call(ns + "/set_parameters", srv));
+  EXPECT_NEAR(doubleIn(srv.response.config, "alpha"), 0.3, 1e-12);
+  auto params = ros::topic::waitForMessage<std_msgs::String>(ns + "/effective_params", ros::Duration(5.0));
+  ASSERT_TRUE(params);
+  EXPECT_NE(params->data.find("alpha = 0.3\n"), std::string::npos) << params->data;
+  EXPECT_NE(params->data.find("variant = \"opt\"\n"), std::string::npos) << params->data;
+  // The planner goes on planning, with the latest map, at once.
+  EXPECT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
+  // A value the core refuses changes nothing.
+  srv.request.config.strs.clear();
+  srv.request.config.doubles[0].value = 7.0;
+  ASSERT_TRUE(ros::service::call(ns + "/set_parameters", srv));
+  EXPECT_NEAR(doubleIn(srv.response.config, "alpha"), 0.3, 1e-12);
+  EXPECT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
 }
 
 #ifdef NBV_HAVE_COSTMAP_2D

@@ -2,6 +2,7 @@
 #include <nbv_planner/octomap_message.h>
 #include <nbv_planner/planner_shim.h>
 
+#include <dynamic_reconfigure/ConfigDescription.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <nav_msgs/Path.h>
 #include <pluginlib/class_list_macros.hpp>
@@ -16,9 +17,11 @@
 #include <nbv_planner/costmap_obstacles.h>
 #endif
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -198,7 +201,8 @@ PlannerShim::PlannerShim(NbvPlannerKind kind, const char* class_name) : kind_(ki
 PlannerShim::~PlannerShim() {
   map_sub_.shutdown();  // no callback may run once the handle is gone
   make_plan_srv_.shutdown();
-  nbv_planner_free(handle_);
+  reconfigure_srv_.shutdown();
+  handle_.reset();
   nbv_planner_free(service_handle_);
 }
 
@@ -248,6 +252,7 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   for (const auto& g : good) {
     if (g.first == "time_budget_ms") time_budget_ms_ = std::stod(g.second);
   }
+  applied_ = good;
   return toml(good);
 }
 
@@ -258,12 +263,13 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   }
   ros::NodeHandle pnh("~/" + name);
   std::string params = readParams(pnh);
-  handle_ = nbv_planner_new(kind_, params.c_str());
+  handle_.reset(nbv_planner_new(kind_, params.c_str()), nbv_planner_free);
   if (!handle_) {
     // Individually valid parameters can still clash (p_l >= p_h): fall back to defaults.
     ROS_ERROR("%s: parameters rejected together (%s); using the paper's defaults", class_name_.c_str(), lastError());
     params.clear();
-    handle_ = nbv_planner_new(kind_, nullptr);
+    applied_.clear();
+    handle_.reset(nbv_planner_new(kind_, nullptr), nbv_planner_free);
   }
   // Defaults from the core, so they are written once.
   NbvGridSettings grid = nbv_grid_defaults();
@@ -272,9 +278,11 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   pnh.param("band_max_z_m", grid.band_max_z_m, grid.band_max_z_m);
   pnh.param("window_margin_m", grid.window_margin_m, grid.window_margin_m);
   pnh.param("max_window_m", grid.max_window_m, grid.max_window_m);
-  if (nbv_planner_set_grid(handle_, grid) != NBV_STATUS_OK) {
+  if (nbv_planner_set_grid(handle_.get(), grid) != NBV_STATUS_OK) {
     ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
+    grid = nbv_grid_defaults();
   }
+  grid_ = grid;
   // The ~make_plan planner: the same parameters and grid settings.
   service_handle_ = nbv_planner_new(kind_, params.c_str());
   if (service_handle_) nbv_planner_set_grid(service_handle_, grid);
@@ -315,6 +323,7 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
   stage_marker_pub_ = pnh.advertise<visualization_msgs::Marker>("stage_marker", 1, true);
   params_pub_ = pnh.advertise<std_msgs::String>("effective_params", 1, true);
   if (service_handle_) make_plan_srv_ = pnh.advertiseService("make_plan", &PlannerShim::onMakePlan, this);
+  advertiseReconfigure(pnh);
   std_msgs::String p;
   p.data = params;
   params_pub_.publish(p);
@@ -344,8 +353,8 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
     ROS_WARN_THROTTLE(10.0, "%s: no pose of %s in %s at the map's time (%s); Stage 2 falls back to the robot's pose at planning time",
                       class_name_.c_str(), base_frame_.c_str(), m.frame_id.c_str(), e.what());
   }
-  NbvStatus s = nbv_planner_set_map(handle_, m.id.c_str(), m.resolution, m.binary, m.data, m.size, stamp,
-                                    has_view ? &view : nullptr);
+  NbvStatus s = nbv_planner_set_map(std::atomic_load(&handle_).get(), m.id.c_str(), m.resolution, m.binary, m.data,
+                                    m.size, stamp, has_view ? &view : nullptr);
   if (s != NBV_STATUS_OK) {
     // One clear message, repeated at most every 10 s: a misconfigured topic
     // would otherwise flood the log at the map's rate.
@@ -394,7 +403,10 @@ bool PlannerShim::toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs
 bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
                            std::vector<geometry_msgs::PoseStamped>& plan) {
   plan.clear();
-  if (!initialized_ || !handle_) {
+  // The handle of this call: a reconfiguration may swap in a new one meanwhile.
+  const std::shared_ptr<NbvPlannerHandle> current = std::atomic_load(&handle_);
+  NbvPlannerHandle* handle = current.get();
+  if (!initialized_ || !handle) {
     ROS_ERROR("%s: makePlan before initialize", class_name_.c_str());
     return false;
   }
@@ -410,20 +422,20 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
   if (!toMapFrame(start, s) || !toMapFrame(goal, g)) return false;
   NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
-  if (use_costmap_obstacles_ && !setCostmapObstacles(handle_, s.header.frame_id)) return false;
+  if (use_costmap_obstacles_ && !setCostmapObstacles(handle, s.header.frame_id)) return false;
   auto t0 = std::chrono::steady_clock::now();
-  NbvStatus st = nbv_planner_plan(handle_, sp, gp, true);
+  NbvStatus st = nbv_planner_plan(handle, sp, gp, true);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   // The core bounds the whole call by the budget: steps that can be cut
   // (the RRT, the objective, relinking) stop and the reason says so; a step
   // without which there is no plan ends the call with
   // NBV_STATUS_TIME_BUDGET. Say also when the call still ran long.
-  const std::string reason = nbv_planner_reason(handle_);
-  if (nbv_planner_budget_hit(handle_)) {
+  const std::string reason = nbv_planner_reason(handle);
+  if (nbv_planner_budget_hit(handle)) {
     ROS_WARN("%s: %s", class_name_.c_str(), reason.c_str());
   } else if (time_budget_ms_ > 0 && ms > time_budget_ms_) {
     ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms,
-             time_budget_ms_, nbv_planner_stage(handle_), reason.c_str());
+             time_budget_ms_, nbv_planner_stage(handle), reason.c_str());
   }
   bool ok = st == NBV_STATUS_OK;
   if (!ok) {
@@ -439,9 +451,9 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
     }
   } else {
     last_error_.clear();
-    size_t n = nbv_planner_plan_poses(handle_, nullptr, 0);
+    size_t n = nbv_planner_plan_poses(handle, nullptr, 0);
     std::vector<NbvPose> poses(n);
-    nbv_planner_plan_poses(handle_, poses.data(), n);
+    nbv_planner_plan_poses(handle, poses.data(), n);
     // The plan comes back in the map frame; hand it over in the start's.
     const std::string& map_frame = s.header.frame_id;
     geometry_msgs::TransformStamped to_start;
@@ -465,12 +477,12 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
     }
   }
   // A stage change (and what decided it) is worth a line in move_base's log.
-  const int stage = nbv_planner_stage(handle_);
+  const int stage = nbv_planner_stage(handle);
   if (ok && stage != last_stage_) {
     ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
     last_stage_ = stage;
   }
-  publish(s.header.frame_id, start.header.stamp, st);
+  publish(handle, s.header.frame_id, start.header.stamp, st);
   return ok && !plan.empty();
 }
 
@@ -555,7 +567,8 @@ bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan:
   return true;
 }
 
-void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvStatus status) {
+void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp,
+                          NbvStatus status) {
   const bool ok = status == NBV_STATUS_OK;
   auto path = [&](const std::vector<NbvPose>& poses) {
     nav_msgs::Path p;
@@ -564,18 +577,18 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
     for (const auto& q : poses) p.poses.push_back(toMsg(q, frame, stamp));
     return p;
   };
-  std::vector<NbvPose> poses(nbv_planner_plan_poses(handle_, nullptr, 0));
-  nbv_planner_plan_poses(handle_, poses.data(), poses.size());
+  std::vector<NbvPose> poses(nbv_planner_plan_poses(handle, nullptr, 0));
+  nbv_planner_plan_poses(handle, poses.data(), poses.size());
   plan_pub_.publish(path(poses));
   // The common segment to the NBV pose: the first part of the plan in Stage 2.
-  std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle_, nullptr, 0));
-  nbv_planner_nbv_segment(handle_, segment.data(), segment.size());
+  std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle, nullptr, 0));
+  nbv_planner_nbv_segment(handle, segment.data(), segment.size());
   segment_pub_.publish(path(segment));
   // Hypotheses: blue in the paper's figure 1; an empty path clears rviz.
-  size_t count = nbv_planner_hypothesis_count(handle_);
+  size_t count = nbv_planner_hypothesis_count(handle);
   for (size_t k = 0; k < 2; ++k) {
-    std::vector<NbvPose> h(k < count ? nbv_planner_hypothesis(handle_, k, nullptr, 0) : 0);
-    if (!h.empty()) nbv_planner_hypothesis(handle_, k, h.data(), h.size());
+    std::vector<NbvPose> h(k < count ? nbv_planner_hypothesis(handle, k, nullptr, 0) : 0);
+    if (!h.empty()) nbv_planner_hypothesis(handle, k, h.data(), h.size());
     hypotheses_pub_[k].publish(path(h));
   }
   // Candidates coloured by J: purple, brighter for higher J.
@@ -583,8 +596,8 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   visualization_msgs::Marker clear;
   clear.action = visualization_msgs::Marker::DELETEALL;
   cands.markers.push_back(clear);
-  std::vector<NbvCandidate> c(nbv_planner_candidates(handle_, nullptr, 0));
-  nbv_planner_candidates(handle_, c.data(), c.size());
+  std::vector<NbvCandidate> c(nbv_planner_candidates(handle, nullptr, 0));
+  nbv_planner_candidates(handle, c.data(), c.size());
   auto spheres = marker(frame, stamp, "candidates", visualization_msgs::Marker::SPHERE_LIST);
   spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
   for (const auto& k : c) {
@@ -605,7 +618,7 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   // The NBV pose (red in figure 1); an empty frame when there is none.
   NbvPose nbv{};
   double score = 0;
-  bool has_nbv = nbv_planner_nbv(handle_, &nbv, &score);
+  bool has_nbv = nbv_planner_nbv(handle, &nbv, &score);
   geometry_msgs::PoseStamped nbv_msg = toMsg(nbv, frame, stamp);
   if (!has_nbv) nbv_msg.header.frame_id.clear();
   nbv_pub_.publish(nbv_msg);
@@ -616,8 +629,8 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   rrt.color.r = 0.15f;
   rrt.color.b = 0.25f;
   rrt.color.a = 1.0f;
-  std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle_, false, nullptr, 0));
-  nbv_planner_rrt_edges(handle_, false, e.data(), e.size());
+  std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle, false, nullptr, 0));
+  nbv_planner_rrt_edges(handle, false, e.data(), e.size());
   for (const auto& k : e) {
     geometry_msgs::Point a, b;
     a.x = k.x0;
@@ -641,8 +654,8 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   int id = 0;
   for (const auto& k : kinds) {
     double res = 0.25;
-    std::vector<NbvPoint> pts(nbv_planner_cells(handle_, k.cls, nullptr, 0, &res));
-    nbv_planner_cells(handle_, k.cls, pts.data(), pts.size(), &res);
+    std::vector<NbvPoint> pts(nbv_planner_cells(handle, k.cls, nullptr, 0, &res));
+    nbv_planner_cells(handle, k.cls, pts.data(), pts.size(), &res);
     auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
     m.id = id++;
     m.scale.x = m.scale.y = res;
@@ -663,18 +676,18 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   std_msgs::String st;
   std::ostringstream os;
   // The core's reason already names the stage ("Stage 2: ...").
-  os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle_);
+  os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle);
   st.data = os.str();
   stage_pub_.publish(st);
   // The same decision as fields (JSON), for programs: the reason is for people.
   std_msgs::String outcome;
-  std::string name = nbv_planner_outcome_name(handle_);
+  std::string name = nbv_planner_outcome_name(handle);
   auto slash = name.find('/');
   const std::string trigger = slash == std::string::npos ? "null" : "\"" + name.substr(slash + 1) + "\"";
   std::ostringstream js;
-  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle_)) << ", \"outcome\": \""
+  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
      << name.substr(0, slash) << "\", \"trigger\": " << trigger << ", \"status\": \"" << statusName(status)
-     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle_) ? "true" : "false") << "}";
+     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << "}";
   outcome.data = js.str();
   outcome_pub_.publish(outcome);
   // The same line as text above the robot, for rviz.
@@ -688,6 +701,187 @@ void PlannerShim::publish(const std::string& frame, const ros::Time& stamp, NbvS
   text.color.a = 1.0f;
   text.text = st.data;
   stage_marker_pub_.publish(text);
+}
+
+namespace {
+
+// A parameter's name for dynamic_reconfigure: the parameter server's with
+// the table's '/' as "__" (camera/range_m -> camera__range_m), since
+// reconfigure names are plain identifiers.
+std::string reconfigureName(const std::string& name) {
+  std::string out = name;
+  auto slash = out.find('/');
+  if (slash != std::string::npos) out.replace(slash, 1, "__");
+  return out;
+}
+
+}  // namespace
+
+dynamic_reconfigure::Config PlannerShim::currentConfig() const {
+  dynamic_reconfigure::Config c;
+  const size_t count = nbv_param_count();
+  for (size_t i = 0; i < count; ++i) {
+    NbvParamInfo info{};
+    if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
+    std::string value = info.default_toml;
+    for (const auto& a : applied_) {
+      if (a.first == info.name) value = a.second;
+    }
+    const std::string name = reconfigureName(info.name);
+    switch (info.kind) {
+      case NBV_PARAM_KIND_INTEGER: {
+        dynamic_reconfigure::IntParameter p;
+        p.name = name;
+        p.value = static_cast<int>(std::min<long long>(std::stoll(value), std::numeric_limits<int>::max()));
+        c.ints.push_back(p);
+        break;
+      }
+      case NBV_PARAM_KIND_BOOLEAN: {
+        dynamic_reconfigure::BoolParameter p;
+        p.name = name;
+        p.value = value == "true";
+        c.bools.push_back(p);
+        break;
+      }
+      case NBV_PARAM_KIND_STRING: {
+        dynamic_reconfigure::StrParameter p;
+        p.name = name;
+        p.value = value.size() >= 2 ? value.substr(1, value.size() - 2) : value;
+        c.strs.push_back(p);
+        break;
+      }
+      default: {
+        dynamic_reconfigure::DoubleParameter p;
+        p.name = name;
+        p.value = std::stod(value);
+        c.doubles.push_back(p);
+      }
+    }
+  }
+  dynamic_reconfigure::GroupState g;
+  g.name = "Default";
+  g.state = true;
+  g.id = 0;
+  g.parent = 0;
+  c.groups.push_back(g);
+  return c;
+}
+
+void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
+  // The description rqt_reconfigure draws: one group of every parameter,
+  // with the core's defaults. The core checks the ranges (a value outside
+  // them is refused and reported), so the bounds here are the types'.
+  dynamic_reconfigure::ConfigDescription d;
+  dynamic_reconfigure::Group group;
+  group.name = "Default";
+  group.type = "";
+  group.id = 0;
+  group.parent = 0;
+  const size_t count = nbv_param_count();
+  for (size_t i = 0; i < count; ++i) {
+    NbvParamInfo info{};
+    if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
+    dynamic_reconfigure::ParamDescription p;
+    p.name = reconfigureName(info.name);
+    p.type = info.kind == NBV_PARAM_KIND_INTEGER   ? "int"
+             : info.kind == NBV_PARAM_KIND_BOOLEAN ? "bool"
+             : info.kind == NBV_PARAM_KIND_STRING  ? "str"
+                                                   : "double";
+    p.level = 0;
+    p.description = std::string(info.name) + " (default " + info.default_toml + ")";
+    p.edit_method = "";
+    group.parameters.push_back(p);
+  }
+  d.groups.push_back(group);
+  d.dflt = currentConfig();
+  d.min = d.dflt;
+  d.max = d.dflt;
+  for (auto& v : d.min.ints) v.value = 0;
+  for (auto& v : d.max.ints) v.value = std::numeric_limits<int>::max();
+  for (auto& v : d.min.doubles) v.value = -std::numeric_limits<double>::max();
+  for (auto& v : d.max.doubles) v.value = std::numeric_limits<double>::max();
+  for (auto& v : d.min.bools) v.value = false;
+  for (auto& v : d.max.bools) v.value = true;
+  for (auto& v : d.min.strs) v.value = "";
+  for (auto& v : d.max.strs) v.value = "";
+  descriptions_pub_ = pnh.advertise<dynamic_reconfigure::ConfigDescription>("parameter_descriptions", 1, true);
+  updates_pub_ = pnh.advertise<dynamic_reconfigure::Config>("parameter_updates", 1, true);
+  descriptions_pub_.publish(d);
+  updates_pub_.publish(currentConfig());
+  reconfigure_srv_ = pnh.advertiseService("set_parameters", &PlannerShim::onReconfigure, this);
+}
+
+bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
+                                dynamic_reconfigure::Reconfigure::Response& res) {
+  std::lock_guard<std::mutex> lock(reconfigure_mutex_);
+  // The request's values by reconfigure name, as TOML.
+  std::vector<std::pair<std::string, std::string>> asked;
+  auto add = [&](const std::string& name, const XmlRpc::XmlRpcValue& v) {
+    const size_t count = nbv_param_count();
+    for (size_t i = 0; i < count; ++i) {
+      NbvParamInfo info{};
+      if (nbv_param_info(i, &info) != NBV_STATUS_OK || reconfigureName(info.name) != name) continue;
+      bool ok = false;
+      std::string value = tomlValue(v, kindOf(info.kind), &ok);
+      if (ok) asked.emplace_back(info.name, value);
+      return;
+    }
+    ROS_ERROR("%s: reconfigure: no parameter %s", class_name_.c_str(), name.c_str());
+  };
+  for (const auto& p : req.config.doubles) add(p.name, XmlRpc::XmlRpcValue(p.value));
+  for (const auto& p : req.config.ints) add(p.name, XmlRpc::XmlRpcValue(p.value));
+  for (const auto& p : req.config.bools) add(p.name, XmlRpc::XmlRpcValue(static_cast<bool>(p.value)));
+  for (const auto& p : req.config.strs) add(p.name, XmlRpc::XmlRpcValue(p.value));
+  // Merged into what is applied; unchanged values are no change.
+  auto merged = applied_;
+  bool changed = false;
+  for (const auto& a : asked) {
+    auto it = std::find_if(merged.begin(), merged.end(), [&](const auto& m) { return m.first == a.first; });
+    const std::string before = it != merged.end() ? it->second : std::string();
+    if (it != merged.end()) {
+      it->second = a.second;
+    } else {
+      merged.push_back(a);
+    }
+    changed |= before != a.second;
+  }
+  if (changed) {
+    std::shared_ptr<NbvPlannerHandle> fresh(nbv_planner_new(kind_, toml(merged).c_str()), nbv_planner_free);
+    if (!fresh) {
+      ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), lastError());
+    } else {
+      nbv_planner_set_grid(fresh.get(), grid_);
+      {
+        // The latest map, so that the next call plans at once.
+        std::lock_guard<std::mutex> map_lock(service_mutex_);
+        const PendingMap& m = pending_map_;
+        if (m.stamp > 0) {
+          nbv_planner_set_map(fresh.get(), m.id.c_str(), m.resolution, m.binary, m.data.data(), m.data.size(), m.stamp,
+                              nullptr);
+        }
+        NbvPlannerHandle* service = nbv_planner_new(kind_, toml(merged).c_str());
+        if (service) {
+          nbv_planner_set_grid(service, grid_);
+          nbv_planner_free(service_handle_);
+          service_handle_ = service;
+          map_pending_ = m.stamp > 0;
+        }
+      }
+      std::atomic_store(&handle_, fresh);
+      applied_ = merged;
+      for (const auto& a : applied_) {
+        if (a.first == "time_budget_ms") time_budget_ms_ = std::stod(a.second);
+      }
+      last_stage_ = -1;
+      std_msgs::String p;
+      p.data = toml(applied_);
+      params_pub_.publish(p);
+      ROS_INFO("%s: reconfigured; the next call starts a fresh Stage 1", class_name_.c_str());
+    }
+  }
+  res.config = currentConfig();
+  updates_pub_.publish(res.config);
+  return true;
 }
 
 }  // namespace nbv_planner

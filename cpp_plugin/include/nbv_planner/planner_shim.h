@@ -7,6 +7,7 @@
 #define NBV_PLANNER_PLANNER_SHIM_H
 
 #include <nav_core/base_global_planner.h>
+#include <dynamic_reconfigure/Reconfigure.h>
 #include <nav_msgs/GetPlan.h>
 #include <nbv_planner/nbv_planner_ffi.h>
 #include <ros/ros.h>
@@ -36,7 +37,7 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   void onMap(const topic_tools::ShapeShifter::ConstPtr& msg);
   std::string readParams(const ros::NodeHandle& nh);
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
-  void publish(const std::string& frame, const ros::Time& stamp, NbvStatus status);
+  void publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp, NbvStatus status);
   // With use_costmap_obstacles: hands the costmap's lethal cells to planner `h`.
   bool setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame);
   // ~make_plan (nav_msgs/GetPlan), as navfn and global_planner offer: a
@@ -44,6 +45,13 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   // of its own, so that a query never disturbs the stages move_base's
   // navigation is in.
   bool onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res);
+  // dynamic_reconfigure (rqt_reconfigure): every parameter of the core's
+  // list, validated like the ROS parameters; an accepted change swaps in a
+  // planner with the new parameters (and the latest map), so it applies
+  // from the next planning call, which starts a fresh Stage 1.
+  void advertiseReconfigure(ros::NodeHandle& pnh);
+  bool onReconfigure(dynamic_reconfigure::Reconfigure::Request& req, dynamic_reconfigure::Reconfigure::Response& res);
+  dynamic_reconfigure::Config currentConfig() const;
 
   // A failure repeated within this time is not logged again.
   static constexpr double kErrorRepeatS = 5.0;
@@ -53,7 +61,16 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
 
   const NbvPlannerKind kind_;
   const std::string class_name_;
-  NbvPlannerHandle* handle_ = nullptr;
+  // Swapped whole by a reconfiguration (std::atomic_load/store): a call in
+  // progress keeps the handle it started with.
+  std::shared_ptr<NbvPlannerHandle> handle_;
+  // The parameters applied (name, TOML value), as the parameter server and
+  // reconfigurations set them, and the grid settings.
+  std::vector<std::pair<std::string, std::string>> applied_;
+  NbvGridSettings grid_{};
+  std::mutex reconfigure_mutex_;
+  ros::ServiceServer reconfigure_srv_;
+  ros::Publisher descriptions_pub_, updates_pub_;
   bool initialized_ = false;
   double time_budget_ms_ = kDefaultBudgetMs;
   std::string base_frame_ = "base_link";
