@@ -788,7 +788,8 @@ void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
              : info.kind == NBV_PARAM_KIND_STRING  ? "str"
                                                    : "double";
     p.level = 0;
-    p.description = std::string(info.name) + " (default " + info.default_toml + ")";
+    p.description = std::string(info.doc) + " Default " + info.default_toml +
+                    (info.range[0] != '\0' ? std::string(", range ") + info.range : std::string()) + ".";
     p.edit_method = "";
     group.parameters.push_back(p);
   }

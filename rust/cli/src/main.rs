@@ -31,7 +31,8 @@ enum Command {
         #[arg(long)]
         params: Option<PathBuf>,
     },
-    /// Print the paper's default parameters as TOML.
+    /// Print the paper's default parameters as TOML, each with its one-line
+    /// doc and range as a comment.
     Params,
     /// Describe a saved full OctoMap (.ot): resolution, bounds, leaves, and
     /// the U/O/F/N counts of its planning grid.
@@ -156,14 +157,39 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }),
         Command::Params => {
-            print!("{}", Params::default().to_toml());
+            // Each key with its one-line doc and range, from the core's list.
+            // Written to a locked stdout ignoring errors: a closed pipe
+            // (`nbv params | head`) ends the output, not the program.
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            let fields = Params::fields();
+            let mut table = String::new();
+            for line in Params::default().to_toml().lines() {
+                if let Some(t) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                    table = format!("{t}.");
+                } else if let Some((key, _)) = line.split_once(" = ") {
+                    let name = format!("{table}{key}");
+                    if let Some(f) = fields.iter().find(|f| f.name == name) {
+                        let range = f
+                            .range
+                            .as_ref()
+                            .map(|r| format!(" Range {r}."))
+                            .unwrap_or_default();
+                        let _ = writeln!(out, "# {}{range}", f.doc);
+                    }
+                }
+                let _ = writeln!(out, "{line}");
+            }
             // The grid settings of `nbv plan` and `nbv inspect`, commented
             // out so that the output stays valid for the simulator's commands.
             let grid = toml::to_string(&GridExtraction::default()).unwrap_or_default();
-            println!("\n# How `nbv plan` and `nbv inspect` read the planning grid off a map:");
-            println!("# [grid]");
+            let _ = writeln!(
+                out,
+                "\n# How `nbv plan` and `nbv inspect` read the planning grid off a map:"
+            );
+            let _ = writeln!(out, "# [grid]");
             for line in grid.lines() {
-                println!("# {line}");
+                let _ = writeln!(out, "# {line}");
             }
             Ok(ExitCode::SUCCESS)
         }

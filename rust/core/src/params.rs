@@ -9,6 +9,10 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+// The first sentence of every field's doc comment, read off this file by
+// the build script (`PARAM_DOCS`): the documentation is written once.
+include!(concat!(env!("OUT_DIR"), "/param_docs.rs"));
+
 /// A parameter that failed validation: which field, and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid parameter `{field}`: {reason}")]
@@ -42,6 +46,11 @@ pub struct Field {
     pub kind: FieldKind,
     /// The default as a TOML value (`0.18`, `"paper"`, `true`).
     pub default: String,
+    /// The values it may take (`[0, 1]`, `(0, r_rrt_m]`); None for a
+    /// boolean, a string (its values are named in `doc`) or the seed.
+    pub range: Option<String>,
+    /// The first sentence of the field's documentation.
+    pub doc: String,
 }
 
 fn collect_fields(table: &toml::Table, prefix: &str, out: &mut Vec<Field>) {
@@ -58,6 +67,14 @@ fn collect_fields(table: &toml::Table, prefix: &str, out: &mut Vec<Field>) {
             _ => FieldKind::String,
         };
         out.push(Field {
+            range: RANGES
+                .iter()
+                .find(|(f, _)| *f == name)
+                .map(|(_, r)| r.text()),
+            doc: PARAM_DOCS
+                .iter()
+                .find(|(f, _)| *f == name)
+                .map_or_else(String::new, |(_, d)| (*d).to_owned()),
             name,
             kind,
             default: value.to_string(),
@@ -295,61 +312,6 @@ impl Default for Params {
     }
 }
 
-fn finite(field: &str, v: f64) -> Result<f64, ParamError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(ParamError::new(
-            field,
-            format!("must be a finite number, got {v}"),
-        ))
-    }
-}
-
-fn in_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-    if (lo..=hi).contains(&finite(field, v)?) {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            field,
-            format!("must lie in [{lo}, {hi}], got {v}"),
-        ))
-    }
-}
-
-fn in_open_closed(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-    if finite(field, v)? > lo && v <= hi {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            field,
-            format!("must lie in ({lo}, {hi}], got {v}"),
-        ))
-    }
-}
-
-fn in_open(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-    if finite(field, v)? > lo && v < hi {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            field,
-            format!("must lie in ({lo}, {hi}), got {v}"),
-        ))
-    }
-}
-
-fn count_in(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ParamError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            field,
-            format!("must lie in [{lo}, {hi}], got {v}"),
-        ))
-    }
-}
-
 /// Largest length parameter (m): a kilometre is beyond any planning window
 /// (at most 32 768 cells a side), and lengths stay far from overflow.
 const MAX_LENGTH_M: f64 = 1000.0;
@@ -371,6 +333,167 @@ const MAX_PIXELS: u32 = 1 << 16;
 /// Largest time budget (ms): one hour. A call that may take longer is
 /// not bounded in any useful sense (0 means no budget).
 const MAX_BUDGET_MS: f64 = 3_600_000.0;
+
+/// One end of a range: a number, or the value of another parameter.
+#[derive(Debug, Clone, Copy)]
+enum End {
+    At(f64),
+    Field(&'static str),
+}
+
+/// The values a numeric parameter may take: between `lo` and `hi`, each
+/// end included or not. Checked by [`Params::validate`] and exported with
+/// the parameter list ([`Field::range`]), so the ranges are written once.
+#[derive(Debug, Clone, Copy)]
+struct Range {
+    lo: End,
+    lo_included: bool,
+    hi: End,
+    hi_included: bool,
+}
+
+const fn closed(lo: f64, hi: f64) -> Range {
+    Range {
+        lo: End::At(lo),
+        lo_included: true,
+        hi: End::At(hi),
+        hi_included: true,
+    }
+}
+
+const fn above(lo: f64, hi: End) -> Range {
+    Range {
+        lo: End::At(lo),
+        lo_included: false,
+        hi,
+        hi_included: true,
+    }
+}
+
+const fn count(lo: f64, hi: End) -> Range {
+    Range {
+        lo: End::At(lo),
+        lo_included: true,
+        hi,
+        hi_included: true,
+    }
+}
+
+/// A dotted field's value in the TOML form of the parameters.
+fn value_of(table: &toml::Table, field: &str) -> Option<f64> {
+    let v = match field.split_once('.') {
+        Some((t, k)) => table.get(t)?.as_table()?.get(k)?,
+        None => table.get(field)?,
+    };
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+impl Range {
+    fn end(end: End, table: &toml::Table) -> f64 {
+        match end {
+            End::At(v) => v,
+            End::Field(f) => value_of(table, f).unwrap_or(f64::NAN),
+        }
+    }
+
+    /// The range as people write it: `[0, 1]`, `(0, r_rrt_m]`.
+    fn text(&self) -> String {
+        let end = |e: End| match e {
+            End::At(v) => format!("{v}"),
+            End::Field(f) => f.to_owned(),
+        };
+        format!(
+            "{}{}, {}{}",
+            if self.lo_included { "[" } else { "(" },
+            end(self.lo),
+            end(self.hi),
+            if self.hi_included { "]" } else { ")" }
+        )
+    }
+
+    fn check(&self, field: &str, table: &toml::Table) -> Result<(), ParamError> {
+        let v = value_of(table, field).unwrap_or(f64::NAN);
+        if !v.is_finite() {
+            return Err(ParamError::new(
+                field,
+                format!("must be a finite number, got {v}"),
+            ));
+        }
+        let (lo, hi) = (Self::end(self.lo, table), Self::end(self.hi, table));
+        let above_lo = if self.lo_included { v >= lo } else { v > lo };
+        let below_hi = if self.hi_included { v <= hi } else { v < hi };
+        if above_lo && below_hi {
+            return Ok(());
+        }
+        let (open, close) = (
+            if self.lo_included { "[" } else { "(" },
+            if self.hi_included { "]" } else { ")" },
+        );
+        Err(ParamError::new(
+            field,
+            format!("must lie in {open}{lo}, {hi}{close}, got {v}"),
+        ))
+    }
+}
+
+/// Every numeric parameter's range, in the order they are checked. The
+/// ranges follow from what the planner can do with a value (see
+/// [`Params::validate`]).
+const RANGES: &[(&str, Range)] = &[
+    ("p_l", closed(0.0, 1.0)),
+    ("p_h", closed(0.0, 1.0)),
+    (
+        "c_n",
+        count(0.0, End::At(crate::footprint::MAX_FOOTPRINT_CELLS as f64)),
+    ),
+    ("d_hyp", count(0.0, End::At(MAX_D_HYP as f64))),
+    ("mask_protect_radius_m", closed(0.0, MAX_LENGTH_M)),
+    ("num_candidates", count(1.0, End::At(MAX_TREE_NODES as f64))),
+    ("r_rrt_m", above(0.0, End::At(MAX_LENGTH_M))),
+    (
+        "rrt_tries_per_node",
+        count(1.0, End::At(MAX_TRIES_PER_NODE as f64)),
+    ),
+    ("n_rel", count(1.0, End::Field("num_candidates"))),
+    (
+        "relink_max_nodes",
+        count(1.0, End::At(MAX_TREE_NODES as f64)),
+    ),
+    ("relink_tolerance_m", above(0.0, End::Field("r_rrt_m"))),
+    ("alpha", closed(0.0, 1.0)),
+    ("beta", closed(0.0, MAX_BETA)),
+    ("gamma", closed(0.0, 1.0)),
+    ("footprint_radius_m", closed(0.0, MAX_FOOTPRINT_M)),
+    (
+        "camera.hfov_deg",
+        Range {
+            lo: End::At(0.0),
+            lo_included: false,
+            hi: End::At(180.0),
+            hi_included: false,
+        },
+    ),
+    ("camera.width_px", count(1.0, End::At(MAX_PIXELS as f64))),
+    ("camera.height_px", count(1.0, End::At(MAX_PIXELS as f64))),
+    ("camera.height_m", closed(0.0, MAX_LENGTH_M)),
+    ("camera.range_m", above(0.0, End::At(MAX_LENGTH_M))),
+    ("primitives.length_m", above(0.0, End::Field("r_rrt_m"))),
+    (
+        "primitives.turn_radius_m",
+        above(0.0, End::At(MAX_LENGTH_M)),
+    ),
+    ("primitives.turn_in_place_deg", closed(0.0, 180.0)),
+    ("goal_tolerance_m", closed(0.0, MAX_LENGTH_M)),
+    (
+        "nbv_position_tolerance_m",
+        above(0.0, End::At(MAX_LENGTH_M)),
+    ),
+    ("nbv_yaw_tolerance_deg", closed(0.0, 180.0)),
+    ("nbv_max_calls", count(1.0, End::At(u32::MAX as f64))),
+    ("baseline_threshold", closed(0.0, 1.0)),
+    ("opt_resolve_range_m", above(0.0, End::At(MAX_LENGTH_M))),
+    ("time_budget_ms", closed(0.0, MAX_BUDGET_MS)),
+];
 
 /// The dotted key (`camera.width_px`) of the `key = value` line holding
 /// byte `at` of a TOML document: what a TOML error points into.
@@ -411,94 +534,18 @@ impl Params {
     ///   `c_n` by the cells one footprint can hold: beyond both, a larger
     ///   value changes nothing.
     pub fn validate(&self) -> Result<(), ParamError> {
-        in_closed("p_l", self.p_l, 0.0, 1.0)?;
-        in_closed("p_h", self.p_h, 0.0, 1.0)?;
-        if self.p_l >= self.p_h {
-            return Err(ParamError::new(
-                "p_l",
-                format!("must be below p_h ({}), got {}", self.p_h, self.p_l),
-            ));
+        let table =
+            toml::Table::try_from(self).map_err(|e| ParamError::new("<toml>", e.to_string()))?;
+        for (field, range) in RANGES {
+            range.check(field, &table)?;
+            // Where p_h has just been checked: the classes need p_l < p_h.
+            if *field == "p_h" && self.p_l >= self.p_h {
+                return Err(ParamError::new(
+                    "p_l",
+                    format!("must be below p_h ({}), got {}", self.p_h, self.p_l),
+                ));
+            }
         }
-        count_in(
-            "c_n",
-            self.c_n,
-            0,
-            crate::footprint::MAX_FOOTPRINT_CELLS as u32,
-        )?;
-        count_in("d_hyp", self.d_hyp, 0, MAX_D_HYP)?;
-        in_closed(
-            "mask_protect_radius_m",
-            self.mask_protect_radius_m,
-            0.0,
-            MAX_LENGTH_M,
-        )?;
-        count_in("num_candidates", self.num_candidates, 1, MAX_TREE_NODES)?;
-        in_open_closed("r_rrt_m", self.r_rrt_m, 0.0, MAX_LENGTH_M)?;
-        count_in(
-            "rrt_tries_per_node",
-            self.rrt_tries_per_node,
-            1,
-            MAX_TRIES_PER_NODE,
-        )?;
-        count_in("n_rel", self.n_rel, 1, self.num_candidates)?;
-        count_in("relink_max_nodes", self.relink_max_nodes, 1, MAX_TREE_NODES)?;
-        in_open_closed(
-            "relink_tolerance_m",
-            self.relink_tolerance_m,
-            0.0,
-            self.r_rrt_m,
-        )?;
-        in_closed("alpha", self.alpha, 0.0, 1.0)?;
-        in_closed("beta", self.beta, 0.0, MAX_BETA)?;
-        in_closed("gamma", self.gamma, 0.0, 1.0)?;
-        in_closed(
-            "footprint_radius_m",
-            self.footprint_radius_m,
-            0.0,
-            MAX_FOOTPRINT_M,
-        )?;
-        let c = &self.camera;
-        in_open("camera.hfov_deg", c.hfov_deg, 0.0, 180.0)?;
-        count_in("camera.width_px", c.width_px, 1, MAX_PIXELS)?;
-        count_in("camera.height_px", c.height_px, 1, MAX_PIXELS)?;
-        in_closed("camera.height_m", c.height_m, 0.0, MAX_LENGTH_M)?;
-        in_open_closed("camera.range_m", c.range_m, 0.0, MAX_LENGTH_M)?;
-        let m = &self.primitives;
-        in_open_closed("primitives.length_m", m.length_m, 0.0, self.r_rrt_m)?;
-        in_open_closed(
-            "primitives.turn_radius_m",
-            m.turn_radius_m,
-            0.0,
-            MAX_LENGTH_M,
-        )?;
-        in_closed(
-            "primitives.turn_in_place_deg",
-            m.turn_in_place_deg,
-            0.0,
-            180.0,
-        )?;
-        in_closed("goal_tolerance_m", self.goal_tolerance_m, 0.0, MAX_LENGTH_M)?;
-        in_open_closed(
-            "nbv_position_tolerance_m",
-            self.nbv_position_tolerance_m,
-            0.0,
-            MAX_LENGTH_M,
-        )?;
-        in_closed(
-            "nbv_yaw_tolerance_deg",
-            self.nbv_yaw_tolerance_deg,
-            0.0,
-            180.0,
-        )?;
-        count_in("nbv_max_calls", self.nbv_max_calls, 1, u32::MAX)?;
-        in_closed("baseline_threshold", self.baseline_threshold, 0.0, 1.0)?;
-        in_open_closed(
-            "opt_resolve_range_m",
-            self.opt_resolve_range_m,
-            0.0,
-            MAX_LENGTH_M,
-        )?;
-        in_closed("time_budget_ms", self.time_budget_ms, 0.0, MAX_BUDGET_MS)?;
         Ok(())
     }
 
@@ -567,6 +614,25 @@ mod tests {
             top += &format!("[{t}]\n{body}");
         }
         assert_eq!(Params::from_toml(&top).unwrap(), Params::default());
+        // Each has its one-line doc; each number its range, as validate
+        // checks it.
+        assert!(fields.iter().all(|f| !f.doc.is_empty()), "{fields:?}");
+        assert_eq!(get("p_l").range.as_deref(), Some("[0, 1]"));
+        assert_eq!(get("n_rel").range.as_deref(), Some("[1, num_candidates]"));
+        assert_eq!(
+            get("relink_tolerance_m").range.as_deref(),
+            Some("(0, r_rrt_m]")
+        );
+        assert!(get("variant").range.is_none());
+        for f in &fields {
+            let numeric = matches!(f.kind, FieldKind::Number | FieldKind::Integer);
+            assert_eq!(f.range.is_some(), numeric && f.name != "seed", "{}", f.name);
+        }
+        assert!(
+            get("p_l").doc.starts_with("p_l in the paper"),
+            "{}",
+            get("p_l").doc
+        );
         // And the list has every leaf of the TOML form, once.
         let leaves = Params::default()
             .to_toml()

@@ -13,20 +13,26 @@ pub enum NbvParamKind {
 }
 
 /// One planner parameter: its name on the parameter server (`c_n`,
-/// `camera/range_m`), the type of its value and its default as TOML text
-/// (`2`, `7.0`, `"paper"`). The strings are static.
+/// `camera/range_m`), the type of its value, its default as TOML text
+/// (`2`, `7.0`, `"paper"`), the values it may take (`[0, 1]`,
+/// `(0, r_rrt_m]`; "" for booleans, strings and the seed) and its one-line
+/// documentation. The strings are static.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct NbvParamInfo {
     pub name: *const c_char,
     pub kind: NbvParamKind,
     pub default_toml: *const c_char,
+    pub range: *const c_char,
+    pub doc: *const c_char,
 }
 
+/// One entry of the list: name, kind, default, range, doc.
+type ParamEntry = (CString, NbvParamKind, CString, CString, CString);
+
 /// The core's parameter list (`Params::fields`) as C strings, made once.
-fn param_list() -> &'static [(CString, NbvParamKind, CString)] {
-    static LIST: std::sync::OnceLock<Vec<(CString, NbvParamKind, CString)>> =
-        std::sync::OnceLock::new();
+fn param_list() -> &'static [ParamEntry] {
+    static LIST: std::sync::OnceLock<Vec<ParamEntry>> = std::sync::OnceLock::new();
     LIST.get_or_init(|| {
         nbv_core::Params::fields()
             .into_iter()
@@ -41,6 +47,8 @@ fn param_list() -> &'static [(CString, NbvParamKind, CString)] {
                     CString::new(f.name.replace('.', "/")).ok()?,
                     kind,
                     CString::new(f.default).ok()?,
+                    CString::new(f.range.unwrap_or_default()).ok()?,
+                    CString::new(f.doc).ok()?,
                 ))
             })
             .collect()
@@ -67,7 +75,7 @@ pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -
             return fail(NbvStatus::InvalidArgument, "null output pointer");
         };
         let list = param_list();
-        let Some((name, kind, default)) = list.get(index) else {
+        let Some((name, kind, default, range, doc)) = list.get(index) else {
             return fail(
                 NbvStatus::InvalidArgument,
                 format!("parameter index {index} out of range (0..{})", list.len()),
@@ -77,6 +85,8 @@ pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -
             name: name.as_ptr(),
             kind: *kind,
             default_toml: default.as_ptr(),
+            range: range.as_ptr(),
+            doc: doc.as_ptr(),
         };
         NbvStatus::Ok
     })

@@ -33,6 +33,8 @@ fn bad_arguments_are_statuses_not_crashes() {
             name: std::ptr::null(),
             kind: NbvParamKind::Number,
             default_toml: std::ptr::null(),
+            range: std::ptr::null(),
+            doc: std::ptr::null(),
         };
         let names: Vec<String> = (0..n)
             .map(|i| {
@@ -42,6 +44,13 @@ fn bad_arguments_are_statuses_not_crashes() {
             .collect();
         assert!(names.iter().any(|n| n == "camera/range_m"), "{names:?}");
         assert!(names.iter().any(|n| n == "variant"), "{names:?}");
+        // With its range and doc.
+        let k = names.iter().position(|n| n == "alpha").unwrap();
+        assert_eq!(nbv_param_info(k, &mut info), NbvStatus::Ok);
+        assert_eq!(CStr::from_ptr(info.range).to_str().unwrap(), "[0, 1]");
+        assert!(CStr::from_ptr(info.doc)
+            .to_bytes()
+            .starts_with(b"\xce\xb1 in the paper"));
         assert_eq!(nbv_param_info(n, &mut info), NbvStatus::InvalidArgument);
         assert_eq!(
             nbv_param_info(0, std::ptr::null_mut()),
