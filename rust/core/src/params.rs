@@ -534,8 +534,14 @@ impl Params {
     ///   `c_n` by the cells one footprint can hold: beyond both, a larger
     ///   value changes nothing.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let table =
-            toml::Table::try_from(self).map_err(|e| ParamError::new("<toml>", e.to_string()))?;
+        // The ranges are read off the TOML form; the seed, which has none,
+        // is left out of it (TOML integers stop at 2^63, seeds do not).
+        let unseeded = Params {
+            seed: 0,
+            ..self.clone()
+        };
+        let table = toml::Table::try_from(&unseeded)
+            .map_err(|e| ParamError::new("<toml>", e.to_string()))?;
         for (field, range) in RANGES {
             range.check(field, &table)?;
             // Where p_h has just been checked: the classes need p_l < p_h.
@@ -589,6 +595,15 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn any_seed_is_valid() {
+        let p = Params {
+            seed: u64::MAX,
+            ..Params::default()
+        };
+        assert_eq!(p.validate(), Ok(()));
+    }
 
     #[test]
     fn the_field_list_is_the_struct() {
