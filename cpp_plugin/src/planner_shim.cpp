@@ -681,12 +681,12 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
   stage_pub_.publish(st);
   // The same decision as fields (JSON), for programs: the reason is for people.
   std_msgs::String outcome;
-  std::string name = nbv_planner_outcome_name(handle);
-  auto slash = name.find('/');
-  const std::string trigger = slash == std::string::npos ? "null" : "\"" + name.substr(slash + 1) + "\"";
+  const std::string name = nbv_planner_outcome_name(handle);
+  const std::string trigger_name = nbv_planner_trigger_name(handle);
+  const std::string trigger = trigger_name.empty() ? "null" : "\"" + trigger_name + "\"";
   std::ostringstream js;
   js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
-     << name.substr(0, slash) << "\", \"trigger\": " << trigger << ", \"status\": \"" << statusName(status)
+     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << statusName(status)
      << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << "}";
   outcome.data = js.str();
   outcome_pub_.publish(outcome);

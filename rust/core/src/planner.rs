@@ -245,6 +245,17 @@ enum State {
     Replanning(Option<Box<Stage1>>),
 }
 
+impl State {
+    /// What the budget cut short in the Stage 1 this state holds.
+    fn cut_short(&self) -> Vec<String> {
+        match self {
+            State::ToNbv(n) => n.stage1.cut_short.clone(),
+            State::Replanning(Some(s1)) => s1.cut_short.clone(),
+            _ => Vec::new(),
+        }
+    }
+}
+
 /// The NBV planner of Sec. IV.
 #[derive(Debug)]
 pub struct NbvPlanner {
@@ -447,7 +458,7 @@ impl NbvPlanner {
         }
         report.reason = reason;
         report.outcome = outcome;
-        report.cut_short = self.state_cut_short(&state);
+        report.cut_short = state.cut_short();
         self.state = state;
         Ok(plan)
     }
@@ -531,15 +542,6 @@ impl NbvPlanner {
             last.yaw = yaw;
         }
         Ok(Some(plan))
-    }
-
-    /// What the budget cut short in the Stage 1 now held in `state`.
-    fn state_cut_short(&self, state: &State) -> Vec<String> {
-        match state {
-            State::ToNbv(n) => n.stage1.cut_short.clone(),
-            State::Replanning(Some(s1)) => s1.cut_short.clone(),
-            _ => Vec::new(),
-        }
     }
 
     fn tolerances(&self) -> Tolerances {

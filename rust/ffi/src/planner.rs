@@ -574,51 +574,38 @@ pub unsafe extern "C" fn nbv_planner_trigger(h: *const NbvPlannerHandle) -> NbvT
     read(h, |i| i.outcome.map_or(NbvTrigger::None, |(_, t)| t.into()))
 }
 
-/// The last call's outcome and trigger as one name (`nbv`, `committed/view`,
-/// `replanned`, …): static, for logs and topics.
+/// A name as a static C string, made once per name.
+fn c_name(name: &'static str) -> *const c_char {
+    static NAMES: Mutex<Vec<(&'static str, CString)>> = Mutex::new(Vec::new());
+    let mut names = lock(&NAMES);
+    if let Some((_, c)) = names.iter().find(|(n, _)| *n == name) {
+        return c.as_ptr();
+    }
+    // A CString's bytes stay where they are when the list grows.
+    names.push((name, CString::new(name).unwrap_or_default()));
+    names.last().map_or(std::ptr::null(), |(_, c)| c.as_ptr())
+}
+
+/// The name of the last call's outcome (`nbv`, `committed`, `replanned`,
+/// `failed`, …): static, for logs and topics.
 ///
 /// # Safety
 /// `h` a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn nbv_planner_outcome_name(h: *const NbvPlannerHandle) -> *const c_char {
-    static NAMES: std::sync::OnceLock<Vec<CString>> = std::sync::OnceLock::new();
-    let name = read(h, |i| match i.outcome {
-        Some((o, Some(t))) => format!("{}/{}", o.name(), t.name()),
-        Some((o, None)) => o.name().to_owned(),
-        None => "failed".to_owned(),
-    });
-    let names = NAMES.get_or_init(|| {
-        let mut v = Vec::new();
-        for o in [
-            Outcome::Failed,
-            Outcome::GoalReached,
-            Outcome::Certain,
-            Outcome::SingleHypothesis,
-            Outcome::NoRelink,
-            Outcome::NotWorth,
-            Outcome::Nbv,
-            Outcome::ToNbv,
-            Outcome::AtNbv,
-            Outcome::Committed,
-            Outcome::Replanned,
-        ] {
-            v.push(CString::new(o.name()).unwrap_or_default());
-        }
-        for t in [
-            Trigger::View,
-            Trigger::Arrived,
-            Trigger::Passed,
-            Trigger::SegmentCollides,
-            Trigger::MaxCalls,
-        ] {
-            v.push(CString::new(format!("committed/{}", t.name())).unwrap_or_default());
-        }
-        v
-    });
-    names
-        .iter()
-        .find(|n| n.to_bytes() == name.as_bytes())
-        .map_or(names[0].as_ptr(), |n| n.as_ptr())
+    let o = read(h, |i| i.outcome.map(|(o, _)| o));
+    c_name(o.map_or(Outcome::Failed.name(), Outcome::name))
+}
+
+/// The name of what made Stage 2 decide in the last call (`view`,
+/// `passed`, …; "" when it was not a Stage-2 decision): static.
+///
+/// # Safety
+/// `h` a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_trigger_name(h: *const NbvPlannerHandle) -> *const c_char {
+    let t = read(h, |i| i.outcome.and_then(|(_, t)| t));
+    c_name(t.map_or("", Trigger::name))
 }
 
 /// Whether the time budget bit in the last planning call: a step was cut
