@@ -9,7 +9,8 @@
 fn generate_header(name: &str) {
     use std::env;
     use std::path::PathBuf;
-    println!("cargo:rerun-if-changed=src/lib.rs");
+    // Every source file of the crate: the ABI spans its modules.
+    println!("cargo:rerun-if-changed=src");
     println!("cargo:rerun-if-changed=cbindgen.toml");
     let crate_dir = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
     let config = cbindgen::Config::from_file(crate_dir.join("cbindgen.toml"))
