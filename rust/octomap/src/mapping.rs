@@ -14,8 +14,11 @@
 //! The simulator and the ROS mapping node both call [`RangeAwareMapper::insert`].
 
 use crate::error::{OctomapError, Result};
+use crate::scan::KeyHasher;
 use crate::tree::{log_odds, Key, OcTree, SensorModel};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 
 /// The mapping configuration; defaults are the paper's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -68,48 +71,57 @@ pub fn downsample(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
         return points.to_vec();
     }
     let inv = 1.0 / voxel;
+    // floor() without the libm call that baseline x86-64 makes of it (no
+    // SSE4.1): truncation, one down for negative non-integers. Exact for
+    // the magnitudes a key can hold.
+    let floor = |x: f64| {
+        let t = x as i64;
+        t - i64::from((t as f64) > x)
+    };
     // 21 bits per axis: ±262 km at 0.25 m.
     let key = |p: &[f32; 3]| {
-        let k = |v: f32| ((f64::from(v) * inv).floor() as i64 + (1 << 20)) as u64 & 0x1f_ffff;
+        let k = |v: f32| (floor(f64::from(v) * inv) + (1 << 20)) as u64 & 0x1f_ffff;
         (k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2])
     };
-    // Neighbouring pixels of a cloud mostly share a voxel: sum runs of
-    // equal keys first, then sort the (several times fewer) partial sums.
-    let mut partial: Vec<(u64, [f64; 3], u32)> = Vec::new();
+    // Each voxel's sums, in the order the voxels are first met; every
+    // point adds to its voxel in cloud order, so a centroid is the same
+    // sum whatever the voxels' order. Neighbouring pixels mostly share a
+    // voxel: a run of equal keys looks the voxel up once.
+    let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> =
+        HashMap::with_capacity_and_hasher(points.len() / 8, Default::default());
+    let mut voxels: Vec<(u64, [f64; 3], u32)> = Vec::new();
+    let mut last: Option<(u64, usize)> = None;
     for p in points {
         let k = key(p);
-        match partial.last_mut() {
-            Some(last) if last.0 == k => {
-                for (s, v) in last.1.iter_mut().zip(p) {
-                    *s += f64::from(*v);
-                }
-                last.2 += 1;
+        let slot = match last {
+            Some((lk, slot)) if lk == k => slot,
+            _ => {
+                let slot = *slot_of.entry(k).or_insert_with(|| {
+                    voxels.push((k, [0.0; 3], 0));
+                    (voxels.len() - 1) as u32
+                }) as usize;
+                last = Some((k, slot));
+                slot
             }
-            _ => partial.push((k, p.map(f64::from), 1)),
+        };
+        let v = &mut voxels[slot];
+        for (s, c) in v.1.iter_mut().zip(p) {
+            *s += f64::from(*c);
         }
+        v.2 += 1;
     }
-    // Stable: runs of one voxel are summed in cloud order, whatever the sort.
-    partial.sort_by_key(|e| e.0);
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < partial.len() {
-        let k = partial[i].0;
-        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
-        while i < partial.len() && partial[i].0 == k {
-            for (s, v) in sum.iter_mut().zip(partial[i].1) {
-                *s += v;
-            }
-            n += partial[i].2;
-            i += 1;
-        }
-        let n = f64::from(n);
-        out.push([
-            (sum[0] / n) as f32,
-            (sum[1] / n) as f32,
-            (sum[2] / n) as f32,
-        ]);
-    }
-    out
+    voxels.sort_unstable_by_key(|v| v.0);
+    voxels
+        .iter()
+        .map(|(_, sum, n)| {
+            let n = f64::from(*n);
+            [
+                (sum[0] / n) as f32,
+                (sum[1] / n) as f32,
+                (sum[2] / n) as f32,
+            ]
+        })
+        .collect()
 }
 
 impl RangeAwareMapper {

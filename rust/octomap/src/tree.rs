@@ -1,6 +1,7 @@
 //! A safe owner of an OctoMap `OcTree`.
 
 use crate::error::{OctomapError, Result};
+use crate::scan::{self, ScanScratch};
 use nbv_octomap_sys as sys;
 use std::ffi::CStr;
 use std::ptr::NonNull;
@@ -98,6 +99,8 @@ pub struct ScanUpdate {
 #[derive(Debug)]
 pub struct OcTree {
     raw: NonNull<sys::nbv_octree>,
+    /// The scan update's sets, reused from scan to scan.
+    scratch: ScanScratch,
 }
 
 // SAFETY: the wrapper's tree has no thread affinity; exclusive access is
@@ -135,14 +138,20 @@ impl OcTree {
         // SAFETY: plain constructor; NULL on failure.
         let raw = NonNull::new(unsafe { sys::nbv_octree_new(resolution) })
             .ok_or_else(|| OctomapError::Octomap(last_error()))?;
-        let mut t = Self { raw };
+        let mut t = Self {
+            raw,
+            scratch: ScanScratch::default(),
+        };
         t.set_sensor_model(&SensorModel::default())?;
         Ok(t)
     }
 
     pub(crate) fn from_raw(raw: *mut sys::nbv_octree) -> Result<Self> {
         NonNull::new(raw)
-            .map(|raw| Self { raw })
+            .map(|raw| Self {
+                raw,
+                scratch: ScanScratch::default(),
+            })
             .ok_or_else(|| OctomapError::Octomap(last_error()))
     }
 
@@ -268,12 +277,26 @@ impl OcTree {
     /// The voxels a scan from `origin` updates (free along each ray,
     /// occupied at end points); rays longer than `max_range_m` clear space
     /// up to it and mark nothing. `max_range_m < 0`: unlimited.
+    ///
+    /// The same voxels as OctoMap's `computeUpdate`
+    /// ([`compute_update_octomap`](Self::compute_update_octomap)), found
+    /// by the same traversal on the Rust side, several times faster (the
+    /// [`scan`](crate::scan) module says why); the order of the keys is
+    /// unspecified in both.
     pub fn compute_update(
         &mut self,
         origin: [f64; 3],
         points: &[[f32; 3]],
         max_range_m: f64,
     ) -> Result<ScanUpdate> {
+        self.check_scan(origin, points, max_range_m)?;
+        let resolution = self.resolution();
+        let (free, occupied) =
+            scan::compute_update(&mut self.scratch, resolution, origin, points, max_range_m);
+        Ok(ScanUpdate { free, occupied })
+    }
+
+    fn check_scan(&self, origin: [f64; 3], points: &[[f32; 3]], max_range_m: f64) -> Result<()> {
         self.check_point(origin)?;
         let limit = range_limit(self.resolution()) as f32;
         if let Some(bad) = points
@@ -287,6 +310,18 @@ impl OcTree {
         if max_range_m.is_nan() {
             return Err(OctomapError::InvalidInput("max range is NaN".into()));
         }
+        Ok(())
+    }
+
+    /// [`compute_update`](Self::compute_update) by OctoMap's own
+    /// `computeUpdate`: the reference the Rust traversal is tested against.
+    pub fn compute_update_octomap(
+        &mut self,
+        origin: [f64; 3],
+        points: &[[f32; 3]],
+        max_range_m: f64,
+    ) -> Result<ScanUpdate> {
+        self.check_scan(origin, points, max_range_m)?;
         let (mut fk, mut nf, mut ok, mut no) = (std::ptr::null(), 0usize, std::ptr::null(), 0usize);
         // SAFETY: `points` is a contiguous [f32; 3] slice, origin a 3-array;
         // the out pointers stay valid until the next call on this tree,

@@ -387,3 +387,61 @@ fn the_tree_walk_gives_the_grid_the_leaf_list_gives() {
     }
     assert!(pruned > 30, "only {pruned} trees had pruned leaves");
 }
+
+/// Sorted copies, for comparing key sets whose order is unspecified.
+fn sorted(mut keys: Vec<nbv_octomap::Key>) -> Vec<nbv_octomap::Key> {
+    keys.sort_unstable();
+    keys
+}
+
+#[test]
+fn the_scan_update_frees_and_occupies_the_voxels_octomaps_does() {
+    let mut s = 7u64;
+    let mut uniform = move || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // Resolutions that are and are not powers of two; clouds around the
+    // origin and far off it; points on voxel borders; max ranges cutting
+    // rays, none at all (< 0), and a scan so wide its key box is too large
+    // for the dense sets (the hashed path).
+    let cases: [(f64, f64, f64, usize); 7] = [
+        (0.25, 7.0, 12.0, 4000),
+        (0.25, -1.0, 9.0, 2000),
+        (0.1, 3.5, 6.0, 3000),
+        (0.05, 2.0, 2.5, 2000),
+        (0.3, 7.0, 20.0, 2000),
+        (0.25, -1.0, 600.0, 300),
+        (1.0 / 3.0, 5.0, 8.0, 2000),
+    ];
+    for (case, (res, max_range, spread, n)) in cases.into_iter().enumerate() {
+        let mut t = OcTree::new(res).unwrap();
+        let origin = [
+            uniform() * 40.0 - 20.0,
+            uniform() * 40.0 - 20.0,
+            uniform() * 2.0,
+        ];
+        let cloud: Vec<[f32; 3]> = (0..n)
+            .map(|i| {
+                let p = [0, 1, 2].map(|a| (origin[a] + (uniform() * 2.0 - 1.0) * spread) as f32);
+                if i % 10 == 0 {
+                    // On a voxel border.
+                    p.map(|v| ((f64::from(v) / res).round() * res) as f32)
+                } else {
+                    p
+                }
+            })
+            .collect();
+        let ours = t.compute_update(origin, &cloud, max_range).unwrap();
+        let octomap = t.compute_update_octomap(origin, &cloud, max_range).unwrap();
+        assert!(!ours.free.is_empty(), "case {case}");
+        assert_eq!(sorted(ours.free), sorted(octomap.free), "free, case {case}");
+        assert_eq!(
+            sorted(ours.occupied),
+            sorted(octomap.occupied),
+            "occupied, case {case}"
+        );
+    }
+}

@@ -114,22 +114,95 @@ impl CameraModel {
         self.renderer().render(world, pose)
     }
 
+    /// The columns `[u0, u1)` that can see a box whose footprint (the
+    /// camera-frame corners `quad`, in order round it) is partly behind the
+    /// camera: the footprint is clipped to the half plane in front, and its
+    /// vertices' columns taken with a margin of one.
+    fn front_columns(&self, quad: &[Point3<f64>; 4]) -> (f64, f64) {
+        const NEAR: f64 = 1e-6;
+        let w = f64::from(self.width_px);
+        let f = self.focal_px();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut column = |x: f64, y: f64| {
+            let u = 0.5 * w - f * y / x;
+            lo = lo.min(u);
+            hi = hi.max(u);
+        };
+        for k in 0..4 {
+            let (a, b) = (quad[k], quad[(k + 1) % 4]);
+            if a.x > NEAR {
+                column(a.x, a.y);
+            }
+            if (a.x > NEAR) != (b.x > NEAR) {
+                let s = (NEAR - a.x) / (b.x - a.x);
+                column(NEAR, a.y + s * (b.y - a.y));
+            }
+        }
+        if lo > hi {
+            return (0.0, 0.0);
+        }
+        (
+            (lo.floor() - 1.0).clamp(0.0, w),
+            (hi.ceil() + 1.0).clamp(0.0, w),
+        )
+    }
+
     /// A renderer with this camera's pixel rays computed once.
     pub fn renderer(&self) -> Renderer {
         let (w, h) = (self.width_px as usize, self.height_px as usize);
-        let rays = (0..w * h)
+        let rays: Vec<Vector3<f64>> = (0..w * h)
             .map(|i| self.ray((i % w) as f64 + 0.5, (i / w) as f64 + 0.5))
             .collect();
-        Renderer { model: *self, rays }
+        // The ground: the camera is level at a fixed height, so where each
+        // pixel meets the ground does not depend on the pose.
+        let bg = self.background_m;
+        let mut ground_range = vec![bg as f32; w * h];
+        let mut ground_hit = vec![Hit::Background; w * h];
+        for (i, d) in rays.iter().enumerate() {
+            if d.z < -1e-12 {
+                let t = -self.height_m / d.z;
+                if t <= bg {
+                    ground_range[i] = t as f32;
+                    ground_hit[i] = Hit::Ground;
+                }
+            }
+        }
+        let inv_z = rays.iter().map(|d| 1.0 / d.z).collect();
+        Renderer {
+            model: *self,
+            rays,
+            inv_z,
+            ground_range,
+            ground_hit,
+        }
     }
 }
 
-/// Renders frames of one camera model; holds the camera-frame ray of every
-/// pixel, so a frame costs one rotation per pixel instead of a projection.
+/// Renders frames of one camera model. It holds the camera-frame ray of
+/// every pixel, so a frame costs one rotation per pixel a box covers
+/// instead of a projection, and what does not change with the pose: the
+/// ground image and each ray's vertical slope.
 #[derive(Debug, Clone)]
 pub struct Renderer {
     pub model: CameraModel,
     rays: Vec<Vector3<f64>>,
+    /// 1 / z of each ray (a ray's z is the same in the camera and the world).
+    inv_z: Vec<f64>,
+    ground_range: Vec<f32>,
+    ground_hit: Vec<Hit>,
+}
+
+/// One slab of the slab test: the ray's parameter interval [t0, t1]
+/// narrowed to where `o + t·d` lies in [lo, hi], given 1/d; None when it
+/// empties. A NaN bound (the origin on a slab, d = 0) keeps the interval.
+fn slab(lo: f64, hi: f64, o: f64, inv: f64, t0: f64, t1: f64) -> Option<(f64, f64)> {
+    let (mut near, mut far) = ((lo - o) * inv, (hi - o) * inv);
+    if near > far {
+        std::mem::swap(&mut near, &mut far);
+    }
+    let t0 = if near > t0 { near } else { t0 };
+    let t1 = if far < t1 { far } else { t1 };
+    (t0 <= t1).then_some((t0, t1))
 }
 
 impl Renderer {
@@ -140,26 +213,14 @@ impl Renderer {
         let world_from_camera = m.world_from_camera(pose);
         let camera_from_world = world_from_camera.inverse();
         let origin = world_from_camera * Point3::origin();
-        let bg = m.background_m;
-        let mut range_m = vec![bg as f32; w * h];
-        let mut hit = vec![Hit::Background; w * h];
+        // The ground first (the same for every pose), then the boxes.
+        let mut range_m = self.ground_range.clone();
+        let mut hit = self.ground_hit.clone();
         // The camera turns about the vertical only: a ray's z is the same
         // in both frames, and the world ray of a pixel is its camera ray
         // rotated by the yaw — done per pixel a box covers, not for the
         // whole image up front.
         let (sin, cos) = pose.yaw.sin_cos();
-        let world_ray =
-            |r: &Vector3<f64>| Vector3::new(cos * r.x - sin * r.y, sin * r.x + cos * r.y, r.z);
-        // The ground.
-        for (i, d) in self.rays.iter().enumerate() {
-            if d.z < -1e-12 {
-                let t = -origin.z / d.z;
-                if t <= bg {
-                    range_m[i] = t as f32;
-                    hit[i] = Hit::Ground;
-                }
-            }
-        }
         // Each box over its projected rectangle.
         for b in &world.boxes {
             let corners = (0..8).map(|k| {
@@ -173,41 +234,65 @@ impl Renderer {
             if cam.iter().all(|c| c.x <= 1e-6) {
                 continue; // behind the camera
             }
-            let (mut u0, mut u1, mut v0, mut v1) = (0.0, w as f64, 0.0, h as f64);
-            if cam.iter().all(|c| c.x > 1e-6) {
+            let (u0, u1, v0, v1) = if cam.iter().any(|c| c.x <= 1e-6) {
+                // Partly behind the camera: no bound on the rows, but the
+                // columns are those of the footprint's part in front, one
+                // column wider on each side for rounding.
+                let (u0, u1) = m.front_columns(&[cam[0], cam[1], cam[3], cam[2]]);
+                (u0, u1, 0.0, h as f64)
+            } else {
                 let px: Vec<(f64, f64)> = cam.iter().filter_map(|c| m.project(c)).collect();
-                u0 = px
-                    .iter()
-                    .map(|p| p.0)
-                    .fold(f64::INFINITY, f64::min)
-                    .floor()
-                    .max(0.0);
-                u1 = px
-                    .iter()
-                    .map(|p| p.0)
-                    .fold(f64::NEG_INFINITY, f64::max)
-                    .ceil()
-                    .min(w as f64);
-                v0 = px
-                    .iter()
-                    .map(|p| p.1)
-                    .fold(f64::INFINITY, f64::min)
-                    .floor()
-                    .max(0.0);
-                v1 = px
-                    .iter()
-                    .map(|p| p.1)
-                    .fold(f64::NEG_INFINITY, f64::max)
-                    .ceil()
-                    .min(h as f64);
-            }
+                let lo = |f: fn(&(f64, f64)) -> f64| px.iter().map(f).fold(f64::INFINITY, f64::min);
+                let hi =
+                    |f: fn(&(f64, f64)) -> f64| px.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+                (
+                    lo(|p| p.0).floor().max(0.0),
+                    hi(|p| p.0).ceil().min(w as f64),
+                    lo(|p| p.1).floor().max(0.0),
+                    hi(|p| p.1).ceil().min(h as f64),
+                )
+            };
             for v in v0 as usize..v1 as usize {
                 for u in u0 as usize..u1 as usize {
                     let i = v * w + u;
-                    let ray = world_ray(&self.rays[i]);
-                    if let Some(t) = b.ray_hit(&origin, &ray, f64::from(range_m[i])) {
-                        range_m[i] = t as f32;
-                        hit[i] = Hit::Obstacle;
+                    let r = &self.rays[i];
+                    // Aabb::ray_hit's slab test on (0, range so far], the
+                    // vertical slab first with the pose-free 1/z: most
+                    // pixels of a rectangle pass above or below the box.
+                    // The test's result does not depend on the order of
+                    // the axes (docs/DESIGN.md §27).
+                    let z = slab(
+                        b.min[2],
+                        b.max[2],
+                        origin.z,
+                        self.inv_z[i],
+                        0.0,
+                        f64::from(range_m[i]),
+                    );
+                    let Some((t0, t1)) = z else { continue };
+                    let x = slab(
+                        b.min[0],
+                        b.max[0],
+                        origin.x,
+                        1.0 / (cos * r.x - sin * r.y),
+                        t0,
+                        t1,
+                    );
+                    let Some((t0, t1)) = x else { continue };
+                    let y = slab(
+                        b.min[1],
+                        b.max[1],
+                        origin.y,
+                        1.0 / (sin * r.x + cos * r.y),
+                        t0,
+                        t1,
+                    );
+                    match y {
+                        Some((t, _)) if t > 0.0 => {
+                            range_m[i] = t as f32;
+                            hit[i] = Hit::Obstacle;
+                        }
+                        _ => {}
                     }
                 }
             }

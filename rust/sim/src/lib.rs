@@ -4,6 +4,7 @@
 //! camera, and mapping into OctoMap through the range-aware insertion.
 
 pub mod camera;
+pub mod canny;
 pub mod draw;
 pub mod episode;
 pub mod experiment;

@@ -25,7 +25,6 @@
 //! being the default.
 
 use crate::camera::{DepthImage, Hit};
-use image::GrayImage;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -176,11 +175,15 @@ impl NoiseModel {
         // gives the same edges there at a fraction of the cost.
         const MARGIN: usize = 8;
         let (mut u0, mut u1, mut v0, mut v1) = (usize::MAX, 0, usize::MAX, 0);
-        for (i, (&r, &hit)) in image.range_m.iter().zip(&image.hit).enumerate() {
-            if hit == Hit::Obstacle && f64::from(r) > self.perfect_m {
-                let (u, v) = (i % w, i / w);
-                u0 = u0.min(u);
-                u1 = u1.max(u);
+        for v in 0..h {
+            let row = v * w..(v + 1) * w;
+            let far =
+                |(r, hit): (&f32, &Hit)| *hit == Hit::Obstacle && f64::from(*r) > self.perfect_m;
+            let cells = image.range_m[row.clone()].iter().zip(&image.hit[row]);
+            if let Some(first) = cells.clone().position(far) {
+                let last = w - 1 - cells.rev().position(far).unwrap_or(0);
+                u0 = u0.min(first);
+                u1 = u1.max(last);
                 v0 = v0.min(v);
                 v1 = v1.max(v);
             }
@@ -191,15 +194,21 @@ impl NoiseModel {
         let (u0, v0) = (u0.saturating_sub(MARGIN), v0.saturating_sub(MARGIN));
         let (u1, v1) = ((u1 + MARGIN).min(w - 1), (v1 + MARGIN).min(h - 1));
         let scale = 255.0 / background_m;
-        let gray = GrayImage::from_fn((u1 - u0 + 1) as u32, (v1 - v0 + 1) as u32, |u, v| {
-            let r = f64::from(image.range_m[(v as usize + v0) * w + u as usize + u0]);
-            image::Luma([(r * scale).round().clamp(0.0, 255.0) as u8])
-        });
-        let edges = imageproc::edges::canny(&gray, self.canny_low, self.canny_high);
+        let (bw, bh) = (u1 - u0 + 1, v1 - v0 + 1);
+        let mut gray = Vec::with_capacity(bw * bh);
+        for v in v0..=v1 {
+            gray.extend(image.range_m[v * w + u0..=v * w + u1].iter().map(|r| {
+                // round() without its libm call: the values are ≥ 0.
+                let x = (f64::from(*r) * scale).clamp(0.0, 255.0);
+                let t = x as u32;
+                (t + u32::from(x - f64::from(t) >= 0.5)) as u8
+            }));
+        }
+        let edges = crate::canny::canny(&gray, bw, bh, self.canny_low, self.canny_high);
         let mut out = Vec::new();
         for v in v0..=v1 {
             for u in u0..=u1 {
-                if edges.get_pixel((u - u0) as u32, (v - v0) as u32)[0] == 0 {
+                if !edges[(v - v0) * bw + (u - u0)] {
                     continue;
                 }
                 let i = v * w + u;

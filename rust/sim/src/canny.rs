@@ -1,0 +1,289 @@
+//! The Canny edge detector of `imageproc::edges::canny` (imageproc 0.27),
+//! reproduced step for step for speed.
+//!
+//! The noise model runs Canny on every frame, over tens of thousands of
+//! pixels, and imageproc's generic filters made it the simulator's largest
+//! single cost (about 65 ns a pixel). The edges are those of imageproc —
+//! its Canny defines them, and the tests compare the two on rendered
+//! frames and on random images, pixel for pixel — so the same arithmetic is
+//! done in the same order and precision: a 7-tap Gaussian (σ = 1.4) in
+//! f32, horizontally then vertically, each pass truncated to 8 bits; Sobel
+//! gradients in integers; `hypot` magnitudes and `atan2` directions binned
+//! to four; non-maximum suppression; hysteresis over imageproc's six
+//! neighbours. What is saved is only work whose result cannot matter: a
+//! pixel whose magnitude is below the low threshold is never an edge, so
+//! its direction, suppression and exact magnitude are not computed.
+
+/// σ of imageproc's Canny smoothing.
+const SIGMA: f32 = 1.4;
+
+/// imageproc's `gaussian_kernel_f32(σ)`: radius ⌈2σ⌉, normalised in f32.
+fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+    let radius = (2.0 * sigma).ceil() as usize;
+    let pdf = |x: f32| {
+        (sigma * (2.0 * std::f32::consts::PI).sqrt()).recip()
+            * (-x.powi(2) / (2.0 * sigma.powi(2))).exp()
+    };
+    let mut k = vec![0.0f32; 2 * radius + 1];
+    for i in 0..=radius {
+        let v = pdf(i as f32);
+        k[radius + i] = v;
+        k[radius - i] = v;
+    }
+    let sum: f32 = k.iter().sum();
+    k.iter_mut().for_each(|x| *x /= sum);
+    k
+}
+
+/// imageproc's `Clamp<f32> for u8`: truncation into [0, 255].
+fn clamp_u8(x: f32) -> u8 {
+    if x < 255.0 {
+        if x > 0.0 {
+            x as u8
+        } else {
+            0
+        }
+    } else {
+        255
+    }
+}
+
+/// imageproc's separable blur: rows, then columns, each pass summing
+/// `k[t] · pixel` in tap order from 0 in f32 with the border repeated, and
+/// truncated to 8 bits. The column pass runs along rows (a row of
+/// accumulators per output row), which gives each pixel the same sum in the
+/// same order and lets the compiler vectorise it.
+fn blur(src: &[u8], width: usize, height: usize, k: &[f32]) -> Vec<u8> {
+    let r = k.len() / 2;
+    let mut rows = vec![0u8; src.len()];
+    for (row, out) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
+        for (x, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0f32;
+            if x >= r && x + r < width {
+                for (p, w) in row[x - r..=x + r].iter().zip(k) {
+                    acc += f32::from(*p) * w;
+                }
+            } else {
+                for (t, w) in k.iter().enumerate() {
+                    let p = (x + t).saturating_sub(r).min(width - 1);
+                    acc += f32::from(row[p]) * w;
+                }
+            }
+            *o = clamp_u8(acc);
+        }
+    }
+    let mut out = vec![0u8; src.len()];
+    let mut acc = vec![0.0f32; width];
+    for y in 0..height {
+        acc.iter_mut().for_each(|a| *a = 0.0);
+        for (t, w) in k.iter().enumerate() {
+            let sy = (y + t).saturating_sub(r).min(height - 1);
+            for (a, p) in acc.iter_mut().zip(&rows[sy * width..(sy + 1) * width]) {
+                *a += f32::from(*p) * w;
+            }
+        }
+        for (o, a) in out[y * width..(y + 1) * width].iter_mut().zip(&acc) {
+            *o = clamp_u8(*a);
+        }
+    }
+    out
+}
+
+/// The edge map of an 8-bit image (`width × height`, row-major): `true`
+/// where imageproc's `canny(image, low, high)` gives 255.
+pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> Vec<bool> {
+    assert!(high >= low, "canny: high threshold below the low one");
+    assert_eq!(gray.len(), width * height, "canny: image size");
+    let mut edges = vec![false; gray.len()];
+    if width < 3 || height < 3 {
+        return edges; // no interior pixel: imageproc marks none either
+    }
+    let k = gaussian_kernel(SIGMA);
+    let blurred = blur(gray, width, height, &k);
+
+    // Sobel gradients (imageproc's filter_clamped over i32, border
+    // repeated; the values stay far inside i16).
+    let (w, h) = (width as isize, height as isize);
+    let px = |x: isize, y: isize| {
+        i32::from(blurred[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize])
+    };
+    let mut gx = vec![0i32; gray.len()];
+    let mut gy = vec![0i32; gray.len()];
+    let mut sobel = |x: isize, y: isize, at: &dyn Fn(isize, isize) -> i32| {
+        let i = (y * w + x) as usize;
+        let (a, b, c) = (at(x - 1, y - 1), at(x, y - 1), at(x + 1, y - 1));
+        let (d, f) = (at(x - 1, y), at(x + 1, y));
+        let (g, hh, j) = (at(x - 1, y + 1), at(x, y + 1), at(x + 1, y + 1));
+        gx[i] = -a + c - 2 * d + 2 * f - g + j;
+        gy[i] = -a - 2 * b - c + g + 2 * hh + j;
+    };
+    // Integers: the border's clamped reads and the interior's plain ones
+    // give the same sums.
+    let plain = |x: isize, y: isize| i32::from(blurred[(y * w + x) as usize]);
+    for y in 0..h {
+        let interior_row = y > 0 && y < h - 1;
+        for x in 0..w {
+            if interior_row && x > 0 && x < w - 1 {
+                sobel(x, y, &plain);
+            } else {
+                sobel(x, y, &px);
+            }
+        }
+    }
+    // The magnitude, hypot in f32 as imageproc takes it; 0 where both
+    // gradients are 0 (hypot(0, 0) = 0).
+    let magnitude = |i: usize| (gx[i] as f32).hypot(gy[i] as f32);
+    // A pixel can be an edge only if its magnitude reaches the low
+    // threshold; hypot is within an ulp of the exact root, so a squared
+    // magnitude clearly below low² rules it out without computing it.
+    let low_sq = f64::from(low.max(0.0)).powi(2) * (1.0 - 1e-5);
+    let candidate = |i: usize| {
+        let m = f64::from(gx[i]) * f64::from(gx[i]) + f64::from(gy[i]) * f64::from(gy[i]);
+        m >= low_sq && magnitude(i) >= low
+    };
+
+    // Non-maximum suppression, on the interior as imageproc does it.
+    const RAD_TO_DEG: f32 = 180.0 / std::f32::consts::PI;
+    let mut thinned = vec![0.0f32; gray.len()];
+    for y in 1..height - 1 {
+        for x in 1..width - 1 {
+            let i = y * width + x;
+            if !candidate(i) {
+                continue; // thinned stays 0, below the low threshold
+            }
+            let mut angle = (gy[i] as f32).atan2(gx[i] as f32) * RAD_TO_DEG;
+            if angle < 0.0 {
+                angle += 180.0;
+            }
+            let (n1, n2) = if !(22.5..157.5).contains(&angle) {
+                (i - 1, i + 1)
+            } else if (22.5..67.5).contains(&angle) {
+                (i + width + 1, i - width - 1)
+            } else if (67.5..112.5).contains(&angle) {
+                (i - width, i + width)
+            } else {
+                (i + width - 1, i - width + 1)
+            };
+            let g = magnitude(i);
+            if !(g < magnitude(n1) || g < magnitude(n2)) {
+                thinned[i] = g;
+            }
+        }
+    }
+
+    // Hysteresis: from each strong pixel, in scan order, through pixels at
+    // or above the low threshold, over the six neighbours imageproc visits.
+    let mut stack = Vec::new();
+    for y in 1..height - 1 {
+        for x in 1..width - 1 {
+            let i = y * width + x;
+            if thinned[i] < high || edges[i] {
+                continue;
+            }
+            edges[i] = true;
+            stack.push(i);
+            while let Some(n) = stack.pop() {
+                for m in [
+                    n + 1,
+                    n + width + 1,
+                    n + width,
+                    n - width - 1,
+                    n - 1,
+                    n + width - 1,
+                ] {
+                    if thinned[m] >= low && !edges[m] {
+                        edges[m] = true;
+                        stack.push(m);
+                    }
+                }
+            }
+        }
+    }
+    edges
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn reference(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> Vec<bool> {
+        let img = image::GrayImage::from_raw(width as u32, height as u32, gray.to_vec()).unwrap();
+        imageproc::edges::canny(&img, low, high)
+            .into_raw()
+            .into_iter()
+            .map(|v| v == 255)
+            .collect()
+    }
+
+    #[test]
+    fn gives_imageprocs_edges_on_random_images() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        for case in 0..60 {
+            let (width, height) = (rng.random_range(3..60), rng.random_range(3..40));
+            // Blocks of random levels with noise: edges of every direction
+            // and strength, plateaus, and ties.
+            let levels: Vec<u8> = (0..16).map(|_| rng.random_range(0..=255)).collect();
+            let noise = rng.random_range(0..40u8);
+            let gray: Vec<u8> = (0..width * height)
+                .map(|i| {
+                    let (x, y) = (i % width, i / width);
+                    let base = levels[(x / 7 + 3 * (y / 5)) % 16];
+                    base.saturating_add(rng.random_range(0..=noise))
+                })
+                .collect();
+            let (low, high) = [(20.0, 40.0), (1.0, 10.0), (5.0, 5.0), (60.0, 200.0)][case % 4];
+            assert_eq!(
+                canny(&gray, width, height, low, high),
+                reference(&gray, width, height, low, high),
+                "case {case}: {width} × {height}, thresholds {low}/{high}"
+            );
+        }
+    }
+
+    #[test]
+    fn gives_imageprocs_edges_on_rendered_frames() {
+        use crate::{CameraModel, World};
+        use nbv_core::Pose2;
+        let camera = CameraModel::default();
+        let renderer = camera.renderer();
+        let mut edges = 0;
+        for (name, poses) in [
+            (
+                "open",
+                [(-2.0, -4.0, 1.2), (3.0, -6.0, 1.57), (0.0, 2.0, -1.0)],
+            ),
+            (
+                "room",
+                [(-3.0, 0.0, 0.0), (0.0, -2.5, 0.8), (1.0, 1.0, 3.0)],
+            ),
+        ] {
+            let world = World::load(name, 0.3).unwrap();
+            for (x, y, yaw) in poses {
+                let image = renderer.render(&world, &Pose2::new(x, y, yaw));
+                let scale = 255.0 / camera.background_m;
+                let gray: Vec<u8> = image
+                    .range_m
+                    .iter()
+                    .map(|r| (f64::from(*r) * scale).round().clamp(0.0, 255.0) as u8)
+                    .collect();
+                let ours = canny(&gray, image.width, image.height, 20.0, 40.0);
+                assert_eq!(
+                    ours,
+                    reference(&gray, image.width, image.height, 20.0, 40.0)
+                );
+                edges += ours.iter().filter(|e| **e).count();
+            }
+        }
+        assert!(edges > 1000, "the frames have edges to compare ({edges})");
+    }
+
+    #[test]
+    fn tiny_images_have_no_edges() {
+        assert!(canny(&[0, 255, 0, 255], 2, 2, 1.0, 2.0).iter().all(|e| !e));
+        assert_eq!(
+            canny(&[0, 255, 0, 255, 0, 255, 0, 255, 0], 3, 3, 1.0, 2.0),
+            reference(&[0, 255, 0, 255, 0, 255, 0, 255, 0], 3, 3, 1.0, 2.0)
+        );
+    }
+}
