@@ -171,6 +171,81 @@ void column_max(const octomap::OcTree& tree, const octomap::OcTreeNode* node, un
   }
 }
 
+// updateNode(key, update, lazy = true) for each key, as OctoMap does it —
+// the early-abort search, then updateNodeRecurs creating or expanding nodes
+// on the way down — with one descent per key instead of two, each started
+// where the previous key's path parts from this one's: the keys of a scan
+// come ray by ray, and neighbours share all but the last levels of their
+// paths. The same tests in the same order meet the same nodes, so the same
+// nodes are created or expanded and every value is OctoMap's. Nothing is
+// pruned in lazy mode, so the nodes of a kept path stay valid.
+void update_keys_lazy(octomap::OcTree& tree, const uint16_t* keys, size_t n, float update) {
+  const unsigned bottom = tree.getTreeDepth();
+  const float cmin = tree.getClampingThresMinLog(), cmax = tree.getClampingThresMaxLog();
+  std::vector<octomap::OcTreeNode*> path(bottom + 1);
+  octomap::OcTreeKey prev;
+  bool have_path = false;
+  unsigned valid = 0;  // path[0..valid] lead to prev
+  for (size_t i = 0; i < n; ++i) {
+    const octomap::OcTreeKey key = to_key(keys + 3 * i);
+    if (tree.getRoot() == nullptr) {  // the first node: OctoMap's own path
+      tree.updateNode(key, update, true);
+      have_path = false;
+      continue;
+    }
+    path[0] = tree.getRoot();
+    unsigned depth = 0;
+    if (have_path) {
+      // The node at depth d is fixed by each coordinate's top d bits.
+      const unsigned diff = (key[0] ^ prev[0]) | (key[1] ^ prev[1]) | (key[2] ^ prev[2]);
+      const unsigned shared = diff == 0 ? bottom : static_cast<unsigned>(__builtin_clz(diff)) - (32 - bottom);
+      depth = std::min(shared, valid);
+    }
+    // search(key), from the shared node down.
+    octomap::OcTreeNode* node = path[depth];
+    octomap::OcTreeNode* leaf = nullptr;
+    while (true) {
+      if (depth == bottom) {
+        leaf = node;
+        break;
+      }
+      const unsigned pos = octomap::computeChildIdx(key, bottom - 1 - depth);
+      if (!tree.nodeChildExists(node, pos)) {
+        if (!tree.nodeHasChildren(node)) leaf = node;  // a pruned leaf
+        break;
+      }
+      node = tree.getNodeChild(node, pos);
+      path[++depth] = node;
+    }
+    prev = key;
+    have_path = true;
+    valid = depth;
+    // The early abort: no change at a clamping threshold.
+    if (leaf && ((update >= 0 && leaf->getLogOdds() >= cmax) || (update <= 0 && leaf->getLogOdds() <= cmin)))
+      continue;
+    // updateNodeRecurs from where the search stopped: every node above it
+    // existed, so none of them was created or expanded on the way down.
+    bool just_created = false;
+    while (depth < bottom) {
+      const unsigned pos = octomap::computeChildIdx(key, bottom - 1 - depth);
+      bool created = false;
+      if (!tree.nodeChildExists(node, pos)) {
+        if (!tree.nodeHasChildren(node) && !just_created) {
+          tree.expandNode(node);
+        } else {
+          tree.createNodeChild(node, pos);
+          created = true;
+        }
+      }
+      node = tree.getNodeChild(node, pos);
+      path[++depth] = node;
+      just_created = created;
+    }
+    tree.updateNodeLogOdds(node, update);
+    valid = bottom;
+  }
+}
+
 }  // namespace
 
 extern "C" {
@@ -310,7 +385,11 @@ int nbv_octree_compute_update(nbv_octree* t, const double* o, const float* xyz, 
 
 int nbv_octree_update_keys(nbv_octree* t, const uint16_t* keys, size_t n, int occupied, int lazy) {
   return guarded("update_keys", [&] {
-    for (size_t i = 0; i < n; ++i) t->tree.updateNode(to_key(keys + 3 * i), occupied != 0, lazy != 0);
+    if (lazy && !t->tree.isChangeDetectionEnabled()) {
+      update_keys_lazy(t->tree, keys, n, occupied ? t->tree.getProbHitLog() : t->tree.getProbMissLog());
+    } else {
+      for (size_t i = 0; i < n; ++i) t->tree.updateNode(to_key(keys + 3 * i), occupied != 0, lazy != 0);
+    }
     return NBV_OK;
   });
 }

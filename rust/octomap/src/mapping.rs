@@ -85,26 +85,28 @@ pub fn downsample(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
     };
     // Each voxel's sums, in the order the voxels are first met; every
     // point adds to its voxel in cloud order, so a centroid is the same
-    // sum whatever the voxels' order. Neighbouring pixels mostly share a
-    // voxel: a run of equal keys looks the voxel up once.
+    // sum whatever the voxels' order. A direct-mapped cache in front of the
+    // hash map finds the voxel of almost every point (neighbouring pixels
+    // share voxels), with a branch that is nearly always taken the same
+    // way; checking for runs of equal keys instead mispredicted on a third
+    // of the points.
+    const CACHE_BITS: u32 = 10;
+    let mut cache = [(u64::MAX, 0u32); 1 << CACHE_BITS];
     let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> =
         HashMap::with_capacity_and_hasher(points.len() / 8, Default::default());
     let mut voxels: Vec<(u64, [f64; 3], u32)> = Vec::new();
-    let mut last: Option<(u64, usize)> = None;
     for p in points {
         let k = key(p);
-        let slot = match last {
-            Some((lk, slot)) if lk == k => slot,
-            _ => {
-                let slot = *slot_of.entry(k).or_insert_with(|| {
-                    voxels.push((k, [0.0; 3], 0));
-                    (voxels.len() - 1) as u32
-                }) as usize;
-                last = Some((k, slot));
-                slot
-            }
-        };
-        let v = &mut voxels[slot];
+        let line =
+            &mut cache[(k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - CACHE_BITS)) as usize];
+        if line.0 != k {
+            let slot = *slot_of.entry(k).or_insert_with(|| {
+                voxels.push((k, [0.0; 3], 0));
+                (voxels.len() - 1) as u32
+            });
+            *line = (k, slot);
+        }
+        let v = &mut voxels[line.1 as usize];
         for (s, c) in v.1.iter_mut().zip(p) {
             *s += f64::from(*c);
         }

@@ -97,59 +97,88 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-/// `computeRayKeys(origin, end)`: every voxel the segment passes before
-/// the one holding `end`, into `out`. False when either end is off the
-/// tree (no keys).
-#[inline(always)]
-fn ray_keys(keys: &Keys, origin: [f32; 3], end: [f32; 3], mut out: impl FnMut(Key)) -> bool {
-    let (Some(key_origin), Some(key_end)) = (keys.key3(origin), keys.key3(end)) else {
-        return false;
-    };
-    if key_origin == key_end {
-        return true;
-    }
-    out(key_origin);
-    let mut direction = sub(end, origin);
-    let length = norm(direction) as f32;
-    for d in &mut direction {
-        *d /= length;
-    }
-    let mut step = [0i32; 3];
-    let mut t_max = [f64::MAX; 3];
-    let mut t_delta = [f64::MAX; 3];
-    let current = [
-        i32::from(key_origin[0]),
-        i32::from(key_origin[1]),
-        i32::from(key_origin[2]),
-    ];
-    for i in 0..3 {
-        step[i] = if direction[i] > 0.0 {
-            1
-        } else if direction[i] < 0.0 {
-            -1
-        } else {
-            0
-        };
-        if step[i] != 0 {
-            // The voxel's corner in the ray's direction; OctoMap rounds the
-            // half step to float before adding it.
-            let border = keys.coord(key_origin[i])
-                + f64::from((f64::from(step[i]) * keys.resolution * 0.5) as f32);
-            t_max[i] = (border - f64::from(origin[i])) / f64::from(direction[i]);
-            t_delta[i] = keys.resolution / f64::from(direction[i].abs());
+/// `computeRayKeys(origin, end)` in progress: the voxel reached, the ray
+/// parameter at each axis' next voxel border, and where the walk ends.
+#[derive(Debug, Clone, Copy)]
+struct Walk {
+    at: [i32; 3],
+    t_max: [f64; 3],
+    step: [i32; 3],
+    t_delta: [f64; 3],
+    end: [i32; 3],
+    length: f64,
+}
+
+impl Walk {
+    /// The first voxel of the segment and the walk on from it; None when
+    /// the segment has no voxels (an end off the tree, or both ends in one
+    /// voxel: OctoMap lists nothing then, not even the origin's).
+    #[inline(always)]
+    fn start(keys: &Keys, origin: [f32; 3], end: [f32; 3]) -> Option<(Key, Walk)> {
+        let (key_origin, key_end) = (keys.key3(origin)?, keys.key3(end)?);
+        if key_origin == key_end {
+            return None;
         }
+        let mut direction = sub(end, origin);
+        let length = norm(direction) as f32;
+        for d in &mut direction {
+            *d /= length;
+        }
+        let mut step = [0i32; 3];
+        let mut t_max = [f64::MAX; 3];
+        let mut t_delta = [f64::MAX; 3];
+        for i in 0..3 {
+            step[i] = if direction[i] > 0.0 {
+                1
+            } else if direction[i] < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if step[i] != 0 {
+                // The voxel's corner in the ray's direction; OctoMap rounds
+                // the half step to float before adding it.
+                let border = keys.coord(key_origin[i])
+                    + f64::from((f64::from(step[i]) * keys.resolution * 0.5) as f32);
+                t_max[i] = (border - f64::from(origin[i])) / f64::from(direction[i]);
+                t_delta[i] = keys.resolution / f64::from(direction[i].abs());
+            }
+        }
+        let walk = Walk {
+            at: key_origin.map(i32::from),
+            t_max,
+            step,
+            t_delta,
+            end: key_end.map(i32::from),
+            length: f64::from(length),
+        };
+        Some((key_origin, walk))
     }
-    // The walk with each axis in registers (indexing arrays by the chosen
-    // axis made every step wait on a store); the comparisons are
-    // OctoMap's, ties going to the later axis as there.
-    let [mut tx, mut ty, mut tz] = t_max;
-    let [mut x, mut y, mut z] = current;
-    let end = [
-        i32::from(key_end[0]),
-        i32::from(key_end[1]),
-        i32::from(key_end[2]),
-    ];
-    let length = f64::from(length);
+}
+
+/// `computeRayKeys(origin, end)`: every voxel the segment passes before
+/// the one holding `end`, into `out`.
+///
+/// The axis with the nearest border steps, ties going to the later axis as
+/// in OctoMap; the walk stops on reaching the end voxel (not listed) or —
+/// discretisation errors can step past it — once the ray's length is used
+/// up. The walk keeps each axis in a local (indexing arrays by the chosen
+/// axis made every step wait on a store); branch-free axis selection and
+/// interleaving several walks were both measured slower than this.
+#[inline(always)]
+fn ray_keys(keys: &Keys, origin: [f32; 3], end: [f32; 3], mut out: impl FnMut(Key)) {
+    let Some((first, walk)) = Walk::start(keys, origin, end) else {
+        return;
+    };
+    out(first);
+    let Walk {
+        at: [mut x, mut y, mut z],
+        t_max: [mut tx, mut ty, mut tz],
+        step,
+        t_delta,
+        end,
+        length,
+    } = walk;
     loop {
         if tx < ty {
             if tx < tz {
@@ -166,13 +195,8 @@ fn ray_keys(keys: &Keys, origin: [f32; 3], end: [f32; 3], mut out: impl FnMut(Ke
             z += step[2];
             tz += t_delta[2];
         }
-        if [x, y, z] == end {
-            return true;
-        }
-        // Discretisation errors can step past the end voxel: stop where
-        // the ray's length is used up, as OctoMap does.
-        if tx.min(ty).min(tz) > length {
-            return true;
+        if [x, y, z] == end || tx.min(ty).min(tz) > length {
+            return;
         }
         out([x as u16, y as u16, z as u16]);
     }
@@ -289,17 +313,21 @@ fn dense_update(
     state.resize(b.size[0] * b.size[1] * b.size[2], UNSEEN);
     listed.clear();
     let mut overflow: Vec<Key> = Vec::new();
-    for &(end, hit) in rays.iter() {
-        ray_keys(keys, origin, end, |k| match b.index(k) {
-            Some(i) => {
-                if state[i] == UNSEEN {
-                    state[i] = FREE;
-                    listed.push(i as u32);
-                }
+    let mut free = |k: Key| match b.index(k) {
+        Some(i) => {
+            if state[i] == UNSEEN {
+                state[i] = FREE;
+                listed.push(i as u32);
             }
-            // Not reached with the box's margin; kept exact regardless.
-            None => overflow.push(k),
-        });
+        }
+        // Not reached with the box's margin; kept exact regardless.
+        None => overflow.push(k),
+    };
+    for &(end, _) in rays.iter() {
+        ray_keys(keys, origin, end, &mut free);
+    }
+    // The end points, occupied (after every ray: occupied overrides free).
+    for &(end, hit) in rays.iter() {
         if hit {
             if let Some(i) = keys.key3(end).and_then(|k| b.index(k)) {
                 if state[i] != OCCUPIED {

@@ -361,7 +361,21 @@ impl OcTree {
 
     /// Like [`OcTree::update_keys`] without refreshing inner nodes (several
     /// batches, then one [`OcTree::update_inner`]: octomap_server's way).
+    /// The wrapper walks the tree once per key, from where the previous
+    /// key's path parts (the values are those of OctoMap's `updateNode`;
+    /// [`update_keys_octomap`](Self::update_keys_octomap) is the reference).
     pub fn update_keys_lazy(&mut self, keys: &[Key], occupied: bool) -> Result<()> {
+        self.update_keys_with(keys, occupied, true)
+    }
+
+    /// OctoMap's own `updateNode(key, occupied)` for each key, not lazy
+    /// (inner nodes refreshed and pruned as it goes): the same leaf values
+    /// as [`update_keys`](Self::update_keys), by OctoMap's own code.
+    pub fn update_keys_octomap(&mut self, keys: &[Key], occupied: bool) -> Result<()> {
+        self.update_keys_with(keys, occupied, false)
+    }
+
+    fn update_keys_with(&mut self, keys: &[Key], occupied: bool, lazy: bool) -> Result<()> {
         // SAFETY: contiguous keys.
         check(unsafe {
             sys::nbv_octree_update_keys(
@@ -369,7 +383,7 @@ impl OcTree {
                 keys.as_ptr().cast(),
                 keys.len(),
                 i32::from(occupied),
-                1,
+                i32::from(lazy),
             )
         })?;
         Ok(())

@@ -445,3 +445,59 @@ fn the_scan_update_frees_and_occupies_the_voxels_octomaps_does() {
         );
     }
 }
+
+#[test]
+fn the_batched_update_gives_the_values_octomaps_update_node_gives() {
+    // Trees with pruned blocks and scattered voxels; batches along lines
+    // (neighbouring keys, as a scan's), repeated keys, keys in unknown
+    // space and inside pruned blocks, and enough hits and misses to reach
+    // both clamping thresholds (OctoMap's early abort).
+    for case in 0..6u64 {
+        let res = [0.25, 0.1, 0.05][case as usize % 3];
+        let mut fast = random_tree(res, case + 11);
+        let mut reference = random_tree(res, case + 11);
+        let at = |i: i64| (i as f64 + 0.5) * res;
+        let mut s = case * 7 + 1;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (s >> 33) as i64
+        };
+        let mut probe = Vec::new();
+        for round in 0..12 {
+            let mut keys = Vec::new();
+            for _ in 0..40 {
+                let (x, y, z) = (next() % 70 - 35, next() % 70 - 35, next() % 20 - 6);
+                let (dx, dy) = (next() % 3 - 1, next() % 3 - 1);
+                for k in 0..(next() % 12) {
+                    keys.push(fast.key([at(x + k * dx), at(y + k * dy), at(z)]).unwrap());
+                }
+            }
+            let occupied = round % 3 != 0;
+            fast.update_keys_lazy(&keys, occupied).unwrap();
+            reference.update_keys_octomap(&keys, occupied).unwrap();
+            probe.extend(keys);
+        }
+        fast.update_inner().unwrap();
+        probe.extend(
+            random_tree(res, case + 11)
+                .leaves()
+                .unwrap()
+                .iter()
+                .map(|l| fast.key([l.x, l.y, l.z]).unwrap()),
+        );
+        for k in &probe {
+            assert_eq!(
+                fast.search_key(k),
+                reference.search_key(k),
+                "case {case}, key {k:?}"
+            );
+        }
+        let clamped = probe
+            .iter()
+            .filter(|k| fast.search_key(k).is_some_and(|v| v >= 1.73 || v <= -1.99))
+            .count();
+        assert!(clamped > 100, "case {case}: thresholds reached ({clamped})");
+    }
+}

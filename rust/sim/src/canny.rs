@@ -35,58 +35,111 @@ fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     k
 }
 
-/// imageproc's `Clamp<f32> for u8`: truncation into [0, 255].
+/// imageproc's `Clamp<f32> for u8` — 0 up to 0, truncation inside, 255
+/// from 255 — which for numbers is Rust's saturating `as u8` (the sums here
+/// are never NaN); written so, the passes vectorise.
 fn clamp_u8(x: f32) -> u8 {
-    if x < 255.0 {
-        if x > 0.0 {
-            x as u8
-        } else {
-            0
-        }
-    } else {
-        255
-    }
+    x as u8
 }
 
 /// imageproc's separable blur: rows, then columns, each pass summing
 /// `k[t] · pixel` in tap order from 0 in f32 with the border repeated, and
-/// truncated to 8 bits. The column pass runs along rows (a row of
-/// accumulators per output row), which gives each pixel the same sum in the
-/// same order and lets the compiler vectorise it.
+/// truncated to 8 bits. Both passes run tap by tap over a whole row of
+/// accumulators, which gives each pixel the same sum in the same order and
+/// lets the compiler vectorise them.
 fn blur(src: &[u8], width: usize, height: usize, k: &[f32]) -> Vec<u8> {
     let r = k.len() / 2;
+    let mut acc = vec![0.0f32; width.max(height)];
     let mut rows = vec![0u8; src.len()];
     for (row, out) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
-        for (x, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0f32;
-            if x >= r && x + r < width {
-                for (p, w) in row[x - r..=x + r].iter().zip(k) {
-                    acc += f32::from(*p) * w;
-                }
-            } else {
-                for (t, w) in k.iter().enumerate() {
-                    let p = (x + t).saturating_sub(r).min(width - 1);
-                    acc += f32::from(row[p]) * w;
-                }
+        let acc = &mut acc[..width];
+        acc.fill(0.0);
+        for (t, w) in k.iter().enumerate() {
+            // Pixel x reads row[x + t − r], clamped to the row.
+            for (x, a) in acc
+                .iter_mut()
+                .enumerate()
+                .take(r.saturating_sub(t).min(width))
+            {
+                *a += f32::from(row[(x + t).saturating_sub(r).min(width - 1)]) * w;
             }
-            *o = clamp_u8(acc);
+            let lo = r.saturating_sub(t).min(width);
+            let hi = (width + r).saturating_sub(t).min(width).max(lo);
+            for (a, p) in acc[lo..hi].iter_mut().zip(&row[lo + t - r..hi + t - r]) {
+                *a += f32::from(*p) * w;
+            }
+            for (x, a) in acc.iter_mut().enumerate().skip(hi) {
+                *a += f32::from(row[(x + t - r).min(width - 1)]) * w;
+            }
+        }
+        for (o, a) in out.iter_mut().zip(acc.iter()) {
+            *o = clamp_u8(*a);
         }
     }
     let mut out = vec![0u8; src.len()];
-    let mut acc = vec![0.0f32; width];
+    let acc = &mut acc[..width];
     for y in 0..height {
-        acc.iter_mut().for_each(|a| *a = 0.0);
+        acc.fill(0.0);
         for (t, w) in k.iter().enumerate() {
             let sy = (y + t).saturating_sub(r).min(height - 1);
             for (a, p) in acc.iter_mut().zip(&rows[sy * width..(sy + 1) * width]) {
                 *a += f32::from(*p) * w;
             }
         }
-        for (o, a) in out[y * width..(y + 1) * width].iter_mut().zip(&acc) {
+        for (o, a) in out[y * width..(y + 1) * width].iter_mut().zip(acc.iter()) {
             *o = clamp_u8(*a);
         }
     }
     out
+}
+
+/// imageproc's 3 × 3 Sobel gradients (`filter_clamped` over i32, the
+/// border repeated): (gx, gy) of every pixel. Integer sums, so the
+/// interior's plain reads and the border's clamped ones agree.
+/// `width` ≥ 2.
+fn sobel(b: &[u8], width: usize, height: usize) -> (Vec<i32>, Vec<i32>) {
+    let mut gx = vec![0i32; b.len()];
+    let mut gy = vec![0i32; b.len()];
+    let px = |x: isize, y: isize| {
+        let x = x.clamp(0, width as isize - 1) as usize;
+        let y = y.clamp(0, height as isize - 1) as usize;
+        i32::from(b[y * width + x])
+    };
+    for y in 0..height {
+        let (up, down) = (y.saturating_sub(1), (y + 1).min(height - 1));
+        let (ru, rc, rd) = (
+            &b[up * width..(up + 1) * width],
+            &b[y * width..(y + 1) * width],
+            &b[down * width..(down + 1) * width],
+        );
+        // The interior of the row, in slices of one length (vectorised).
+        let n = width - 2;
+        let row = y * width + 1..y * width + 1 + n;
+        let (ul, uc, ur) = (&ru[..n], &ru[1..=n], &ru[2..n + 2]);
+        let (cl, cr) = (&rc[..n], &rc[2..n + 2]);
+        let (dl, dc, dr) = (&rd[..n], &rd[1..=n], &rd[2..n + 2]);
+        let v = |r: &[u8], k: usize| i32::from(r[k]);
+        for (k, g) in gx[row.clone()].iter_mut().enumerate() {
+            *g = -v(ul, k) + v(ur, k) - 2 * v(cl, k) + 2 * v(cr, k) - v(dl, k) + v(dr, k);
+        }
+        for (k, g) in gy[row].iter_mut().enumerate() {
+            *g = -v(ul, k) - 2 * v(uc, k) - v(ur, k) + v(dl, k) + 2 * v(dc, k) + v(dr, k);
+        }
+        // The first and last columns, clamped.
+        for x in [0, width - 1] {
+            let (xi, yi) = (x as isize, y as isize);
+            let i = y * width + x;
+            gx[i] = -px(xi - 1, yi - 1) + px(xi + 1, yi - 1) - 2 * px(xi - 1, yi)
+                + 2 * px(xi + 1, yi)
+                - px(xi - 1, yi + 1)
+                + px(xi + 1, yi + 1);
+            gy[i] = -px(xi - 1, yi - 1) - 2 * px(xi, yi - 1) - px(xi + 1, yi - 1)
+                + px(xi - 1, yi + 1)
+                + 2 * px(xi, yi + 1)
+                + px(xi + 1, yi + 1);
+        }
+    }
+    (gx, gy)
 }
 
 /// The edge map of an 8-bit image (`width × height`, row-major): `true`
@@ -101,35 +154,7 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
     let k = gaussian_kernel(SIGMA);
     let blurred = blur(gray, width, height, &k);
 
-    // Sobel gradients (imageproc's filter_clamped over i32, border
-    // repeated; the values stay far inside i16).
-    let (w, h) = (width as isize, height as isize);
-    let px = |x: isize, y: isize| {
-        i32::from(blurred[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize])
-    };
-    let mut gx = vec![0i32; gray.len()];
-    let mut gy = vec![0i32; gray.len()];
-    let mut sobel = |x: isize, y: isize, at: &dyn Fn(isize, isize) -> i32| {
-        let i = (y * w + x) as usize;
-        let (a, b, c) = (at(x - 1, y - 1), at(x, y - 1), at(x + 1, y - 1));
-        let (d, f) = (at(x - 1, y), at(x + 1, y));
-        let (g, hh, j) = (at(x - 1, y + 1), at(x, y + 1), at(x + 1, y + 1));
-        gx[i] = -a + c - 2 * d + 2 * f - g + j;
-        gy[i] = -a - 2 * b - c + g + 2 * hh + j;
-    };
-    // Integers: the border's clamped reads and the interior's plain ones
-    // give the same sums.
-    let plain = |x: isize, y: isize| i32::from(blurred[(y * w + x) as usize]);
-    for y in 0..h {
-        let interior_row = y > 0 && y < h - 1;
-        for x in 0..w {
-            if interior_row && x > 0 && x < w - 1 {
-                sobel(x, y, &plain);
-            } else {
-                sobel(x, y, &px);
-            }
-        }
-    }
+    let (gx, gy) = sobel(&blurred, width, height);
     // The magnitude, hypot in f32 as imageproc takes it; 0 where both
     // gradients are 0 (hypot(0, 0) = 0).
     let magnitude = |i: usize| (gx[i] as f32).hypot(gy[i] as f32);

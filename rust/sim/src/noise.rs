@@ -280,43 +280,54 @@ impl NoiseModel {
         // Additive: the largest candidate over the windows replaces the
         // reading, even when σ makes it shorter.
         let mut touched = vec![false; if additive { out.len() } else { 0 }];
-        // The window's offsets and pixel distances, in scan order.
-        let window: Vec<(i64, i64, f64)> = (-reach..=reach)
-            .flat_map(|dv| (-reach..=reach).map(move |du| (du, dv)))
-            .map(|(du, dv)| (du, dv, ((du * du + dv * dv) as f64).sqrt()))
-            .filter(|&(_, _, d)| square || d <= wf)
+        // The window's offsets, in scan order, by rows: (dv, [(du, w − d)]).
+        let rows: Vec<(i64, Vec<(i64, f64)>)> = (-reach..=reach)
+            .map(|dv| {
+                let row = (-reach..=reach)
+                    .map(|du| (du, ((du * du + dv * dv) as f64).sqrt()))
+                    .filter(|&(_, d)| square || d <= wf)
+                    .map(|(du, d)| (du, wf - d))
+                    .collect();
+                (dv, row)
+            })
             .collect();
+        // σ's spread per metre of d(s, i) (Variance) or per square metre (Std).
+        let (sqrt_b, std) = (self.b.sqrt(), self.reading.sigma == SigmaReading::Std);
         for e in self.edge_pixels(image, background_m) {
             if f64::from(image.range_m[e]) <= s {
                 continue;
             }
             let (eu, ev) = ((e as i64) % w, (e as i64) / w);
-            {
-                for &(du, dv, d) in &window {
-                    let (u, v) = (eu + du, ev + dv);
-                    if u < 0 || v < 0 || u >= w || v >= h {
+            // Every pixel of the window inside the image, in scan order: the
+            // order the random draws are taken in.
+            for (dv, row) in &rows {
+                let v = ev + dv;
+                if v < 0 || v >= h {
+                    continue;
+                }
+                let base = (v * w) as usize;
+                for &(du, wd) in row {
+                    let u = eu + du;
+                    if u < 0 || u >= w {
                         continue;
                     }
-                    let j = (v * w + u) as usize;
+                    let j = base + u as usize;
                     let i = f64::from(image.range_m[j]);
                     let ds = (i - s).max(0.0);
                     if ds == 0.0 {
                         continue;
                     }
-                    let spread = match self.reading.sigma {
-                        SigmaReading::Variance => self.b.sqrt() * ds,
-                        SigmaReading::Std => self.b * ds * ds,
-                    };
+                    let spread = if std { self.b * ds * ds } else { sqrt_b * ds };
                     let sigma = self.a * ds + spread * standard_normal(rng);
                     if additive {
-                        let push = self.rho * (wf - d).max(0.0) * ds * ds;
+                        let push = self.rho * wd.max(0.0) * ds * ds;
                         let candidate = (i + push + sigma) as f32;
                         if !touched[j] || candidate > out[j] {
                             out[j] = candidate.max(0.05);
                             touched[j] = true;
                         }
                     } else {
-                        let candidate = self.rho * i * (wf - d) * ds * ds + sigma;
+                        let candidate = self.rho * i * wd * ds * ds + sigma;
                         if candidate > f64::from(out[j]) {
                             out[j] = candidate as f32;
                         }
