@@ -312,19 +312,52 @@ fn dense_update(
     state.clear();
     state.resize(b.size[0] * b.size[1] * b.size[2], UNSEEN);
     listed.clear();
+    let strides = [1, b.size[0], b.size[0] * b.size[1]];
     let mut overflow: Vec<Key> = Vec::new();
-    let mut free = |k: Key| match b.index(k) {
-        Some(i) => {
+    for &(end, _) in rays.iter() {
+        let Some((first, walk)) = Walk::start(keys, origin, end) else {
+            continue;
+        };
+        // The walk in box indices: a step along an axis moves the index by
+        // that axis' stride. It cannot leave the box — it oversteps the
+        // end voxel by at most one voxel per axis (a border one voxel past
+        // the end lies a whole voxel beyond the ray's length, far more than
+        // the rounding of its parameter), and the box has that margin — so
+        // equal indices are equal keys.
+        let (Some(mut i), Some(end)) = (b.index(first), b.index(walk.end.map(|v| v as u16))) else {
+            // Not reached: the box holds every ray's ends. Kept exact anyway.
+            ray_keys(keys, origin, end, |k| overflow.push(k));
+            continue;
+        };
+        let inc = [0, 1, 2].map(|a| walk.step[a] as isize * strides[a] as isize);
+        let [mut tx, mut ty, mut tz] = walk.t_max;
+        let (t_delta, length) = (walk.t_delta, walk.length);
+        loop {
             if state[i] == UNSEEN {
                 state[i] = FREE;
                 listed.push(i as u32);
             }
+            // As in ray_keys.
+            let axis = if tx < ty {
+                if tx < tz {
+                    tx += t_delta[0];
+                    0
+                } else {
+                    tz += t_delta[2];
+                    2
+                }
+            } else if ty < tz {
+                ty += t_delta[1];
+                1
+            } else {
+                tz += t_delta[2];
+                2
+            };
+            i = i.wrapping_add_signed(inc[axis]);
+            if i == end || tx.min(ty).min(tz) > length {
+                break;
+            }
         }
-        // Not reached with the box's margin; kept exact regardless.
-        None => overflow.push(k),
-    };
-    for &(end, _) in rays.iter() {
-        ray_keys(keys, origin, end, &mut free);
     }
     // The end points, occupied (after every ray: occupied overrides free).
     for &(end, hit) in rays.iter() {
