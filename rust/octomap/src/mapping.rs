@@ -199,7 +199,9 @@ impl RangeAwareMapper {
             .collect();
         tree.update_keys_lazy(&update.free, false)?;
         tree.update_keys_lazy(&update.occupied, true)?;
-        tree.update_inner()?;
+        // The inner nodes are refreshed when the tree is next written
+        // (nothing else reads them): octomap_server's updateInnerOccupancy
+        // after every scan, deferred.
         let cap_far = log_odds(self.far_clamp);
         let (mut keys, mut values) = (Vec::new(), Vec::new());
         for (k, prior) in &far {

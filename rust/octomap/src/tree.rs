@@ -101,6 +101,12 @@ pub struct OcTree {
     raw: NonNull<sys::nbv_octree>,
     /// The scan update's sets, reused from scan to scan.
     scratch: ScanScratch,
+    /// Lazy updates have left inner nodes stale. Only serialisation reads
+    /// inner nodes (searches, ray casts, leaf lists and the grid walk read
+    /// leaves), so they are refreshed before a write rather than after
+    /// every scan: the written maps are the same, and a scan does not pay
+    /// a walk of the whole tree.
+    inner_stale: bool,
 }
 
 // SAFETY: the wrapper's tree has no thread affinity; exclusive access is
@@ -141,6 +147,7 @@ impl OcTree {
         let mut t = Self {
             raw,
             scratch: ScanScratch::default(),
+            inner_stale: false,
         };
         t.set_sensor_model(&SensorModel::default())?;
         Ok(t)
@@ -151,6 +158,7 @@ impl OcTree {
             .map(|raw| Self {
                 raw,
                 scratch: ScanScratch::default(),
+                inner_stale: false,
             })
             .ok_or_else(|| OctomapError::Octomap(last_error()))
     }
@@ -365,7 +373,17 @@ impl OcTree {
     /// key's path parts (the values are those of OctoMap's `updateNode`;
     /// [`update_keys_octomap`](Self::update_keys_octomap) is the reference).
     pub fn update_keys_lazy(&mut self, keys: &[Key], occupied: bool) -> Result<()> {
+        self.inner_stale = true;
         self.update_keys_with(keys, occupied, true)
+    }
+
+    /// Refreshes the inner nodes if lazy updates left them stale (before a
+    /// write; see `inner_stale`).
+    pub(crate) fn refresh_inner(&mut self) -> Result<()> {
+        if self.inner_stale {
+            self.update_inner()?;
+        }
+        Ok(())
     }
 
     /// OctoMap's own `updateNode(key, occupied)` for each key, not lazy
@@ -393,6 +411,7 @@ impl OcTree {
     pub fn update_inner(&mut self) -> Result<()> {
         // SAFETY: valid tree.
         check(unsafe { sys::nbv_octree_update_inner(self.ptr_mut()) })?;
+        self.inner_stale = false;
         Ok(())
     }
 
@@ -536,6 +555,7 @@ impl OcTree {
     }
 
     fn write(&mut self, kind: i32) -> Result<Vec<u8>> {
+        self.refresh_inner()?;
         let (mut p, mut n) = (std::ptr::null(), 0usize);
         // SAFETY: the buffer stays valid until the next call; copied at once.
         check(unsafe { sys::nbv_octree_write(self.ptr_mut(), kind, &mut p, &mut n) })?;

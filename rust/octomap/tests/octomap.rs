@@ -501,3 +501,26 @@ fn the_batched_update_gives_the_values_octomaps_update_node_gives() {
         assert!(clamped > 100, "case {case}: thresholds reached ({clamped})");
     }
 }
+
+#[test]
+fn inner_nodes_refreshed_at_the_write_give_the_file_refreshing_after_every_scan_gives() {
+    let m = RangeAwareMapper::default();
+    let (mut deferred, mut eager) = (m.new_tree().unwrap(), m.new_tree().unwrap());
+    // Near and far walls (the far clamp's set_keys runs), seen repeatedly.
+    let scans = [wall(2.0, 1.5), wall(5.0, 2.0), wall(1.2, 0.6), wall(5.0, 2.0)];
+    for (k, cloud) in scans.iter().cycle().take(10).enumerate() {
+        let eye = [EYE[0] + 0.1 * k as f64, EYE[1] - 0.05 * k as f64, EYE[2]];
+        m.insert(&mut deferred, eye, cloud).unwrap();
+        m.insert(&mut eager, eye, cloud).unwrap();
+        eager.update_inner().unwrap();
+        if k == 4 {
+            // A write in between refreshes too; later scans go on from it.
+            assert_eq!(deferred.ot_bytes().unwrap(), eager.ot_bytes().unwrap());
+        }
+    }
+    let bytes = deferred.ot_bytes().unwrap();
+    assert!(bytes.len() > 1000);
+    assert_eq!(bytes, eager.ot_bytes().unwrap());
+    assert_eq!(deferred.full_data().unwrap(), eager.full_data().unwrap());
+    assert_eq!(deferred.bt_bytes().unwrap(), eager.bt_bytes().unwrap());
+}
