@@ -507,7 +507,12 @@ fn inner_nodes_refreshed_at_the_write_give_the_file_refreshing_after_every_scan_
     let m = RangeAwareMapper::default();
     let (mut deferred, mut eager) = (m.new_tree().unwrap(), m.new_tree().unwrap());
     // Near and far walls (the far clamp's set_keys runs), seen repeatedly.
-    let scans = [wall(2.0, 1.5), wall(5.0, 2.0), wall(1.2, 0.6), wall(5.0, 2.0)];
+    let scans = [
+        wall(2.0, 1.5),
+        wall(5.0, 2.0),
+        wall(1.2, 0.6),
+        wall(5.0, 2.0),
+    ];
     for (k, cloud) in scans.iter().cycle().take(10).enumerate() {
         let eye = [EYE[0] + 0.1 * k as f64, EYE[1] - 0.05 * k as f64, EYE[2]];
         m.insert(&mut deferred, eye, cloud).unwrap();

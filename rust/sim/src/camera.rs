@@ -114,6 +114,56 @@ impl CameraModel {
         self.renderer().render(world, pose)
     }
 
+    /// The rows `[v0, v1)` of column `u` whose pixels can see box `b` from
+    /// `origin` with the camera turned by `(sin, cos)` of its yaw: a superset,
+    /// for culling before the exact test. The rays of a column share one
+    /// direction in the plane; the footprint (widened by a micrometre) cuts
+    /// it to horizontal distances [h0, h1], over which the box's heights
+    /// span a range of slopes, and the rows with those slopes (a row of
+    /// margin each side, for rounding) are the ones returned.
+    fn column_rows(
+        &self,
+        b: &crate::world::Aabb,
+        origin: &Point3<f64>,
+        (sin, cos): (f64, f64),
+        u: usize,
+    ) -> (usize, usize) {
+        const GROW: f64 = 1e-6;
+        let rows = self.height_px as usize;
+        let f = self.focal_px();
+        let a = 0.5 * f64::from(self.width_px) - (u as f64 + 0.5);
+        let hyp = f.hypot(a);
+        let d = [(cos * f - sin * a) / hyp, (sin * f + cos * a) / hyp];
+        let o = [origin.x, origin.y];
+        let (mut h0, mut h1) = (0.0f64, self.background_m);
+        for k in 0..2 {
+            let (lo, hi) = (b.min[k] - GROW - o[k], b.max[k] + GROW - o[k]);
+            if d[k].abs() < 1e-12 {
+                if lo > 0.0 || hi < 0.0 {
+                    return (0, 0);
+                }
+                continue;
+            }
+            let (n, x) = (lo / d[k], hi / d[k]);
+            h0 = h0.max(n.min(x));
+            h1 = h1.min(n.max(x));
+        }
+        if h0 > h1 {
+            return (0, 0);
+        }
+        if h0 < 1e-3 {
+            return (0, rows); // at the box: any row
+        }
+        let (zlo, zhi) = (b.min[2] - GROW - origin.z, b.max[2] + GROW - origin.z);
+        let (s_lo, s_hi) = ((zlo / h0).min(zlo / h1), (zhi / h0).max(zhi / h1));
+        // Row v's slope is (cy − v − ½) / hyp.
+        let cy = 0.5 * f64::from(self.height_px);
+        let first = (cy - s_hi * hyp - 0.5).floor() - 1.0;
+        let last = (cy - s_lo * hyp - 0.5).ceil() + 2.0;
+        let clamp = |v: f64| v.clamp(0.0, rows as f64) as usize;
+        (clamp(first), clamp(last))
+    }
+
     /// The columns `[u0, u1)` that can see a box whose footprint (the
     /// camera-frame corners `quad`, in order round it) is partly behind the
     /// camera: the footprint is clipped to the half plane in front, and its
@@ -252,8 +302,23 @@ impl Renderer {
                     hi(|p| p.1).ceil().min(h as f64),
                 )
             };
-            for v in v0 as usize..v1 as usize {
-                for u in u0 as usize..u1 as usize {
+            // Each column's rows that can see the box; the pixels are then
+            // visited row by row (the order does not matter: each pixel's
+            // test reads only that pixel).
+            let (u0, u1) = (u0 as usize, u1 as usize);
+            let rows: Vec<(usize, usize)> = (u0..u1)
+                .map(|u| {
+                    let (a, b) = m.column_rows(b, &origin, (sin, cos), u);
+                    (a.max(v0 as usize), b.min(v1 as usize))
+                })
+                .collect();
+            let top = rows.iter().map(|r| r.0).min().unwrap_or(0);
+            let bottom = rows.iter().map(|r| r.1).max().unwrap_or(0);
+            for v in top..bottom {
+                for (u, &(ra, rb)) in (u0..u1).zip(&rows) {
+                    if v < ra || v >= rb {
+                        continue;
+                    }
                     let i = v * w + u;
                     let r = &self.rays[i];
                     // Aabb::ray_hit's slab test on (0, range so far], the

@@ -155,17 +155,29 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
     let blurred = blur(gray, width, height, &k);
 
     let (gx, gy) = sobel(&blurred, width, height);
-    // The magnitude, hypot in f32 as imageproc takes it; 0 where both
-    // gradients are 0 (hypot(0, 0) = 0).
-    let magnitude = |i: usize| (gx[i] as f32).hypot(gy[i] as f32);
-    // A pixel can be an edge only if its magnitude reaches the low
-    // threshold; hypot is within an ulp of the exact root, so a squared
-    // magnitude clearly below low² rules it out without computing it.
+    // The magnitude, hypot in f32 as imageproc takes it — but only where
+    // it can reach the low threshold. A pixel below it is never an edge and
+    // never suppresses one (its neighbour at the threshold or above is
+    // larger), so it is marked −1 instead. hypot is within an ulp of the
+    // exact root, so a squared magnitude clearly below low² rules a pixel
+    // out without the call.
     let low_sq = f64::from(low.max(0.0)).powi(2) * (1.0 - 1e-5);
-    let candidate = |i: usize| {
-        let m = f64::from(gx[i]) * f64::from(gx[i]) + f64::from(gy[i]) * f64::from(gy[i]);
-        m >= low_sq && magnitude(i) >= low
-    };
+    let magnitude: Vec<f32> = gx
+        .iter()
+        .zip(&gy)
+        .map(|(&x, &y)| {
+            let m = f64::from(x) * f64::from(x) + f64::from(y) * f64::from(y);
+            if m < low_sq {
+                return -1.0;
+            }
+            let g = (x as f32).hypot(y as f32);
+            if g >= low {
+                g
+            } else {
+                -1.0
+            }
+        })
+        .collect();
 
     // Non-maximum suppression, on the interior as imageproc does it.
     const RAD_TO_DEG: f32 = 180.0 / std::f32::consts::PI;
@@ -173,7 +185,8 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
     for y in 1..height - 1 {
         for x in 1..width - 1 {
             let i = y * width + x;
-            if !candidate(i) {
+            let g = magnitude[i];
+            if g < 0.0 {
                 continue; // thinned stays 0, below the low threshold
             }
             let mut angle = (gy[i] as f32).atan2(gx[i] as f32) * RAD_TO_DEG;
@@ -189,8 +202,7 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
             } else {
                 (i + width - 1, i - width + 1)
             };
-            let g = magnitude(i);
-            if !(g < magnitude(n1) || g < magnitude(n2)) {
+            if !(g < magnitude[n1] || g < magnitude[n2]) {
                 thinned[i] = g;
             }
         }

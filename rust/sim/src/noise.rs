@@ -328,9 +328,14 @@ impl NoiseModel {
                         }
                     } else {
                         let candidate = self.rho * i * wd * ds * ds + sigma;
-                        if candidate > f64::from(out[j]) {
-                            out[j] = candidate as f32;
-                        }
+                        // A select, not a branch: whether a window raises
+                        // a pixel is a coin toss for the predictor.
+                        let o = out[j];
+                        out[j] = if candidate > f64::from(o) {
+                            candidate as f32
+                        } else {
+                            o
+                        };
                     }
                 }
             }
