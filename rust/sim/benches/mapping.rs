@@ -6,6 +6,12 @@
 //! * `insert/frame`: one camera frame (672 × 376, every 2nd pixel,
 //!   voxel-downsampled at 0.25 m) into a map, with the far clamp.
 //! * `insert/downsample`: the downsampling alone, for the breakdown.
+//! * `render/frame`: rendering that frame's range image (the renderer,
+//!   with its pixel rays, built beforehand as an episode does).
+//! * `scan/rust` vs `scan/octomap`, `canny/ours` vs `canny/imageproc`: each shortcut of docs/DESIGN.md §27
+//!   beside the computation it replaces, on one frame (the same result;
+//!   compare the ratios). `noise/frame`: the paper's noise model on a
+//!   full-width frame with far obstacles (Canny and the windows).
 //! * `extract1000/*`: the planning grid of a 1000 × 1000 window at 0.05 m
 //!   (50 m × 50 m, band 0.2–0.8 m) from a synthetic fine map: 16 voxel
 //!   layers, 5 × 5-cell obstacles on 2 % of the columns, free space pruned
@@ -69,8 +75,54 @@ fn bench(c: &mut Criterion) {
             criterion::BatchSize::LargeInput,
         )
     });
+    let renderer = camera.renderer();
     c.bench_function("render/frame", |b| {
-        b.iter(|| black_box(camera.render(&world, &pose).range_m.len()))
+        b.iter(|| black_box(renderer.render(&world, &pose).range_m.len()))
+    });
+
+    // The exact shortcuts beside the computations they replace, on the
+    // same frame (docs/DESIGN.md §27): compare the pairs' ratios.
+    let ds = downsample(&cloud, 0.25);
+    let mut t = tree_clone(&world, &camera, &mapper);
+    c.bench_function("scan/rust", |b| {
+        b.iter(|| black_box(t.compute_update(origin, &ds, 7.0).unwrap().free.len()))
+    });
+    c.bench_function("scan/octomap", |b| {
+        b.iter(|| {
+            black_box(
+                t.compute_update_octomap(origin, &ds, 7.0)
+                    .unwrap()
+                    .free
+                    .len(),
+            )
+        })
+    });
+    let noise = nbv_sim::noise::NoiseModel::high();
+    let far = camera.render(&world, &Pose2::new(-6.0, -6.0, 0.8));
+    let scale = 255.0 / camera.background_m;
+    let gray: Vec<u8> = far
+        .range_m
+        .iter()
+        .map(|r| (f64::from(*r) * scale).round().clamp(0.0, 255.0) as u8)
+        .collect();
+    let (w, h) = (far.width, far.height);
+    c.bench_function("canny/ours", |b| {
+        b.iter(|| black_box(nbv_sim::canny::canny(&gray, w, h, 20.0, 40.0).len()))
+    });
+    let image = image::GrayImage::from_raw(w as u32, h as u32, gray.clone()).unwrap();
+    c.bench_function("canny/imageproc", |b| {
+        b.iter(|| black_box(imageproc::edges::canny(&image, 20.0, 40.0).len()))
+    });
+    let cosines = camera.renderer().cosines();
+    let mut rng = nbv_core::rrt::rng_for(1, 2);
+    c.bench_function("noise/frame", |b| {
+        b.iter(|| {
+            black_box(
+                noise
+                    .apply(&far, camera.background_m, &cosines, &mut rng)
+                    .len(),
+            )
+        })
     });
 }
 

@@ -98,10 +98,11 @@ impl CameraModel {
         .normalize()
     }
 
-    /// Pixel of a camera-frame point in front of the camera.
-    fn project(&self, p: &Point3<f64>) -> Option<(f64, f64)> {
+    /// Pixel of a camera-frame point in front of the camera, for the focal
+    /// length `f` (the caller's [`focal_px`](Self::focal_px), computed once:
+    /// it costs a tangent).
+    fn project(&self, f: f64, p: &Point3<f64>) -> Option<(f64, f64)> {
         (p.x > 1e-6).then(|| {
-            let f = self.focal_px();
             (
                 0.5 * f64::from(self.width_px) - f * p.y / p.x,
                 0.5 * f64::from(self.height_px) - f * p.z / p.x,
@@ -126,11 +127,11 @@ impl CameraModel {
         b: &crate::world::Aabb,
         origin: &Point3<f64>,
         (sin, cos): (f64, f64),
+        f: f64,
         u: usize,
     ) -> (usize, usize) {
         const GROW: f64 = 1e-6;
         let rows = self.height_px as usize;
-        let f = self.focal_px();
         let a = 0.5 * f64::from(self.width_px) - (u as f64 + 0.5);
         let hyp = f.hypot(a);
         let d = [(cos * f - sin * a) / hyp, (sin * f + cos * a) / hyp];
@@ -168,10 +169,9 @@ impl CameraModel {
     /// camera-frame corners `quad`, in order round it) is partly behind the
     /// camera: the footprint is clipped to the half plane in front, and its
     /// vertices' columns taken with a margin of one.
-    fn front_columns(&self, quad: &[Point3<f64>; 4]) -> (f64, f64) {
+    fn front_columns(&self, f: f64, quad: &[Point3<f64>; 4]) -> (f64, f64) {
         const NEAR: f64 = 1e-6;
         let w = f64::from(self.width_px);
-        let f = self.focal_px();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut column = |x: f64, y: f64| {
             let u = 0.5 * w - f * y / x;
@@ -271,6 +271,7 @@ impl Renderer {
         // rotated by the yaw — done per pixel a box covers, not for the
         // whole image up front.
         let (sin, cos) = pose.yaw.sin_cos();
+        let f = m.focal_px();
         // Each box over its projected rectangle.
         for b in &world.boxes {
             let corners = (0..8).map(|k| {
@@ -288,10 +289,10 @@ impl Renderer {
                 // Partly behind the camera: no bound on the rows, but the
                 // columns are those of the footprint's part in front, one
                 // column wider on each side for rounding.
-                let (u0, u1) = m.front_columns(&[cam[0], cam[1], cam[3], cam[2]]);
+                let (u0, u1) = m.front_columns(f, &[cam[0], cam[1], cam[3], cam[2]]);
                 (u0, u1, 0.0, h as f64)
             } else {
-                let px: Vec<(f64, f64)> = cam.iter().filter_map(|c| m.project(c)).collect();
+                let px: Vec<(f64, f64)> = cam.iter().filter_map(|c| m.project(f, c)).collect();
                 let lo = |f: fn(&(f64, f64)) -> f64| px.iter().map(f).fold(f64::INFINITY, f64::min);
                 let hi =
                     |f: fn(&(f64, f64)) -> f64| px.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
@@ -308,7 +309,7 @@ impl Renderer {
             let (u0, u1) = (u0 as usize, u1 as usize);
             let rows: Vec<(usize, usize)> = (u0..u1)
                 .map(|u| {
-                    let (a, b) = m.column_rows(b, &origin, (sin, cos), u);
+                    let (a, b) = m.column_rows(b, &origin, (sin, cos), f, u);
                     (a.max(v0 as usize), b.min(v1 as usize))
                 })
                 .collect();
