@@ -9,8 +9,8 @@
 //!   OctoMap parses them;
 //! * [`grid`]: the 2-D planning grid the core plans on (docs/DESIGN.md §1),
 //!   implementing `nbv_core::OccupancyMap`;
-//! * [`scan`]: OctoMap's scan update (the voxels a cloud frees and
-//!   occupies), computed on the Rust side with OctoMap's own traversal;
+//! * `scan` (internal): OctoMap's scan update — the voxels a cloud frees
+//!   and occupies — computed on the Rust side with OctoMap's own traversal;
 //! * [`mapping`]: cloud insertion with the paper's range-aware clamping
 //!   (Sec. V-B), shared by the simulator and the ROS mapping node.
 
@@ -18,7 +18,7 @@ pub mod error;
 pub mod grid;
 pub mod io;
 pub mod mapping;
-pub mod scan;
+mod scan;
 pub mod tree;
 
 pub use error::{OctomapError, Result};

@@ -1,15 +1,16 @@
 //! OctoMap's scan update (`OccupancyOcTreeBase::computeUpdate` without a
 //! bounding box) computed on the Rust side.
 //!
-//! It is the mapper's largest cost: per frame some four thousand rays of up
-//! to 28 voxels each, every voxel inserted into OctoMap's `KeySet` (a node
-//! hash set). Here the traversal is the same Amanatides–Woo walk
+//! It was the mapper's largest cost: per frame some four thousand rays of
+//! up to 28 voxels each, every voxel inserted into OctoMap's `KeySet` (a
+//! node hash set). Here the traversal is the same Amanatides–Woo walk
 //! (`computeRayKeys`), operation for operation in the same float and double
-//! precision, so it yields the very same voxels; the sets are flat hash
-//! sets of packed keys that keep their capacity from frame to frame. The
-//! map is still OctoMap's: only the list of keys to update is made here.
+//! precision, so it yields the very same voxels; the sets are a byte per
+//! voxel of the scan's key box, kept from scan to scan (flat hash sets of
+//! packed keys for a scan whose box would be too large). The map is still
+//! OctoMap's: only the list of keys to update is made here.
 //! `OcTree::compute_update_octomap` is OctoMap's own, which the tests
-//! compare against key for key.
+//! compare against key for key (docs/DESIGN.md §27).
 
 use crate::tree::Key;
 use std::collections::HashSet;

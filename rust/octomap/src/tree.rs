@@ -288,9 +288,8 @@ impl OcTree {
     ///
     /// The same voxels as OctoMap's `computeUpdate`
     /// ([`compute_update_octomap`](Self::compute_update_octomap)), found
-    /// by the same traversal on the Rust side, several times faster (the
-    /// [`scan`](crate::scan) module says why); the order of the keys is
-    /// unspecified in both.
+    /// by the same traversal on the Rust side, about twice as fast
+    /// (docs/DESIGN.md §27); the order of the keys is unspecified in both.
     pub fn compute_update(
         &mut self,
         origin: [f64; 3],

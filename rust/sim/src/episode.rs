@@ -276,6 +276,9 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     cfg.params.validate().map_err(|e| e.to_string())?;
     cfg.camera.validate()?;
     cfg.variation.validate()?;
+    if let Some(n) = &cfg.noise {
+        n.validate()?;
+    }
     let t_total = Instant::now();
     let mut wall = Breakdown::default();
     let params = Params {

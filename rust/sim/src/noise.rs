@@ -155,6 +155,33 @@ impl NoiseModel {
         }
     }
 
+    /// Checks the values; the error names the field. (Canny's thresholds
+    /// must be positive with low ≤ high: imageproc's Canny, which the
+    /// simulator's reproduces, requires it.)
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("rho", self.rho),
+            ("a", self.a),
+            ("b", self.b),
+            ("perfect_m", self.perfect_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("noise `{name}` must be finite and ≥ 0, got {v}"));
+            }
+        }
+        if !(self.canny_low.is_finite()
+            && self.canny_low > 0.0
+            && self.canny_high.is_finite()
+            && self.canny_high >= self.canny_low)
+        {
+            return Err(format!(
+                "noise Canny thresholds must satisfy 0 < low ≤ high, got {} and {}",
+                self.canny_low, self.canny_high
+            ));
+        }
+        Ok(())
+    }
+
     /// A preset by name: `low`, `high` or `none`.
     pub fn preset(name: &str) -> Option<Option<Self>> {
         match name {
@@ -354,6 +381,32 @@ pub fn standard_normal<R: Rng>(rng: &mut R) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bad_values_are_refused_by_name() {
+        assert!(NoiseModel::low().validate().is_ok() && NoiseModel::high().validate().is_ok());
+        let bad = |m: NoiseModel| m.validate().unwrap_err();
+        assert!(bad(NoiseModel {
+            rho: f64::NAN,
+            ..NoiseModel::high()
+        })
+        .contains("`rho`"));
+        assert!(bad(NoiseModel {
+            b: -1.0,
+            ..NoiseModel::high()
+        })
+        .contains("`b`"));
+        assert!(bad(NoiseModel {
+            canny_low: 50.0,
+            ..NoiseModel::high()
+        })
+        .contains("Canny"));
+        assert!(bad(NoiseModel {
+            canny_low: 0.0,
+            ..NoiseModel::high()
+        })
+        .contains("Canny"));
+    }
     use crate::camera::CameraModel;
     use crate::world::{Aabb, World};
     use nbv_core::Pose2;
