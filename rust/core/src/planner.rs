@@ -584,7 +584,9 @@ impl NbvPlanner {
 /// the region's rim and move_base's local planner would add its own goal
 /// tolerance on top. The local planner, which checks the robot's true
 /// shape against its costmap, takes the last few centimetres
-/// (docs/DESIGN.md §17).
+/// (docs/DESIGN.md §17). "In the goal region" is A\*'s own test, by the
+/// cell the last pose stands in: a robot already in a region cell gets a
+/// plan of its own pose alone, which can lie just outside the radius.
 pub(crate) fn end_on_goal(
     snap: &Snapshot,
     mut plan: Vec<Pose2>,
@@ -598,7 +600,17 @@ pub(crate) fn end_on_goal(
     let g = snap.geometry();
     let goal_cell = g.cell_of(goal.x, goal.y).map(|(ix, iy)| g.index(ix, iy));
     let goal_free = goal_cell.is_some_and(|c| snap.classes.class(c) != CellClass::Obstacle);
-    if off > 1e-9 && off <= radius_m && goal_free {
+    let region = GoalRegion {
+        x: goal.x,
+        y: goal.y,
+        radius_m,
+    };
+    let in_region = off <= radius_m
+        || g.cell_of(last.x, last.y).is_some_and(|(ix, iy)| {
+            let (cx, cy) = g.center(ix, iy);
+            region.contains(cx, cy) || goal_cell == Some(g.index(ix, iy))
+        });
+    if off > 1e-9 && in_region && goal_free {
         let yaw = goal
             .yaw
             .unwrap_or_else(|| (goal.y - last.y).atan2(goal.x - last.x));

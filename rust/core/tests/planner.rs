@@ -738,3 +738,50 @@ fn a_robot_that_never_came_near_the_nbv_pose_has_not_passed_it() {
         p.last_report().unwrap().reason
     );
 }
+
+#[test]
+fn a_robot_in_a_goal_region_cell_but_outside_the_radius_gets_a_plan_ending_on_the_goal() {
+    // No valid pose at G (the wall is in its footprint), and the robot
+    // stands in a cell whose centre is within the goal region, itself just
+    // outside its radius (a local planner's stop short of the rim): A*'s
+    // path is that one cell, and the plan must still end on the goal, not
+    // at the robot 0.3-odd metres from it.
+    let m = ascii(
+        "
+        ############
+        #..........#
+        #..........#
+        #.......G###
+        #..........#
+        #..........#
+        #..........#
+        #..........#
+        ############
+        ",
+    );
+    let (gx, gy) = m.marks[&'G'];
+    let res = m.grid.geometry().resolution;
+    let radius = Params::default().goal_tolerance_m;
+    // The cell centre at (0, −radius) from the goal is in the region; the
+    // robot stands near that cell's far edge.
+    let cy = gy - (radius / res).floor() * res;
+    let start = Pose2::new(gx, cy - 0.45 * res, 0.0);
+    assert!(start.distance_to(gx, gy) > radius);
+    let req = PlanRequest {
+        start,
+        goal: Goal {
+            x: gx,
+            y: gy,
+            yaw: None,
+        },
+        map_stamp: 0,
+    };
+    for mut planner in [
+        Box::new(planner()) as Box<dyn GlobalPlanner>,
+        Box::new(nbv_core::ThresholdPlanner::new(Params::default()).unwrap()),
+    ] {
+        let plan = planner.plan(&m.grid, &req).unwrap().plan;
+        let last = plan.last().unwrap();
+        assert_eq!((last.x, last.y), (gx, gy), "{plan:?}");
+    }
+}
