@@ -645,22 +645,24 @@ fn stage_3_heads_for_a_goal_region_that_is_only_uncertain() {
     assert_eq!(p.stage(), Stage::Replanning);
 }
 
+/// A goal one cell from a wall: no valid pose at G (the wall is in its
+/// footprint).
+const GOAL_BESIDE_A_WALL: &str = "
+    ############
+    #..........#
+    #..........#
+    #.......G###
+    #..........#
+    #..........#
+    #....S.....#
+    ############
+    ";
+
 #[test]
 fn a_plan_to_a_goal_beside_a_wall_still_ends_on_the_goal() {
     // No valid pose at G (the wall is in its footprint): A* stops on the
     // goal region's rim, and the plan's last pose is the goal itself.
-    let m = ascii(
-        "
-        ############
-        #..........#
-        #..........#
-        #.......G###
-        #..........#
-        #..........#
-        #....S.....#
-        ############
-        ",
-    );
+    let m = ascii(GOAL_BESIDE_A_WALL);
     let mut req = request(&m, 0);
     req.goal.yaw = Some(-0.4);
     for mut planner in [
@@ -746,19 +748,7 @@ fn a_robot_in_a_goal_region_cell_but_outside_the_radius_gets_a_plan_ending_on_th
     // outside its radius (a local planner's stop short of the rim): A*'s
     // path is that one cell, and the plan must still end on the goal, not
     // at the robot 0.3-odd metres from it.
-    let m = ascii(
-        "
-        ############
-        #..........#
-        #..........#
-        #.......G###
-        #..........#
-        #..........#
-        #..........#
-        #..........#
-        ############
-        ",
-    );
+    let m = ascii(GOAL_BESIDE_A_WALL);
     let (gx, gy) = m.marks[&'G'];
     let res = m.grid.geometry().resolution;
     let radius = Params::default().goal_tolerance_m;
