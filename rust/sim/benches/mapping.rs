@@ -11,7 +11,9 @@
 //! * `scan/rust` vs `scan/octomap`, `canny/ours` vs `canny/imageproc`: each shortcut of docs/DESIGN.md §27
 //!   beside the computation it replaces, on one frame (the same result;
 //!   compare the ratios). `noise/frame`: the paper's noise model on a
-//!   full-width frame with far obstacles (Canny and the windows).
+//!   full-width frame with far obstacles (Canny and the windows) at the
+//!   pixels an episode's cloud reads (stride 2); `noise/frame-all` at
+//!   every pixel.
 //! * `extract1000/*`: the planning grid of a 1000 × 1000 window at 0.05 m
 //!   (50 m × 50 m, band 0.2–0.8 m) from a synthetic fine map: 16 voxel
 //!   layers, 5 × 5-cell obstacles on 2 % of the columns, free space pruned
@@ -115,15 +117,17 @@ fn bench(c: &mut Criterion) {
     });
     let cosines = camera.renderer().cosines();
     let mut rng = nbv_core::rrt::rng_for(1, 2);
-    c.bench_function("noise/frame", |b| {
-        b.iter(|| {
-            black_box(
-                noise
-                    .apply(&far, camera.background_m, &cosines, &mut rng)
-                    .len(),
-            )
-        })
-    });
+    for (name, stride) in [("noise/frame", 2), ("noise/frame-all", 1)] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    noise
+                        .apply(&far, camera.background_m, &cosines, stride, &mut rng)
+                        .len(),
+                )
+            })
+        });
+    }
 }
 
 /// The fine map of `extract1000`.

@@ -89,7 +89,11 @@ impl CameraModel {
 
     /// The ray of pixel (u, v) in the camera frame (unit length).
     pub fn ray(&self, u: f64, v: f64) -> Vector3<f64> {
-        let f = self.focal_px();
+        self.ray_with(self.focal_px(), u, v)
+    }
+
+    /// [`ray`](Self::ray) for the focal length `f` computed once.
+    fn ray_with(&self, f: f64, u: f64, v: f64) -> Vector3<f64> {
         Vector3::new(
             f,
             0.5 * f64::from(self.width_px) - u,
@@ -200,8 +204,9 @@ impl CameraModel {
     /// A renderer with this camera's pixel rays computed once.
     pub fn renderer(&self) -> Renderer {
         let (w, h) = (self.width_px as usize, self.height_px as usize);
+        let f = self.focal_px();
         let rays: Vec<Vector3<f64>> = (0..w * h)
-            .map(|i| self.ray((i % w) as f64 + 0.5, (i / w) as f64 + 0.5))
+            .map(|i| self.ray_with(f, (i % w) as f64 + 0.5, (i / w) as f64 + 0.5))
             .collect();
         // The ground: the camera is level at a fixed height, so where each
         // pixel meets the ground does not depend on the pose.
@@ -380,11 +385,7 @@ impl Renderer {
     /// z up), every `stride`-th pixel in both directions: what a ROS
     /// driver publishes, for tf to place in the world.
     pub fn cloud_in_camera(&self, range_m: &[f32], stride: usize) -> Vec<[f32; 3]> {
-        let (w, h) = (self.model.width_px as usize, self.model.height_px as usize);
-        let stride = stride.max(1);
-        (0..h)
-            .step_by(stride)
-            .flat_map(|v| (0..w).step_by(stride).map(move |u| v * w + u))
+        self.stride_pixels(stride)
             .map(|i| {
                 let p = self.rays[i] * f64::from(range_m[i]);
                 [p.x as f32, p.y as f32, p.z as f32]
@@ -395,21 +396,45 @@ impl Renderer {
     /// The points of a range image in the world frame, every `stride`-th
     /// pixel in both directions, and the camera's optical centre.
     pub fn cloud(&self, range_m: &[f32], pose: &Pose2, stride: usize) -> ([f64; 3], Vec<[f32; 3]>) {
-        let m = &self.model;
-        let (w, h) = (m.width_px as usize, m.height_px as usize);
+        self.cloud_with(&self.stride_rays(stride), range_m, pose, stride)
+    }
+
+    /// The rays of the pixels a cloud of `stride` reads, in its order.
+    pub fn stride_rays(&self, stride: usize) -> Vec<Vector3<f64>> {
+        self.stride_pixels(stride).map(|i| self.rays[i]).collect()
+    }
+
+    /// The pixels a cloud of `stride` reads, in its order.
+    fn stride_pixels(&self, stride: usize) -> impl Iterator<Item = usize> {
+        let (w, h) = (self.model.width_px as usize, self.model.height_px as usize);
         let stride = stride.max(1);
-        let origin = m.world_from_camera(pose) * Point3::origin();
+        (0..h)
+            .step_by(stride)
+            .flat_map(move |v| (0..w).step_by(stride).map(move |u| v * w + u))
+    }
+
+    /// [`cloud`](Self::cloud) with the rays of [`stride_rays`](Self::stride_rays)
+    /// computed once: read in order, they stream through the cache where
+    /// the whole image's rays, every other one of every other row, do not.
+    pub fn cloud_with(
+        &self,
+        rays: &[Vector3<f64>],
+        range_m: &[f32],
+        pose: &Pose2,
+        stride: usize,
+    ) -> ([f64; 3], Vec<[f32; 3]>) {
+        let origin = self.model.world_from_camera(pose) * Point3::origin();
         let (sin, cos) = pose.yaw.sin_cos();
-        let mut pts = Vec::with_capacity(w * h / (stride * stride) + 1);
-        for v in (0..h).step_by(stride) {
-            for u in (0..w).step_by(stride) {
-                let i = v * w + u;
-                let (r, d) = (f64::from(range_m[i]), &self.rays[i]);
+        let pts = self
+            .stride_pixels(stride)
+            .zip(rays)
+            .map(|(i, d)| {
+                let r = f64::from(range_m[i]);
                 let dir = Vector3::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y, d.z);
                 let p = origin + dir * r;
-                pts.push([p.x as f32, p.y as f32, p.z as f32]);
-            }
-        }
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect();
         ([origin.x, origin.y, origin.z], pts)
     }
 }

@@ -267,23 +267,27 @@ impl NoiseModel {
         out
     }
 
-    /// The noisy range image. `cos` holds each pixel's cosine to the optical
-    /// axis (depth = range · cos), for the depth-image reading.
+    /// The noisy range image at the pixels a cloud of `stride` reads
+    /// (every `stride`-th pixel in both directions, the only ones anything
+    /// reads afterwards); the other pixels keep their noise-free range.
+    /// `cos` holds each pixel's cosine to the optical axis (depth = range ·
+    /// cos), for the depth-image reading. Stride 1 is the whole image.
     pub fn apply<R: Rng>(
         &self,
         image: &DepthImage,
         background_m: f64,
         cos: &[f32],
+        stride: usize,
         rng: &mut R,
     ) -> Vec<f32> {
         match self.reading.image {
-            NoiseImage::Range => self.apply_to(image, background_m, rng),
+            NoiseImage::Range => self.apply_to(image, background_m, stride, rng),
             NoiseImage::Depth => {
                 let depth = DepthImage {
                     range_m: image.range_m.iter().zip(cos).map(|(r, c)| r * c).collect(),
                     ..image.clone()
                 };
-                let mut out = self.apply_to(&depth, background_m, rng);
+                let mut out = self.apply_to(&depth, background_m, stride, rng);
                 for (o, c) in out.iter_mut().zip(cos) {
                     *o /= c.max(1e-3);
                 }
@@ -292,9 +296,22 @@ impl NoiseModel {
         }
     }
 
-    /// The model on `image`, whatever its pixels hold.
-    fn apply_to<R: Rng>(&self, image: &DepthImage, background_m: f64, rng: &mut R) -> Vec<f32> {
+    /// The model on `image`, whatever its pixels hold, at the pixels of
+    /// `stride`.
+    ///
+    /// Each pixel's value depends only on the original image and its own
+    /// draws, so leaving out the pixels nobody reads changes no read
+    /// pixel's distribution; it leaves out three quarters of the window
+    /// work and the random draws at stride 2 (docs/DESIGN.md §27).
+    fn apply_to<R: Rng>(
+        &self,
+        image: &DepthImage,
+        background_m: f64,
+        stride: usize,
+        rng: &mut R,
+    ) -> Vec<f32> {
         let (w, h) = (image.width as i64, image.height as i64);
+        let stride = stride.max(1) as i64;
         let wf = f64::from(self.window_px);
         // Disc: |(du, dv)| ≤ w; square of side w: |du|, |dv| ≤ w / 2.
         let (reach, square) = match self.reading.window {
@@ -307,15 +324,17 @@ impl NoiseModel {
         // Additive: the largest candidate over the windows replaces the
         // reading, even when σ makes it shorter.
         let mut touched = vec![false; if additive { out.len() } else { 0 }];
-        // The window's offsets, in scan order, by rows: (dv, [(du, w − d)]).
-        let rows: Vec<(i64, Vec<(i64, f64)>)> = (-reach..=reach)
-            .map(|dv| {
-                let row = (-reach..=reach)
+        // The window by rows: (dv, first du, w − d for du, du + 1, …). A
+        // disc's row is contiguous too (|du| up to a bound).
+        let rows: Vec<(i64, i64, Vec<f64>)> = (-reach..=reach)
+            .filter_map(|dv| {
+                let row: Vec<(i64, f64)> = (-reach..=reach)
                     .map(|du| (du, ((du * du + dv * dv) as f64).sqrt()))
                     .filter(|&(_, d)| square || d <= wf)
                     .map(|(du, d)| (du, wf - d))
                     .collect();
-                (dv, row)
+                let first = row.first()?.0;
+                Some((dv, first, row.into_iter().map(|(_, wd)| wd).collect()))
             })
             .collect();
         // σ's spread per metre of d(s, i) (Variance) or per square metre (Std).
@@ -325,19 +344,21 @@ impl NoiseModel {
                 continue;
             }
             let (eu, ev) = ((e as i64) % w, (e as i64) / w);
-            // Every pixel of the window inside the image, in scan order: the
-            // order the random draws are taken in.
-            for (dv, row) in &rows {
+            // Every read pixel of the window inside the image, in scan
+            // order: the order the random draws are taken in.
+            for (dv, first, row) in &rows {
                 let v = ev + dv;
-                if v < 0 || v >= h {
+                if v < 0 || v >= h || v % stride != 0 {
                     continue;
                 }
                 let base = (v * w) as usize;
-                for &(du, wd) in row {
-                    let u = eu + du;
-                    if u < 0 || u >= w {
-                        continue;
-                    }
+                // The first column ≥ 0 of the window that is a multiple of
+                // the stride, and the window's last column in the image.
+                let lo = (eu + first).max(0);
+                let lo = lo + (stride - lo % stride) % stride;
+                let hi = (eu + first + row.len() as i64 - 1).min(w - 1);
+                for u in (lo..=hi).step_by(stride as usize) {
+                    let wd = row[(u - eu - first) as usize];
                     let j = base + u as usize;
                     let i = f64::from(image.range_m[j]);
                     let ds = (i - s).max(0.0);
@@ -424,7 +445,13 @@ mod tests {
 
     fn changed(cam: &CameraModel, img: &DepthImage, model: &NoiseModel, seed: u64) -> (usize, f64) {
         let mut rng = nbv_core::rrt::rng_for(seed, 0);
-        let noisy = model.apply(img, cam.background_m, &cam.renderer().cosines(), &mut rng);
+        let noisy = model.apply(
+            img,
+            cam.background_m,
+            &cam.renderer().cosines(),
+            1,
+            &mut rng,
+        );
         let n = noisy
             .iter()
             .zip(&img.range_m)
@@ -473,7 +500,13 @@ mod tests {
         assert!(max8 > max5, "{max8} vs {max5}");
         let edges = high.edge_pixels(&img5, cam.background_m);
         let mut rng = nbv_core::rrt::rng_for(1, 0);
-        let noisy = high.apply(&img5, cam.background_m, &cam.renderer().cosines(), &mut rng);
+        let noisy = high.apply(
+            &img5,
+            cam.background_m,
+            &cam.renderer().cosines(),
+            1,
+            &mut rng,
+        );
         let w = img5.width as i64;
         for (j, (a, b)) in noisy.iter().zip(&img5.range_m).enumerate() {
             if a != b {
@@ -493,8 +526,20 @@ mod tests {
         let mut r1 = nbv_core::rrt::rng_for(9, 0);
         let mut r2 = nbv_core::rrt::rng_for(9, 0);
         assert_eq!(
-            high.apply(&img8, cam.background_m, &cam.renderer().cosines(), &mut r1),
-            high.apply(&img8, cam.background_m, &cam.renderer().cosines(), &mut r2)
+            high.apply(
+                &img8,
+                cam.background_m,
+                &cam.renderer().cosines(),
+                1,
+                &mut r1
+            ),
+            high.apply(
+                &img8,
+                cam.background_m,
+                &cam.renderer().cosines(),
+                1,
+                &mut r2
+            )
         );
     }
 
@@ -511,6 +556,7 @@ mod tests {
                 &img,
                 cam.background_m,
                 &cos,
+                1,
                 &mut nbv_core::rrt::rng_for(3, 0),
             )
         };
@@ -546,5 +592,45 @@ mod tests {
             assert_ne!(other, literal, "{name}");
         }
         assert!(Reading::named("bogus").is_none());
+    }
+
+    #[test]
+    fn a_stride_moves_exactly_the_pixels_it_reads_as_every_pixel_would() {
+        let (cam, img) = scene(8.0);
+        let cos = cam.renderer().cosines();
+        let w = img.width;
+        let read = |j: usize| (j % w) % 2 == 0 && (j / w) % 2 == 0;
+        for name in ["literal", "additive", "square", "depth"] {
+            // Without σ the update is a function of the image alone: at the
+            // read pixels, stride 2 must give what every pixel gives.
+            let exact = NoiseModel {
+                a: 0.0,
+                b: 0.0,
+                reading: Reading::named(name).unwrap(),
+                ..NoiseModel::high()
+            };
+            let mut rng = nbv_core::rrt::rng_for(4, 0);
+            let all = exact.apply(&img, cam.background_m, &cos, 1, &mut rng);
+            let two = exact.apply(&img, cam.background_m, &cos, 2, &mut rng);
+            let mut moved = 0;
+            for (j, (a, t)) in all.iter().zip(&two).enumerate() {
+                if read(j) {
+                    assert_eq!(a, t, "{name}: pixel {j}");
+                    moved += usize::from(*a != img.range_m[j]);
+                } else if name != "depth" {
+                    // (The depth reading's round trip through z may move
+                    // the last bit of any pixel.)
+                    assert_eq!(*t, img.range_m[j], "{name}: pixel {j} moved");
+                }
+            }
+            assert!(moved > 0, "{name}");
+        }
+        // With σ, pixels are drawn only where read, so fewer draws are
+        // taken: the same stream left further back.
+        let high = NoiseModel::high();
+        let (mut r1, mut r2) = (nbv_core::rrt::rng_for(5, 0), nbv_core::rrt::rng_for(5, 0));
+        high.apply(&img, cam.background_m, &cos, 1, &mut r1);
+        high.apply(&img, cam.background_m, &cos, 2, &mut r2);
+        assert_ne!(r1.next_u64(), r2.next_u64());
     }
 }

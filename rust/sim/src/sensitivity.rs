@@ -18,7 +18,6 @@
 use crate::camera::{CameraModel, Hit};
 use crate::episode::{EpisodeConfig, PlannerKind};
 use crate::experiment::{table, ExperimentConfig, Row};
-use crate::noise::NoiseModel;
 use crate::variation::Variation;
 use crate::world::World;
 use nbv_core::{OccupancyMap, Params, Pose2};
@@ -188,7 +187,13 @@ pub fn probe_view(cfg: &EpisodeConfig) -> (Landing, Vec<u64>) {
     for _ in 0..2 {
         let image = renderer.render(&world, &view);
         let range = match &cfg.noise {
-            Some(n) => NoiseModel::apply(n, &image, camera.background_m, &cosines, &mut rng),
+            Some(n) => n.apply(
+                &image,
+                camera.background_m,
+                &cosines,
+                cfg.cloud_stride,
+                &mut rng,
+            ),
             None => image.range_m.clone(),
         };
         let (origin, cloud) = renderer.cloud(&range, &view, cfg.cloud_stride);

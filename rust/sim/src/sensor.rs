@@ -29,6 +29,8 @@ pub struct Sensor {
     stereo: Option<StereoNoise>,
     /// Every `stride`-th pixel in both directions goes into a cloud.
     stride: usize,
+    /// The rays of those pixels, in the cloud's order.
+    cloud_rays: Vec<nalgebra::Vector3<f64>>,
 }
 
 impl Sensor {
@@ -42,13 +44,15 @@ impl Sensor {
         stride: usize,
     ) -> Self {
         let renderer = camera.renderer();
+        let stride = stride.max(1);
         Self {
             cosines: renderer.cosines(),
+            cloud_rays: renderer.stride_rays(stride),
             renderer,
             noise,
             noise_rng,
             stereo,
-            stride: stride.max(1),
+            stride,
         }
     }
 
@@ -63,7 +67,10 @@ impl Sensor {
 
     /// Reads every `stride`-th pixel in both directions from now on.
     pub fn set_stride(&mut self, stride: usize) {
-        self.stride = stride.max(1);
+        if stride.max(1) != self.stride {
+            self.stride = stride.max(1);
+            self.cloud_rays = self.renderer.stride_rays(self.stride);
+        }
     }
 
     /// One frame seen from `pose` (the true pose): the range of every pixel
@@ -78,6 +85,7 @@ impl Sensor {
                 &image,
                 self.renderer.model.background_m,
                 &self.cosines,
+                self.stride,
                 &mut self.noise_rng,
             ),
             None => image.range_m.clone(),
@@ -92,7 +100,8 @@ impl Sensor {
     /// The points of `range` in the map frame, placed with `pose` (the pose
     /// the robot believes it has), and the camera's origin there.
     pub fn cloud_in_map(&self, range: &[f32], pose: &Pose2) -> ([f64; 3], Vec<[f32; 3]>) {
-        self.renderer.cloud(range, pose, self.stride)
+        self.renderer
+            .cloud_with(&self.cloud_rays, range, pose, self.stride)
     }
 
     /// The points of `range` in the camera frame.
