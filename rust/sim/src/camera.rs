@@ -425,16 +425,20 @@ impl Renderer {
     ) -> ([f64; 3], Vec<[f32; 3]>) {
         let origin = self.model.world_from_camera(pose) * Point3::origin();
         let (sin, cos) = pose.yaw.sin_cos();
-        let pts = self
-            .stride_pixels(stride)
-            .zip(rays)
-            .map(|(i, d)| {
-                let r = f64::from(range_m[i]);
+        let (w, h) = (self.model.width_px as usize, self.model.height_px as usize);
+        let stride = stride.max(1);
+        let mut pts = Vec::with_capacity(rays.len());
+        let mut rays = rays.iter();
+        // Loops, not stride_pixels: its flat_map does not inline here.
+        for v in (0..h).step_by(stride) {
+            let row = &range_m[v * w..(v + 1) * w];
+            for (r, d) in row.iter().step_by(stride).zip(rays.by_ref()) {
+                let r = f64::from(*r);
                 let dir = Vector3::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y, d.z);
                 let p = origin + dir * r;
-                [p.x as f32, p.y as f32, p.z as f32]
-            })
-            .collect();
+                pts.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
         ([origin.x, origin.y, origin.z], pts)
     }
 }

@@ -162,22 +162,26 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
     // exact root, so a squared magnitude clearly below low² rules a pixel
     // out without the call.
     let low_sq = f64::from(low.max(0.0)).powi(2) * (1.0 - 1e-5);
-    let magnitude: Vec<f32> = gx
+    // The squared magnitudes first, in a pass of its own that vectorises:
+    // |gx|, |gy| ≤ 4·255, so x² + y² < 2²⁴ is exact in f32 (the branch and
+    // the call of the second pass kept the one loop scalar, at 7 % of a
+    // whole episode).
+    let mut magnitude: Vec<f32> = gx
         .iter()
         .zip(&gy)
         .map(|(&x, &y)| {
-            let m = f64::from(x) * f64::from(x) + f64::from(y) * f64::from(y);
-            if m < low_sq {
-                return -1.0;
-            }
-            let g = (x as f32).hypot(y as f32);
-            if g >= low {
-                g
-            } else {
-                -1.0
-            }
+            let (x, y) = (x as f32, y as f32);
+            x * x + y * y
         })
         .collect();
+    for (m, (&x, &y)) in magnitude.iter_mut().zip(gx.iter().zip(&gy)) {
+        if f64::from(*m) < low_sq {
+            *m = -1.0;
+            continue;
+        }
+        let g = (x as f32).hypot(y as f32);
+        *m = if g >= low { g } else { -1.0 };
+    }
 
     // Non-maximum suppression, on the interior as imageproc does it.
     const RAD_TO_DEG: f32 = 180.0 / std::f32::consts::PI;
