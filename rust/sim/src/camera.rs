@@ -222,11 +222,19 @@ impl CameraModel {
                 }
             }
         }
-        let inv_z = rays.iter().map(|d| 1.0 / d.z).collect();
+        // |(f, a, b)| of each pixel: its unit ray times this is the ray
+        // whose horizontal part is its column's and vertical part its row's.
+        let norms = (0..w * h)
+            .map(|i| {
+                let a = 0.5 * self.width_px as f64 - ((i % w) as f64 + 0.5);
+                let b = 0.5 * self.height_px as f64 - ((i / w) as f64 + 0.5);
+                (f * f + a * a + b * b).sqrt()
+            })
+            .collect();
         Renderer {
             model: *self,
             rays,
-            inv_z,
+            norms,
             ground_range,
             ground_hit,
         }
@@ -241,8 +249,8 @@ impl CameraModel {
 pub struct Renderer {
     pub model: CameraModel,
     rays: Vec<Vector3<f64>>,
-    /// 1 / z of each ray (a ray's z is the same in the camera and the world).
-    inv_z: Vec<f64>,
+    /// |(f, a, b)| of each pixel's unnormalised ray (see `render`).
+    norms: Vec<f64>,
     ground_range: Vec<f32>,
     ground_hit: Vec<Hit>,
 }
@@ -308,62 +316,46 @@ impl Renderer {
                     hi(|p| p.1).ceil().min(h as f64),
                 )
             };
-            // Each column's rows that can see the box; the pixels are then
-            // visited row by row (the order does not matter: each pixel's
-            // test reads only that pixel).
+            // The slab test split by what it depends on. Pixel (u, v) looks
+            // along (f, a_u, b_v) / n_uv: a column's rays share the
+            // horizontal part (f, a_u), a row's the height b_v. With s = t /
+            // n_uv the box's x and y slabs bound s per column and its z slab
+            // per row, so a pixel costs a max, a min and a product instead
+            // of three slabs and two divisions (docs/DESIGN.md §27).
             let (u0, u1) = (u0 as usize, u1 as usize);
-            let rows: Vec<(usize, usize)> = (u0..u1)
+            let columns: Vec<(usize, usize, f64, f64)> = (u0..u1)
                 .map(|u| {
-                    let (a, b) = m.column_rows(b, &origin, (sin, cos), f, u);
-                    (a.max(v0 as usize), b.min(v1 as usize))
+                    let (ra, rb) = m.column_rows(b, &origin, (sin, cos), f, u);
+                    let (ra, rb) = (ra.max(v0 as usize), rb.min(v1 as usize));
+                    let a = 0.5 * w as f64 - (u as f64 + 0.5);
+                    let (dx, dy) = (cos * f - sin * a, sin * f + cos * a);
+                    let xy = slab(b.min[0], b.max[0], origin.x, 1.0 / dx, 0.0, f64::INFINITY)
+                        .and_then(|(s0, s1)| slab(b.min[1], b.max[1], origin.y, 1.0 / dy, s0, s1));
+                    match xy {
+                        Some((s0, s1)) => (ra, rb, s0, s1),
+                        None => (0, 0, 0.0, 0.0),
+                    }
                 })
                 .collect();
-            let top = rows.iter().map(|r| r.0).min().unwrap_or(0);
-            let bottom = rows.iter().map(|r| r.1).max().unwrap_or(0);
+            let top = columns.iter().map(|c| c.0).min().unwrap_or(0);
+            let bottom = columns.iter().map(|c| c.1).max().unwrap_or(0);
             for v in top..bottom {
-                for (u, &(ra, rb)) in (u0..u1).zip(&rows) {
+                let bv = 0.5 * h as f64 - (v as f64 + 0.5);
+                let z = slab(b.min[2], b.max[2], origin.z, 1.0 / bv, 0.0, f64::INFINITY);
+                let Some((z0, z1)) = z else { continue };
+                for (u, &(ra, rb, s0, s1)) in (u0..u1).zip(&columns) {
                     if v < ra || v >= rb {
                         continue;
                     }
+                    // Entry and exit as in Aabb::ray_hit: the later of
+                    // the slabs' entries, the earlier of their exits.
+                    let near = if z0 > s0 { z0 } else { s0 };
+                    let far = if z1 < s1 { z1 } else { s1 };
                     let i = v * w + u;
-                    let r = &self.rays[i];
-                    // Aabb::ray_hit's slab test on (0, range so far], the
-                    // vertical slab first with the pose-free 1/z: most
-                    // pixels of a rectangle pass above or below the box.
-                    // The test's result does not depend on the order of
-                    // the axes (docs/DESIGN.md §27).
-                    let z = slab(
-                        b.min[2],
-                        b.max[2],
-                        origin.z,
-                        self.inv_z[i],
-                        0.0,
-                        f64::from(range_m[i]),
-                    );
-                    let Some((t0, t1)) = z else { continue };
-                    let x = slab(
-                        b.min[0],
-                        b.max[0],
-                        origin.x,
-                        1.0 / (cos * r.x - sin * r.y),
-                        t0,
-                        t1,
-                    );
-                    let Some((t0, t1)) = x else { continue };
-                    let y = slab(
-                        b.min[1],
-                        b.max[1],
-                        origin.y,
-                        1.0 / (sin * r.x + cos * r.y),
-                        t0,
-                        t1,
-                    );
-                    match y {
-                        Some((t, _)) if t > 0.0 => {
-                            range_m[i] = t as f32;
-                            hit[i] = Hit::Obstacle;
-                        }
-                        _ => {}
+                    let t = near * self.norms[i];
+                    if near <= far && near > 0.0 && t <= f64::from(range_m[i]) {
+                        range_m[i] = t as f32;
+                        hit[i] = Hit::Obstacle;
                     }
                 }
             }
@@ -478,5 +470,46 @@ mod tests {
         // The same box behind the camera is not rendered.
         let img = cam.render(&world, &Pose2::new(0.0, 0.0, std::f64::consts::PI));
         assert!(img.hit.iter().all(|h| *h != Hit::Obstacle));
+    }
+
+    #[test]
+    fn every_pixel_sees_what_a_ray_cast_through_the_world_sees() {
+        // The renderer's split slab test against World::ray_cast_labelled
+        // (Aabb::ray_hit per box), pixel by pixel, from poses all over both
+        // worlds: in the open, beside walls, facing corners, boxes behind.
+        let cam = CameraModel::default();
+        let renderer = cam.renderer();
+        let (w, h) = (cam.width_px as usize, cam.height_px as usize);
+        let mut checked = 0;
+        for world in [World::open(), World::load("room", 0.0).unwrap()] {
+            for k in 0..6 {
+                let t = f64::from(k);
+                let pose = Pose2::new(-4.0 + 1.7 * t, -5.0 + 1.9 * t, 0.3 + 1.1 * t);
+                let img = renderer.render(&world, &pose);
+                let wfc = cam.world_from_camera(&pose);
+                let origin = wfc * Point3::origin();
+                for v in (0..h).step_by(3) {
+                    for u in (0..w).step_by(3) {
+                        let i = v * w + u;
+                        let dir = wfc * cam.ray(u as f64 + 0.5, v as f64 + 0.5);
+                        let want = world.ray_cast_labelled(&origin, &dir, cam.background_m);
+                        let (range, hit) = (f64::from(img.range_m[i]), img.hit[i]);
+                        match want {
+                            None => assert_eq!(hit, Hit::Background, "{pose:?} ({u}, {v})"),
+                            Some((t, is_box)) => {
+                                let class = if is_box { Hit::Obstacle } else { Hit::Ground };
+                                assert_eq!(hit, class, "{pose:?} ({u}, {v})");
+                                assert!(
+                                    (range - t).abs() < 1e-5,
+                                    "{pose:?} ({u}, {v}): {range} vs {t}"
+                                );
+                            }
+                        }
+                        checked += usize::from(hit == Hit::Obstacle);
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "only {checked} obstacle pixels");
     }
 }
