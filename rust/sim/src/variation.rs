@@ -233,16 +233,21 @@ impl StereoNoise {
         let (w, h) = (image.width, image.height);
         let stride = stride.max(1);
         for v in (0..h).step_by(stride) {
-            for u in (0..w).step_by(stride) {
-                let i = v * w + u;
-                if image.hit[i] == Hit::Background {
+            let row = v * w..(v + 1) * w;
+            let pixels = range[row.clone()]
+                .iter_mut()
+                .zip(&cos[row.clone()])
+                .zip(&image.hit[row])
+                .step_by(stride);
+            for ((r, c), hit) in pixels {
+                if *hit == Hit::Background {
                     continue;
                 }
-                let (r, c) = (f64::from(range[i]), f64::from(cos[i]).max(1e-3));
-                let z = r * c;
-                let dz = self.k_per_m * z * z * standard_normal(&mut self.rng);
-                // Along the ray: a depth error dz moves the point by dz / cos.
-                range[i] = (r + dz / c).max(0.05) as f32;
+                let (r0, c) = (f64::from(*r), f64::from(*c).max(1e-3));
+                // A depth error dz = k·z²·N(0, 1), z = r·cos, moves the
+                // point by dz / cos along the ray: k·cos·r²·N(0, 1).
+                let dr = self.k_per_m * c * r0 * r0 * standard_normal(&mut self.rng);
+                *r = (r0 + dr).max(0.05) as f32;
             }
         }
     }
