@@ -241,10 +241,10 @@ impl CameraModel {
     }
 }
 
-/// Renders frames of one camera model. It holds the camera-frame ray of
-/// every pixel, so a frame costs one rotation per pixel a box covers
-/// instead of a projection, and what does not change with the pose: the
-/// ground image and each ray's vertical slope.
+/// Renders frames of one camera model. It holds what does not change with
+/// the pose: the camera-frame ray of every pixel (for the clouds), the
+/// length of its unnormalised ray (for the split slab test of `render`)
+/// and the ground image.
 #[derive(Debug, Clone)]
 pub struct Renderer {
     pub model: CameraModel,
@@ -406,8 +406,7 @@ impl Renderer {
     }
 
     /// [`cloud`](Self::cloud) with the rays of [`stride_rays`](Self::stride_rays)
-    /// computed once: read in order, they stream through the cache where
-    /// the whole image's rays, every other one of every other row, do not.
+    /// computed once (a sensor keeps them), read in order.
     pub fn cloud_with(
         &self,
         rays: &[Vector3<f64>],

@@ -13,7 +13,9 @@
 //!    i(p_w) ← max[i(p_w), ρ·i(p_w)·(w − d(p_e, p_w))·d(s, i(p_w))² + σ],
 //!    σ ~ N(a·d(s, i), b·d(s, i)²), with d(s, i) = max(0, i − s) (no noise
 //!    within s) and b·d² read as the variance. Every window reads the
-//!    original range; the maximum over overlapping windows is kept.
+//!    original range; the maximum over overlapping windows is kept. Only
+//!    the pixels a cloud reads are computed (and drawn for); the others
+//!    keep their noise-free range.
 //!
 //! Read literally, the update moves edge pixels *away*, by up to tens of
 //! metres at long range: their points land behind the obstacle, and their
@@ -287,11 +289,16 @@ impl NoiseModel {
                     range_m: image.range_m.iter().zip(cos).map(|(r, c)| r * c).collect(),
                     ..image.clone()
                 };
-                let mut out = self.apply_to(&depth, background_m, stride, rng);
-                for (o, c) in out.iter_mut().zip(cos) {
-                    *o /= c.max(1e-3);
-                }
-                out
+                // Back to ranges where the noise moved a depth; elsewhere the
+                // range itself, not its round trip through z (which can move
+                // the last bit and would count as noise).
+                let out = self.apply_to(&depth, background_m, stride, rng);
+                out.iter()
+                    .zip(&depth.range_m)
+                    .zip(cos)
+                    .zip(&image.range_m)
+                    .map(|(((o, d), c), r)| if o == d { *r } else { o / c.max(1e-3) })
+                    .collect()
             }
         }
     }
@@ -617,9 +624,7 @@ mod tests {
                 if read(j) {
                     assert_eq!(a, t, "{name}: pixel {j}");
                     moved += usize::from(*a != img.range_m[j]);
-                } else if name != "depth" {
-                    // (The depth reading's round trip through z may move
-                    // the last bit of any pixel.)
+                } else {
                     assert_eq!(*t, img.range_m[j], "{name}: pixel {j} moved");
                 }
             }
