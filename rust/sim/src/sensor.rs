@@ -74,7 +74,9 @@ impl Sensor {
     }
 
     /// One frame seen from `pose` (the true pose): the range of every pixel
-    /// after both noises, the noise-free image, and the time each step took.
+    /// (both noises act on the pixels a cloud of the sensor's stride reads;
+    /// the others keep their noise-free range), the noise-free image, and
+    /// the time each step took.
     pub fn frame(&mut self, world: &World, pose: &Pose2) -> (Vec<f32>, DepthImage, FrameTimes) {
         let t0 = Instant::now();
         let image = self.renderer.render(world, pose);
