@@ -14,7 +14,7 @@
 //! The simulator and the ROS mapping node both call [`RangeAwareMapper::insert`].
 
 use crate::error::{OctomapError, Result};
-use crate::scan::KeyHasher;
+use crate::scan::{floor_exact, KeyHasher};
 use crate::tree::{log_odds, Key, OcTree, SensorModel};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -65,52 +65,67 @@ pub struct InsertStats {
     pub far_voxels: usize,
 }
 
+/// `(floor(v · inv) + 2²⁰) mod 2²¹`: a voxel index on one axis, 21 bits
+/// (±262 km at 0.25 m). Exact for |v · inv| < 2⁵⁰ (2.8·10¹⁴ m at
+/// 0.25 m, beyond any tree); larger values are clamped there.
+#[inline(always)]
+fn voxel_key(v: f32, inv: f64) -> u64 {
+    const LIMIT: f64 = 1.0e15;
+    let y = (f64::from(v) * inv).clamp(-LIMIT, LIMIT);
+    (floor_exact(y) + (1 << 20)) as u64 & 0x1f_ffff
+}
+
 /// One centroid per voxel of side `voxel`, in voxel order (deterministic).
 pub fn downsample(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
     if voxel <= 0.0 {
         return points.to_vec();
     }
     let inv = 1.0 / voxel;
-    // floor() without the libm call that baseline x86-64 makes of it (no
-    // SSE4.1): truncation, one down for negative non-integers. Exact for
-    // the magnitudes a key can hold.
-    let floor = |x: f64| {
-        let t = x as i64;
-        t - i64::from((t as f64) > x)
-    };
-    // 21 bits per axis: ±262 km at 0.25 m.
-    let key = |p: &[f32; 3]| {
-        let k = |v: f32| (floor(f64::from(v) * inv) + (1 << 20)) as u64 & 0x1f_ffff;
-        (k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2])
-    };
     // Each voxel's sums, in the order the voxels are first met; every
     // point adds to its voxel in cloud order, so a centroid is the same
-    // sum whatever the voxels' order. A direct-mapped cache in front of the
-    // hash map finds the voxel of almost every point (neighbouring pixels
-    // share voxels), with a branch that is nearly always taken the same
-    // way; checking for runs of equal keys instead mispredicted on a third
-    // of the points.
+    // sum whatever the voxels' order. The current voxel's sums live in
+    // locals while the points stay in it (neighbouring pixels share
+    // voxels); on leaving a voxel they go back, and the next voxel is
+    // found through a direct-mapped cache in front of the hash map. The
+    // keys are computed a block at a time first, in a loop without
+    // branches (the sums' loop branches on every change of voxel).
     const CACHE_BITS: u32 = 10;
     let mut cache = [(u64::MAX, 0u32); 1 << CACHE_BITS];
     let mut slot_of: HashMap<u64, u32, BuildHasherDefault<KeyHasher>> =
         HashMap::with_capacity_and_hasher(points.len() / 8, Default::default());
     let mut voxels: Vec<(u64, [f64; 3], u32)> = Vec::new();
-    for p in points {
-        let k = key(p);
-        let line =
-            &mut cache[(k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - CACHE_BITS)) as usize];
-        if line.0 != k {
-            let slot = *slot_of.entry(k).or_insert_with(|| {
-                voxels.push((k, [0.0; 3], 0));
-                (voxels.len() - 1) as u32
-            });
-            *line = (k, slot);
+    let (mut current, mut slot) = (u64::MAX, 0usize);
+    let (mut sum, mut n) = ([0.0f64; 3], 0u32);
+    let mut keys = [0u64; 256];
+    for block in points.chunks(keys.len()) {
+        for (k, p) in keys.iter_mut().zip(block) {
+            *k = (voxel_key(p[0], inv) << 42) | (voxel_key(p[1], inv) << 21) | voxel_key(p[2], inv);
         }
-        let v = &mut voxels[line.1 as usize];
-        for (s, c) in v.1.iter_mut().zip(p) {
-            *s += f64::from(*c);
+        for (&k, p) in keys.iter().zip(block) {
+            if k != current {
+                if current != u64::MAX {
+                    (voxels[slot].1, voxels[slot].2) = (sum, n);
+                }
+                let line = &mut cache
+                    [(k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - CACHE_BITS)) as usize];
+                if line.0 != k {
+                    let s = *slot_of.entry(k).or_insert_with(|| {
+                        voxels.push((k, [0.0; 3], 0));
+                        (voxels.len() - 1) as u32
+                    });
+                    *line = (k, s);
+                }
+                (current, slot) = (k, line.1 as usize);
+                (sum, n) = (voxels[slot].1, voxels[slot].2);
+            }
+            for (s, c) in sum.iter_mut().zip(p) {
+                *s += f64::from(*c);
+            }
+            n += 1;
         }
-        v.2 += 1;
+    }
+    if current != u64::MAX {
+        (voxels[slot].1, voxels[slot].2) = (sum, n);
     }
     voxels.sort_unstable_by_key(|v| v.0);
     voxels

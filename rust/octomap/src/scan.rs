@@ -72,11 +72,30 @@ struct Keys {
     factor: f64,
 }
 
+/// `floor(y)` for |y| < 2⁵⁰, exactly.
+///
+/// Without SSE4.1, baseline x86-64 makes a libm call of `f64::floor` (and
+/// a branchy saturating conversion of `as i64`). Adding 1.5·2⁵² leaves the
+/// nearest integer in the low mantissa bits; one less where that rounded
+/// up. Four float and three integer operations, which vectorise.
+#[inline(always)]
+pub(crate) fn floor_exact(y: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let t = y + MAGIC;
+    let nearest = (t.to_bits() & ((1 << 52) - 1)) as i64 - (1 << 51);
+    nearest - i64::from(t - MAGIC > y)
+}
+
 impl Keys {
-    /// `coordToKeyChecked(double)`: a float coordinate, promoted.
+    /// `coordToKeyChecked(double)`: a float coordinate, promoted. A
+    /// coordinate a key cannot hold (NaN among them) has none.
     fn key(&self, c: f32) -> Option<u16> {
-        let scaled = (self.factor * f64::from(c)).floor() as i32 + MAX_VAL;
-        (0..2 * MAX_VAL).contains(&scaled).then_some(scaled as u16)
+        let y = self.factor * f64::from(c);
+        // floor(y) + MAX_VAL in 0..2·MAX_VAL.
+        let max = f64::from(MAX_VAL);
+        (-max..max)
+            .contains(&y)
+            .then(|| (floor_exact(y) + i64::from(MAX_VAL)) as u16)
     }
 
     fn key3(&self, p: [f32; 3]) -> Option<Key> {
@@ -415,4 +434,54 @@ fn hashed_update(keys: &Keys, origin: [f32; 3], scratch: &mut ScanScratch) -> (V
         .collect();
     let occupied_keys = occupied.iter().map(|&k| unpack(k)).collect();
     (free_keys, occupied_keys)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_exact_is_floor_wherever_it_is_used() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 1e-300, -1e-300];
+        for k in -40_i32..40 {
+            let c = f64::from(k);
+            values.extend([c, c.next_up(), c.next_down(), c + 0.5, c - 0.25]);
+        }
+        let big = 2f64.powi(49);
+        values.extend([
+            big,
+            -big,
+            big - 0.5,
+            -big + 0.5,
+            big.next_down(),
+            -big.next_up(),
+        ]);
+        // Coordinates of a cloud, scaled as the keys scale them.
+        let mut x = 0.123_456_789_f64;
+        for _ in 0..10_000 {
+            x = (x * 7919.0 + 0.618).fract();
+            values.push((x - 0.5) * 4.0 * 40.0);
+            values.push(f64::from(((x - 0.5) * 80.0) as f32) * 4.0);
+        }
+        for y in values {
+            assert_eq!(floor_exact(y), y.floor() as i64, "{y:e}");
+        }
+    }
+
+    #[test]
+    fn keys_refuse_what_octomap_refuses() {
+        let keys = Keys {
+            resolution: 0.25,
+            factor: 4.0,
+        };
+        assert_eq!(keys.key(0.0), Some(32768));
+        assert_eq!(keys.key(-0.01), Some(32767));
+        assert_eq!(keys.key(8191.99), Some(65535));
+        assert_eq!(keys.key(8192.0), None);
+        assert_eq!(keys.key(-8192.0), Some(0));
+        assert_eq!(keys.key(-8192.01), None);
+        for c in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30, -1e30] {
+            assert_eq!(keys.key(c), None, "{c}");
+        }
+    }
 }

@@ -217,3 +217,45 @@ fn a_walled_off_goal_ends_unreachable() {
         );
     }
 }
+
+/// The downsampling as its definition reads: every point's voxel by
+/// `floor`, each voxel's sums in cloud order, the centroids in key order.
+fn downsample_by_definition(points: &[[f32; 3]], voxel: f64) -> Vec<[f32; 3]> {
+    let mut voxels = std::collections::BTreeMap::<u64, ([f64; 3], u32)>::new();
+    for p in points {
+        let k = |v: f32| ((f64::from(v) / voxel).floor() as i64 + (1 << 20)) as u64 & 0x1f_ffff;
+        let e = voxels
+            .entry((k(p[0]) << 42) | (k(p[1]) << 21) | k(p[2]))
+            .or_default();
+        for (s, c) in e.0.iter_mut().zip(p) {
+            *s += f64::from(*c);
+        }
+        e.1 += 1;
+    }
+    voxels
+        .values()
+        .map(|(s, n)| s.map(|v| (v / f64::from(*n)) as f32))
+        .collect()
+}
+
+#[test]
+fn the_downsampling_gives_each_voxel_the_centroid_of_its_points_bit_for_bit() {
+    let camera = CameraModel::default();
+    let renderer = camera.renderer();
+    for name in ["open", "room"] {
+        let world = World::load(name, 0.34).unwrap();
+        for s in &world.starts {
+            for stride in [1, 2] {
+                let image = camera.render(&world, &s.pose);
+                let (_, cloud) = renderer.cloud(&image.range_m, &s.pose, stride);
+                let got = nbv_octomap::mapping::downsample(&cloud, 0.25);
+                let want = downsample_by_definition(&cloud, 0.25);
+                assert!(got.len() > 100, "{name}: {} voxels", got.len());
+                assert_eq!(got.len(), want.len(), "{name}");
+                for (g, w) in got.iter().zip(&want) {
+                    assert_eq!(g.map(f32::to_bits), w.map(f32::to_bits), "{name}");
+                }
+            }
+        }
+    }
+}
