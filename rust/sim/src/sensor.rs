@@ -7,6 +7,7 @@ use crate::noise::NoiseModel;
 use crate::variation::StereoNoise;
 use crate::world::World;
 use nbv_core::Pose2;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
 /// Wall-clock time (s) of one frame's steps.
@@ -16,26 +17,61 @@ pub struct FrameTimes {
     pub noise_s: f64,
 }
 
+/// What a sensor derives from its camera and stride alone: the renderer
+/// (every pixel's ray, the ground image), each pixel's cosine to the
+/// optical axis (for both noises) and the rays of the pixels a cloud
+/// reads, in the cloud's order.
+#[derive(Debug)]
+struct Optics {
+    renderer: Renderer,
+    cosines: Vec<f32>,
+    stride: usize,
+    cloud_rays: Vec<nalgebra::Vector3<f64>>,
+}
+
+/// The optics of `camera` at `stride`, shared by every sensor of that
+/// camera: an episode makes a sensor, and computing a quarter of a million
+/// rays each time was about 3 % of an episode. The values are the same
+/// however often they are computed; the last few cameras are kept.
+fn optics(camera: &CameraModel, stride: usize) -> Arc<Optics> {
+    const KEEP: usize = 4;
+    static CACHE: Mutex<Vec<Arc<Optics>>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(o) = cache
+        .iter()
+        .find(|o| o.renderer.model == *camera && o.stride == stride)
+    {
+        return Arc::clone(o);
+    }
+    let renderer = camera.renderer();
+    let o = Arc::new(Optics {
+        cosines: renderer.cosines(),
+        cloud_rays: renderer.stride_rays(stride),
+        stride,
+        renderer,
+    });
+    if cache.len() == KEEP {
+        cache.remove(0);
+    }
+    cache.push(Arc::clone(&o));
+    o
+}
+
 /// A depth camera with its noise: every frame is rendered from the true
 /// pose, then the paper's noise model (if any) and the stereo noise are
 /// applied, in that order, each drawing from its own random stream.
 #[derive(Debug)]
 pub struct Sensor {
-    renderer: Renderer,
-    /// Each pixel's cosine to the optical axis (for both noises).
-    cosines: Vec<f32>,
+    optics: Arc<Optics>,
     noise: Option<NoiseModel>,
     noise_rng: rand_pcg::Pcg64Mcg,
     stereo: Option<StereoNoise>,
-    /// Every `stride`-th pixel in both directions goes into a cloud.
-    stride: usize,
-    /// The rays of those pixels, in the cloud's order.
-    cloud_rays: Vec<nalgebra::Vector3<f64>>,
 }
 
 impl Sensor {
     /// A sensor for `camera` with the paper's `noise` (None: exact depths)
-    /// drawn from `noise_rng`, and `stereo` noise on top (None: none).
+    /// drawn from `noise_rng`, and `stereo` noise on top (None: none),
+    /// putting every `stride`-th pixel in both directions into a cloud.
     pub fn new(
         camera: &CameraModel,
         noise: Option<NoiseModel>,
@@ -43,16 +79,11 @@ impl Sensor {
         stereo: Option<StereoNoise>,
         stride: usize,
     ) -> Self {
-        let renderer = camera.renderer();
-        let stride = stride.max(1);
         Self {
-            cosines: renderer.cosines(),
-            cloud_rays: renderer.stride_rays(stride),
-            renderer,
+            optics: optics(camera, stride.max(1)),
             noise,
             noise_rng,
             stereo,
-            stride,
         }
     }
 
@@ -62,14 +93,13 @@ impl Sensor {
     }
 
     pub fn renderer(&self) -> &Renderer {
-        &self.renderer
+        &self.optics.renderer
     }
 
     /// Reads every `stride`-th pixel in both directions from now on.
     pub fn set_stride(&mut self, stride: usize) {
-        if stride.max(1) != self.stride {
-            self.stride = stride.max(1);
-            self.cloud_rays = self.renderer.stride_rays(self.stride);
+        if stride.max(1) != self.optics.stride {
+            self.optics = optics(&self.optics.renderer.model, stride.max(1));
         }
     }
 
@@ -79,21 +109,27 @@ impl Sensor {
     /// the time each step took.
     pub fn frame(&mut self, world: &World, pose: &Pose2) -> (Vec<f32>, DepthImage, FrameTimes) {
         let t0 = Instant::now();
-        let image = self.renderer.render(world, pose);
+        let Optics {
+            renderer,
+            cosines,
+            stride,
+            ..
+        } = &*self.optics;
+        let image = renderer.render(world, pose);
         let render_s = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
         let mut range = match &self.noise {
             Some(n) => n.apply(
                 &image,
-                self.renderer.model.background_m,
-                &self.cosines,
-                self.stride,
+                renderer.model.background_m,
+                cosines,
+                *stride,
                 &mut self.noise_rng,
             ),
             None => image.range_m.clone(),
         };
         if let Some(stereo) = &mut self.stereo {
-            stereo.apply(&image, &mut range, &self.cosines, self.stride);
+            stereo.apply(&image, &mut range, cosines, *stride);
         }
         let noise_s = t0.elapsed().as_secs_f64();
         (range, image, FrameTimes { render_s, noise_s })
@@ -102,12 +138,49 @@ impl Sensor {
     /// The points of `range` in the map frame, placed with `pose` (the pose
     /// the robot believes it has), and the camera's origin there.
     pub fn cloud_in_map(&self, range: &[f32], pose: &Pose2) -> ([f64; 3], Vec<[f32; 3]>) {
-        self.renderer
-            .cloud_with(&self.cloud_rays, range, pose, self.stride)
+        let o = &self.optics;
+        o.renderer.cloud_with(&o.cloud_rays, range, pose, o.stride)
     }
 
     /// The points of `range` in the camera frame.
     pub fn cloud_in_camera(&self, range: &[f32]) -> Vec<[f32; 3]> {
-        self.renderer.cloud_in_camera(range, self.stride)
+        self.optics
+            .renderer
+            .cloud_in_camera(range, self.optics.stride)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sensors_of_one_camera_share_its_optics_and_a_new_stride_gets_its_own() {
+        let camera = CameraModel {
+            width_px: 64,
+            height_px: 36,
+            ..CameraModel::default()
+        };
+        let mut a = Sensor::exact(&camera, 2);
+        let b = Sensor::exact(&camera, 2);
+        assert!(Arc::ptr_eq(&a.optics, &b.optics));
+        let other = Sensor::exact(
+            &CameraModel {
+                hfov_deg: 90.0,
+                ..camera
+            },
+            2,
+        );
+        assert!(!Arc::ptr_eq(&a.optics, &other.optics));
+        let range = vec![1.0f32; 64 * 36];
+        assert_eq!(a.cloud_in_camera(&range).len(), 32 * 18);
+        a.set_stride(3);
+        assert!(!Arc::ptr_eq(&a.optics, &b.optics));
+        assert_eq!(a.cloud_in_camera(&range).len(), 22 * 12);
+        let pose = Pose2::new(0.5, -1.0, 0.3);
+        assert_eq!(a.cloud_in_map(&range, &pose).1.len(), 22 * 12);
+        // The shared optics are the ones a sensor would compute itself.
+        assert_eq!(a.optics.cosines, camera.renderer().cosines());
+        assert_eq!(a.optics.cloud_rays, camera.renderer().stride_rays(3));
     }
 }
