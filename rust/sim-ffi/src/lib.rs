@@ -198,8 +198,8 @@ pub unsafe extern "C" fn nbv_sim_cloud(
             return fail(NbvStatus::InvalidArgument, "stride must be at least 1");
         }
         h.sensor.set_stride(stride);
-        let (range, _, _) = h.sensor.frame(&h.world, &h.robot.pose);
-        let points = h.sensor.cloud_in_camera(&range);
+        h.sensor.frame(&h.world, &h.robot.pose);
+        let points = h.sensor.cloud_in_camera();
         h.cloud = points.into_iter().flatten().collect();
         *xyz = h.cloud.as_ptr();
         *count = h.cloud.len() / 3;

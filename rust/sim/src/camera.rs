@@ -271,14 +271,31 @@ fn slab(lo: f64, hi: f64, o: f64, inv: f64, t0: f64, t1: f64) -> Option<(f64, f6
 impl Renderer {
     /// Renders the range of every pixel (at pixel centres).
     pub fn render(&self, world: &World, pose: &Pose2) -> DepthImage {
+        let mut image = DepthImage {
+            width: 0,
+            height: 0,
+            range_m: Vec::new(),
+            hit: Vec::new(),
+        };
+        self.render_into(world, pose, &mut image);
+        image
+    }
+
+    /// [`render`](Self::render) into `image`, whose buffers are reused (a
+    /// sensor renders every frame into the same image).
+    pub fn render_into(&self, world: &World, pose: &Pose2, image: &mut DepthImage) {
         let m = &self.model;
         let (w, h) = (m.width_px as usize, m.height_px as usize);
         let world_from_camera = m.world_from_camera(pose);
         let camera_from_world = world_from_camera.inverse();
         let origin = world_from_camera * Point3::origin();
         // The ground first (the same for every pose), then the boxes.
-        let mut range_m = self.ground_range.clone();
-        let mut hit = self.ground_hit.clone();
+        (image.width, image.height) = (w, h);
+        image.range_m.clear();
+        image.range_m.extend_from_slice(&self.ground_range);
+        image.hit.clear();
+        image.hit.extend_from_slice(&self.ground_hit);
+        let DepthImage { range_m, hit, .. } = image;
         // The camera turns about the vertical only: a ray's z is the same
         // in both frames, and the world ray of a pixel is its camera ray
         // rotated by the yaw — done per pixel a box covers, not for the
@@ -360,12 +377,6 @@ impl Renderer {
                 }
             }
         }
-        DepthImage {
-            width: w,
-            height: h,
-            range_m,
-            hit,
-        }
     }
 
     /// Each pixel's cosine to the optical axis: depth = range · cosine.
@@ -414,11 +425,26 @@ impl Renderer {
         pose: &Pose2,
         stride: usize,
     ) -> ([f64; 3], Vec<[f32; 3]>) {
+        let mut pts = Vec::new();
+        let origin = self.cloud_into(rays, range_m, pose, stride, &mut pts);
+        (origin, pts)
+    }
+
+    /// [`cloud_with`](Self::cloud_with) into `pts` (reused); returns the
+    /// camera's optical centre.
+    pub fn cloud_into(
+        &self,
+        rays: &[Vector3<f64>],
+        range_m: &[f32],
+        pose: &Pose2,
+        stride: usize,
+        pts: &mut Vec<[f32; 3]>,
+    ) -> [f64; 3] {
         let origin = self.model.world_from_camera(pose) * Point3::origin();
         let (sin, cos) = pose.yaw.sin_cos();
         let (w, h) = (self.model.width_px as usize, self.model.height_px as usize);
         let stride = stride.max(1);
-        let mut pts = Vec::with_capacity(rays.len());
+        pts.clear();
         let mut rays = rays.iter();
         // Loops, not stride_pixels: its flat_map does not inline here.
         for v in (0..h).step_by(stride) {
@@ -430,7 +456,7 @@ impl Renderer {
                 pts.push([p.x as f32, p.y as f32, p.z as f32]);
             }
         }
-        ([origin.x, origin.y, origin.z], pts)
+        [origin.x, origin.y, origin.z]
     }
 }
 

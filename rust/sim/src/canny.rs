@@ -47,10 +47,18 @@ fn clamp_u8(x: f32) -> u8 {
 /// truncated to 8 bits. Both passes run tap by tap over a whole row of
 /// accumulators, which gives each pixel the same sum in the same order and
 /// lets the compiler vectorise them.
-fn blur(src: &[u8], width: usize, height: usize, k: &[f32]) -> Vec<u8> {
+fn blur(
+    src: &[u8],
+    width: usize,
+    height: usize,
+    k: &[f32],
+    Scratch { acc, rows, out, .. }: &mut Scratch,
+) {
     let r = k.len() / 2;
-    let mut acc = vec![0.0f32; width.max(height)];
-    let mut rows = vec![0u8; src.len()];
+    acc.resize(width.max(height), 0.0);
+    // Every pixel of both passes is written before it is read.
+    rows.resize(src.len(), 0);
+    out.resize(src.len(), 0);
     for (row, out) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
         let acc = &mut acc[..width];
         acc.fill(0.0);
@@ -76,7 +84,6 @@ fn blur(src: &[u8], width: usize, height: usize, k: &[f32]) -> Vec<u8> {
             *o = clamp_u8(*a);
         }
     }
-    let mut out = vec![0u8; src.len()];
     let acc = &mut acc[..width];
     for y in 0..height {
         acc.fill(0.0);
@@ -90,16 +97,16 @@ fn blur(src: &[u8], width: usize, height: usize, k: &[f32]) -> Vec<u8> {
             *o = clamp_u8(*a);
         }
     }
-    out
 }
 
 /// imageproc's 3 × 3 Sobel gradients (`filter_clamped` over i32, the
 /// border repeated): (gx, gy) of every pixel. Integer sums, so the
 /// interior's plain reads and the border's clamped ones agree.
 /// `width` ≥ 2.
-fn sobel(b: &[u8], width: usize, height: usize) -> (Vec<i32>, Vec<i32>) {
-    let mut gx = vec![0i32; b.len()];
-    let mut gy = vec![0i32; b.len()];
+/// Every pixel of `gx` and `gy` is written.
+fn sobel(b: &[u8], width: usize, height: usize, gx: &mut Vec<i32>, gy: &mut Vec<i32>) {
+    gx.resize(b.len(), 0);
+    gy.resize(b.len(), 0);
     let px = |x: isize, y: isize| {
         let x = x.clamp(0, width as isize - 1) as usize;
         let y = y.clamp(0, height as isize - 1) as usize;
@@ -139,22 +146,60 @@ fn sobel(b: &[u8], width: usize, height: usize) -> (Vec<i32>, Vec<i32>) {
                 + px(xi + 1, yi + 1);
         }
     }
-    (gx, gy)
+}
+
+/// The working images of [`canny_into`], kept from call to call: the noise
+/// model runs Canny on every frame, and allocating a few megabytes of them
+/// each time cost more than the page faults' share of an episode should.
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    acc: Vec<f32>,
+    rows: Vec<u8>,
+    out: Vec<u8>,
+    gx: Vec<i32>,
+    gy: Vec<i32>,
+    magnitude: Vec<f32>,
+    thinned: Vec<f32>,
+    stack: Vec<usize>,
+    edges: Vec<bool>,
 }
 
 /// The edge map of an 8-bit image (`width × height`, row-major): `true`
 /// where imageproc's `canny(image, low, high)` gives 255.
 pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> Vec<bool> {
+    canny_into(&mut Scratch::default(), gray, width, height, low, high).to_vec()
+}
+
+/// [`canny`] in the buffers of `scratch`; the edge map lives there until
+/// the next call.
+pub fn canny_into<'a>(
+    scratch: &'a mut Scratch,
+    gray: &[u8],
+    width: usize,
+    height: usize,
+    low: f32,
+    high: f32,
+) -> &'a [bool] {
     assert!(high >= low, "canny: high threshold below the low one");
     assert_eq!(gray.len(), width * height, "canny: image size");
-    let mut edges = vec![false; gray.len()];
+    scratch.edges.clear();
+    scratch.edges.resize(gray.len(), false);
     if width < 3 || height < 3 {
-        return edges; // no interior pixel: imageproc marks none either
+        return &scratch.edges; // no interior pixel: imageproc marks none either
     }
     let k = gaussian_kernel(SIGMA);
-    let blurred = blur(gray, width, height, &k);
-
-    let (gx, gy) = sobel(&blurred, width, height);
+    blur(gray, width, height, &k, scratch);
+    let Scratch {
+        out: blurred,
+        gx,
+        gy,
+        magnitude,
+        thinned,
+        stack,
+        edges,
+        ..
+    } = scratch;
+    sobel(blurred, width, height, gx, gy);
     // The magnitude, hypot in f32 as imageproc takes it — but only where
     // it can reach the low threshold. A pixel below it is never an edge and
     // never suppresses one (its neighbour at the threshold or above is
@@ -166,15 +211,12 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
     // |gx|, |gy| ≤ 4·255, so x² + y² < 2²⁴ is exact in f32 (the branch and
     // the call of the second pass kept the one loop scalar, at 7 % of a
     // whole episode).
-    let mut magnitude: Vec<f32> = gx
-        .iter()
-        .zip(&gy)
-        .map(|(&x, &y)| {
-            let (x, y) = (x as f32, y as f32);
-            x * x + y * y
-        })
-        .collect();
-    for (m, (&x, &y)) in magnitude.iter_mut().zip(gx.iter().zip(&gy)) {
+    magnitude.clear();
+    magnitude.extend(gx.iter().zip(gy.iter()).map(|(&x, &y)| {
+        let (x, y) = (x as f32, y as f32);
+        x * x + y * y
+    }));
+    for (m, (&x, &y)) in magnitude.iter_mut().zip(gx.iter().zip(gy.iter())) {
         if f64::from(*m) < low_sq {
             *m = -1.0;
             continue;
@@ -185,7 +227,8 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
 
     // Non-maximum suppression, on the interior as imageproc does it.
     const RAD_TO_DEG: f32 = 180.0 / std::f32::consts::PI;
-    let mut thinned = vec![0.0f32; gray.len()];
+    thinned.clear();
+    thinned.resize(gray.len(), 0.0);
     for y in 1..height - 1 {
         for x in 1..width - 1 {
             let i = y * width + x;
@@ -214,7 +257,7 @@ pub fn canny(gray: &[u8], width: usize, height: usize, low: f32, high: f32) -> V
 
     // Hysteresis: from each strong pixel, in scan order, through pixels at
     // or above the low threshold, over the six neighbours imageproc visits.
-    let mut stack = Vec::new();
+    stack.clear();
     for y in 1..height - 1 {
         for x in 1..width - 1 {
             let i = y * width + x;
@@ -317,6 +360,30 @@ mod tests {
             }
         }
         assert!(edges > 1000, "the frames have edges to compare ({edges})");
+    }
+
+    #[test]
+    fn buffers_kept_from_call_to_call_change_no_edge() {
+        // Larger, smaller and larger images through one scratch: nothing
+        // of a former call may leak into the next.
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let mut scratch = Scratch::default();
+        for (width, height) in [(50, 30), (9, 7), (2, 2), (40, 35), (3, 3), (50, 30)] {
+            let gray: Vec<u8> = (0..width * height)
+                .map(|i| {
+                    if (i % width) * 3 > width + i / width {
+                        200
+                    } else {
+                        rng.random_range(0..30)
+                    }
+                })
+                .collect();
+            assert_eq!(
+                canny_into(&mut scratch, &gray, width, height, 20.0, 40.0),
+                &reference(&gray, width, height, 20.0, 40.0)[..],
+                "{width} × {height}"
+            );
+        }
     }
 
     #[test]

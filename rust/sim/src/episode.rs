@@ -351,13 +351,13 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
         // placed with the estimated one.
         let believed = odometry.estimate;
         if step % map_every == map_phase {
-            let (range, _, times) = sensor.frame(&world, &robot.pose);
+            let times = sensor.frame(&world, &robot.pose);
             wall.render_s += times.render_s;
             wall.noise_s += times.noise_s;
             let t0 = Instant::now();
-            let (origin, cloud) = sensor.cloud_in_map(&range, &believed);
+            let (origin, cloud) = sensor.cloud_in_map(&believed);
             mapper
-                .insert(&mut tree, origin, &cloud)
+                .insert(&mut tree, origin, cloud)
                 .map_err(|e| e.to_string())?;
             frames += 1;
             // The planner learns where each update was taken from: Stage 2

@@ -35,9 +35,9 @@ pub fn map_views(
     let mut tree = mapper.new_tree()?;
     let mut sensor = Sensor::exact(camera, stride);
     for pose in views {
-        let (range, _, _) = sensor.frame(world, pose);
-        let (origin, cloud) = sensor.cloud_in_map(&range, pose);
-        mapper.insert(&mut tree, origin, &cloud)?;
+        sensor.frame(world, pose);
+        let (origin, cloud) = sensor.cloud_in_map(pose);
+        mapper.insert(&mut tree, origin, cloud)?;
     }
     Ok(tree)
 }

@@ -197,6 +197,20 @@ impl NoiseModel {
     /// The edge pixels the noise acts on (after the horizon rule and the
     /// relocation onto obstacles), sorted and distinct.
     pub fn edge_pixels(&self, image: &DepthImage, background_m: f64) -> Vec<usize> {
+        let mut scratch = NoiseScratch::default();
+        self.edge_pixels_into(image, background_m, &mut scratch);
+        scratch.edges
+    }
+
+    /// [`edge_pixels`](Self::edge_pixels) into `scratch.edges`.
+    fn edge_pixels_into(&self, image: &DepthImage, background_m: f64, scratch: &mut NoiseScratch) {
+        let NoiseScratch {
+            gray,
+            canny,
+            edges: out,
+            ..
+        } = scratch;
+        out.clear();
         let (w, h) = (image.width, image.height);
         // Only edges on obstacle pixels beyond s can carry noise, and a kept
         // edge lies on or next to one. Canny runs on their bounding box with
@@ -218,13 +232,13 @@ impl NoiseModel {
             }
         }
         if u0 == usize::MAX {
-            return Vec::new();
+            return;
         }
         let (u0, v0) = (u0.saturating_sub(MARGIN), v0.saturating_sub(MARGIN));
         let (u1, v1) = ((u1 + MARGIN).min(w - 1), (v1 + MARGIN).min(h - 1));
         let scale = 255.0 / background_m;
         let (bw, bh) = (u1 - u0 + 1, v1 - v0 + 1);
-        let mut gray = Vec::with_capacity(bw * bh);
+        gray.clear();
         for v in v0..=v1 {
             gray.extend(image.range_m[v * w + u0..=v * w + u1].iter().map(|r| {
                 // round() without its libm call: the values are ≥ 0.
@@ -233,8 +247,7 @@ impl NoiseModel {
                 (t + u32::from(x - f64::from(t) >= 0.5)) as u8
             }));
         }
-        let edges = crate::canny::canny(&gray, bw, bh, self.canny_low, self.canny_high);
-        let mut out = Vec::new();
+        let edges = crate::canny::canny_into(canny, gray, bw, bh, self.canny_low, self.canny_high);
         for v in v0..=v1 {
             for u in u0..=u1 {
                 if !edges[(v - v0) * bw + (u - u0)] {
@@ -266,7 +279,6 @@ impl NoiseModel {
         }
         out.sort_unstable();
         out.dedup();
-        out
     }
 
     /// The noisy range image at the pixels a cloud of `stride` reads
@@ -282,8 +294,35 @@ impl NoiseModel {
         stride: usize,
         rng: &mut R,
     ) -> Vec<f32> {
+        let mut out = Vec::new();
+        let mut scratch = NoiseScratch::default();
+        self.apply_into(
+            image,
+            background_m,
+            cos,
+            stride,
+            rng,
+            &mut out,
+            &mut scratch,
+        );
+        out
+    }
+
+    /// [`apply`](Self::apply) into `out`, with the working buffers of
+    /// `scratch` (a sensor keeps both from frame to frame).
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply_into<R: Rng>(
+        &self,
+        image: &DepthImage,
+        background_m: f64,
+        cos: &[f32],
+        stride: usize,
+        rng: &mut R,
+        out: &mut Vec<f32>,
+        scratch: &mut NoiseScratch,
+    ) {
         match self.reading.image {
-            NoiseImage::Range => self.apply_to(image, background_m, stride, rng),
+            NoiseImage::Range => self.apply_to(image, background_m, stride, rng, out, scratch),
             NoiseImage::Depth => {
                 let depth = DepthImage {
                     range_m: image.range_m.iter().zip(cos).map(|(r, c)| r * c).collect(),
@@ -292,19 +331,21 @@ impl NoiseModel {
                 // Back to ranges where the noise moved a depth; elsewhere the
                 // range itself, not its round trip through z (which can move
                 // the last bit and would count as noise).
-                let out = self.apply_to(&depth, background_m, stride, rng);
-                out.iter()
+                self.apply_to(&depth, background_m, stride, rng, out, scratch);
+                for (((o, d), c), r) in out
+                    .iter_mut()
                     .zip(&depth.range_m)
                     .zip(cos)
                     .zip(&image.range_m)
-                    .map(|(((o, d), c), r)| if o == d { *r } else { o / c.max(1e-3) })
-                    .collect()
+                {
+                    *o = if o == d { *r } else { *o / c.max(1e-3) };
+                }
             }
         }
     }
 
     /// The model on `image`, whatever its pixels hold, at the pixels of
-    /// `stride`.
+    /// `stride`, into `out`.
     ///
     /// Each pixel's value depends only on the original image and its own
     /// draws, so leaving out the pixels nobody reads changes no read
@@ -316,7 +357,9 @@ impl NoiseModel {
         background_m: f64,
         stride: usize,
         rng: &mut R,
-    ) -> Vec<f32> {
+        out: &mut Vec<f32>,
+        scratch: &mut NoiseScratch,
+    ) {
         let (w, h) = (image.width as i64, image.height as i64);
         let stride = stride.max(1) as i64;
         let wf = f64::from(self.window_px);
@@ -327,10 +370,14 @@ impl NoiseModel {
         };
         let s = self.perfect_m;
         let additive = self.reading.update == NoiseUpdate::Additive;
-        let mut out = image.range_m.clone();
+        out.clear();
+        out.extend_from_slice(&image.range_m);
+        self.edge_pixels_into(image, background_m, scratch);
         // Additive: the largest candidate over the windows replaces the
         // reading, even when σ makes it shorter.
-        let mut touched = vec![false; if additive { out.len() } else { 0 }];
+        let touched = &mut scratch.touched;
+        touched.clear();
+        touched.resize(if additive { out.len() } else { 0 }, false);
         // The window by rows: (dv, first du, w − d for du, du + 1, …). A
         // disc's row is contiguous too (|du| up to a bound).
         let rows: Vec<(i64, i64, Vec<f64>)> = (-reach..=reach)
@@ -346,7 +393,7 @@ impl NoiseModel {
             .collect();
         // σ's spread per metre of d(s, i) (Variance) or per square metre (Std).
         let (sqrt_b, std) = (self.b.sqrt(), self.reading.sigma == SigmaReading::Std);
-        for e in self.edge_pixels(image, background_m) {
+        for &e in &scratch.edges {
             if f64::from(image.range_m[e]) <= s {
                 continue;
             }
@@ -395,8 +442,19 @@ impl NoiseModel {
                 }
             }
         }
-        out
     }
+}
+
+/// The noise model's working buffers, kept from frame to frame: the gray
+/// image Canny runs on, Canny's own, the edge pixels and the additive
+/// reading's marks. Allocating them per frame made the allocator hand
+/// pages back to the system and fault them in again every frame.
+#[derive(Debug, Default, Clone)]
+pub struct NoiseScratch {
+    gray: Vec<u8>,
+    canny: crate::canny::Scratch,
+    edges: Vec<usize>,
+    touched: Vec<bool>,
 }
 
 /// A standard normal draw (rand_distr's ziggurat: the noise model draws
@@ -599,6 +657,41 @@ mod tests {
             assert_ne!(other, literal, "{name}");
         }
         assert!(Reading::named("bogus").is_none());
+    }
+
+    #[test]
+    fn buffers_kept_from_frame_to_frame_change_no_pixel() {
+        // Every reading, near and far scenes, both strides, through one
+        // output and one scratch: each as a fresh call gives it.
+        let cam = CameraModel::default();
+        let cos = cam.renderer().cosines();
+        let (mut out, mut scratch) = (Vec::new(), NoiseScratch::default());
+        let mut seed = 0;
+        for distance in [8.0, 2.0, 5.0] {
+            let (_, img) = scene(distance);
+            for name in ["literal", "additive", "square", "depth", "sigma-std"] {
+                for stride in [2, 1] {
+                    let model = NoiseModel {
+                        reading: Reading::named(name).unwrap(),
+                        ..NoiseModel::high()
+                    };
+                    seed += 1;
+                    let mut rng = nbv_core::rrt::rng_for(seed, 0);
+                    let fresh = model.apply(&img, cam.background_m, &cos, stride, &mut rng);
+                    let mut rng = nbv_core::rrt::rng_for(seed, 0);
+                    model.apply_into(
+                        &img,
+                        cam.background_m,
+                        &cos,
+                        stride,
+                        &mut rng,
+                        &mut out,
+                        &mut scratch,
+                    );
+                    assert_eq!(out, fresh, "{name} at {distance} m, stride {stride}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! noise-free map building and for the simulator's C ABI (`nbv_sim_node`).
 
 use crate::camera::{CameraModel, DepthImage, Renderer};
-use crate::noise::NoiseModel;
+use crate::noise::{NoiseModel, NoiseScratch};
 use crate::variation::StereoNoise;
 use crate::world::World;
 use nbv_core::Pose2;
@@ -60,12 +60,22 @@ fn optics(camera: &CameraModel, stride: usize) -> Arc<Optics> {
 /// A depth camera with its noise: every frame is rendered from the true
 /// pose, then the paper's noise model (if any) and the stereo noise are
 /// applied, in that order, each drawing from its own random stream.
+///
+/// The sensor keeps the last frame — its noise-free image, its noisy
+/// ranges, the cloud made of them — and reuses their buffers for the next
+/// one: allocating a few megabytes per frame made glibc's allocator give
+/// the pages back and fault them in again every frame (a tenth of an
+/// episode's time, depending on what else the process had allocated).
 #[derive(Debug)]
 pub struct Sensor {
     optics: Arc<Optics>,
     noise: Option<NoiseModel>,
     noise_rng: rand_pcg::Pcg64Mcg,
     stereo: Option<StereoNoise>,
+    image: DepthImage,
+    range: Vec<f32>,
+    noise_scratch: NoiseScratch,
+    cloud: Vec<[f32; 3]>,
 }
 
 impl Sensor {
@@ -84,6 +94,15 @@ impl Sensor {
             noise,
             noise_rng,
             stereo,
+            image: DepthImage {
+                width: 0,
+                height: 0,
+                range_m: Vec::new(),
+                hit: Vec::new(),
+            },
+            range: Vec::new(),
+            noise_scratch: NoiseScratch::default(),
+            cloud: Vec::new(),
         }
     }
 
@@ -103,11 +122,10 @@ impl Sensor {
         }
     }
 
-    /// One frame seen from `pose` (the true pose): the range of every pixel
-    /// (both noises act on the pixels a cloud of the sensor's stride reads;
-    /// the others keep their noise-free range), the noise-free image, and
-    /// the time each step took.
-    pub fn frame(&mut self, world: &World, pose: &Pose2) -> (Vec<f32>, DepthImage, FrameTimes) {
+    /// Takes a frame from `pose` (the true pose) and returns the time each
+    /// step took. Both noises act on the pixels a cloud of the sensor's
+    /// stride reads; the others keep their noise-free range.
+    pub fn frame(&mut self, world: &World, pose: &Pose2) -> FrameTimes {
         let t0 = Instant::now();
         let Optics {
             renderer,
@@ -115,38 +133,56 @@ impl Sensor {
             stride,
             ..
         } = &*self.optics;
-        let image = renderer.render(world, pose);
+        renderer.render_into(world, pose, &mut self.image);
         let render_s = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
-        let mut range = match &self.noise {
-            Some(n) => n.apply(
-                &image,
+        match &self.noise {
+            Some(n) => n.apply_into(
+                &self.image,
                 renderer.model.background_m,
                 cosines,
                 *stride,
                 &mut self.noise_rng,
+                &mut self.range,
+                &mut self.noise_scratch,
             ),
-            None => image.range_m.clone(),
-        };
+            None => {
+                self.range.clear();
+                self.range.extend_from_slice(&self.image.range_m);
+            }
+        }
         if let Some(stereo) = &mut self.stereo {
-            stereo.apply(&image, &mut range, cosines, *stride);
+            stereo.apply(&self.image, &mut self.range, cosines, *stride);
         }
         let noise_s = t0.elapsed().as_secs_f64();
-        (range, image, FrameTimes { render_s, noise_s })
+        FrameTimes { render_s, noise_s }
     }
 
-    /// The points of `range` in the map frame, placed with `pose` (the pose
-    /// the robot believes it has), and the camera's origin there.
-    pub fn cloud_in_map(&self, range: &[f32], pose: &Pose2) -> ([f64; 3], Vec<[f32; 3]>) {
+    /// The last frame's noise-free image.
+    pub fn image(&self) -> &DepthImage {
+        &self.image
+    }
+
+    /// The last frame's range of every pixel, noise included.
+    pub fn range(&self) -> &[f32] {
+        &self.range
+    }
+
+    /// The last frame's points in the map frame, placed with `pose` (the
+    /// pose the robot believes it has), and the camera's origin there.
+    pub fn cloud_in_map(&mut self, pose: &Pose2) -> ([f64; 3], &[[f32; 3]]) {
         let o = &self.optics;
-        o.renderer.cloud_with(&o.cloud_rays, range, pose, o.stride)
+        let origin =
+            o.renderer
+                .cloud_into(&o.cloud_rays, &self.range, pose, o.stride, &mut self.cloud);
+        (origin, &self.cloud)
     }
 
-    /// The points of `range` in the camera frame.
-    pub fn cloud_in_camera(&self, range: &[f32]) -> Vec<[f32; 3]> {
+    /// The last frame's points in the camera frame.
+    pub fn cloud_in_camera(&self) -> Vec<[f32; 3]> {
         self.optics
             .renderer
-            .cloud_in_camera(range, self.optics.stride)
+            .cloud_in_camera(&self.range, self.optics.stride)
     }
 }
 
@@ -172,13 +208,17 @@ mod tests {
             2,
         );
         assert!(!Arc::ptr_eq(&a.optics, &other.optics));
-        let range = vec![1.0f32; 64 * 36];
-        assert_eq!(a.cloud_in_camera(&range).len(), 32 * 18);
+        let world = World::load("open", 0.0).unwrap();
+        let pose = world.starts[0].pose;
+        a.frame(&world, &pose);
+        assert_eq!(a.range(), &a.image().range_m[..]);
+        assert_eq!(a.cloud_in_camera().len(), 32 * 18);
         a.set_stride(3);
         assert!(!Arc::ptr_eq(&a.optics, &b.optics));
-        assert_eq!(a.cloud_in_camera(&range).len(), 22 * 12);
-        let pose = Pose2::new(0.5, -1.0, 0.3);
-        assert_eq!(a.cloud_in_map(&range, &pose).1.len(), 22 * 12);
+        assert_eq!(a.cloud_in_camera().len(), 22 * 12);
+        let want = camera.renderer().cloud(a.range(), &pose, 3);
+        let (origin, cloud) = a.cloud_in_map(&pose);
+        assert_eq!((origin, cloud.to_vec()), want);
         // The shared optics are the ones a sensor would compute itself.
         assert_eq!(a.optics.cosines, camera.renderer().cosines());
         assert_eq!(a.optics.cloud_rays, camera.renderer().stride_rays(3));
