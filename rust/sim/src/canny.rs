@@ -149,8 +149,9 @@ fn sobel(b: &[u8], width: usize, height: usize, gx: &mut Vec<i32>, gy: &mut Vec<
 }
 
 /// The working images of [`canny_into`], kept from call to call: the noise
-/// model runs Canny on every frame, and allocating a few megabytes of them
-/// each time cost more than the page faults' share of an episode should.
+/// model runs Canny on every frame, and allocating these few megabytes anew
+/// each time had the allocator fault their pages in again every frame
+/// (docs/DESIGN.md §27).
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
     acc: Vec<f32>,
