@@ -49,7 +49,7 @@ pub enum Hit {
 }
 
 /// A range image: metres along each pixel's ray, row-major, top row first.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct DepthImage {
     pub width: usize,
     pub height: usize,
@@ -271,12 +271,7 @@ fn slab(lo: f64, hi: f64, o: f64, inv: f64, t0: f64, t1: f64) -> Option<(f64, f6
 impl Renderer {
     /// Renders the range of every pixel (at pixel centres).
     pub fn render(&self, world: &World, pose: &Pose2) -> DepthImage {
-        let mut image = DepthImage {
-            width: 0,
-            height: 0,
-            range_m: Vec::new(),
-            hit: Vec::new(),
-        };
+        let mut image = DepthImage::default();
         self.render_into(world, pose, &mut image);
         image
     }

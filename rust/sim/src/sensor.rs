@@ -94,12 +94,7 @@ impl Sensor {
             noise,
             noise_rng,
             stereo,
-            image: DepthImage {
-                width: 0,
-                height: 0,
-                range_m: Vec::new(),
-                hit: Vec::new(),
-            },
+            image: DepthImage::default(),
             range: Vec::new(),
             noise_scratch: NoiseScratch::default(),
             cloud: Vec::new(),
