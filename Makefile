@@ -1,8 +1,8 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build bench bench-navfn protocol sensitivity fuzz
+.PHONY: demo test deps build vendor bench bench-navfn protocol sensitivity fuzz
 
 deps:
-	scripts/install-deps.sh
+	bash scripts/install-deps.sh
 
 build: deps
 	cargo build --release --locked -p nbv-cli
@@ -12,6 +12,11 @@ build: deps
 # noise, 5 runs per start).
 demo: build
 	target/release/nbv experiment --world open --groups right --noise high --runs 5 --seed 1 --planners nbv,nbv-opt,b3.5,b7 --out out/demo
+
+# Every locked crate in vendor/, for a catkin build without network
+# (CMakeLists.txt builds offline from it when it is present).
+vendor:
+	bash scripts/vendor.sh
 
 # The whole test suite (formatting, lints, Rust tests, catkin build and tests).
 test:
@@ -26,7 +31,7 @@ bench:
 # 1000 × 1000 benchmarks, then those benchmarks: the side-by-side figures
 # of docs/RESULTS.md. Needs the navigation stack (see scripts/build-navigation.sh).
 bench-navfn:
-	scripts/bench-navfn.sh
+	bash scripts/bench-navfn.sh
 
 # The full protocol of the paper (both worlds, both noise levels, 20 runs):
 # the tables of docs/RESULTS.md.
@@ -46,4 +51,4 @@ sensitivity: build
 FUZZ_SECONDS ?= 60
 FUZZ_TARGETS ?= ot_reader octomap_message c_abi planner
 fuzz: build
-	scripts/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+	bash scripts/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)

@@ -11,10 +11,23 @@
   <maintainer email="maintainers@nbv-planner.invalid">nbv_planner maintainers</maintainer>
   <license>BSD-3-Clause</license>
 
+  <!-- Every dependency is declared here so that `rosdep install` brings it;
+       scripts/check_package_deps.py cross-checks this list against what
+       CMake finds, the Rust build scripts probe, the sources include and
+       import, and the launch and config files start. The one exception is
+       Rust itself: Ubuntu 20.04's cargo is too old, so users install it with
+       rustup (README), and CMakeLists.txt checks its version. -->
   <buildtool_depend>catkin</buildtool_depend>
+  <!-- The Rust core's build: bindgen needs libclang, the OctoMap wrapper
+       finds OctoMap through pkg-config. -->
+  <build_depend>libclang-dev</build_depend>
+  <build_depend>pkg-config</build_depend>
+
   <depend>roscpp</depend>
   <depend>pluginlib</depend>
   <depend>nav_core</depend>
+  <depend>costmap_2d</depend>
+  <depend>octomap</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_geometry_msgs</depend>
@@ -25,13 +38,28 @@
   <depend>visualization_msgs</depend>
   <depend>topic_tools</depend>
   <depend>dynamic_reconfigure</depend>
-  <!-- nbv_send_goal.py and the sim demo. -->
+
+  <!-- nbv_send_goal.py, the launch files and the shipped move_base
+       configuration (its local planner, its costmap layers). -->
+  <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
+  <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>move_base_msgs</exec_depend>
   <exec_depend>move_base</exec_depend>
   <exec_depend>base_local_planner</exec_depend>
+  <exec_depend>rviz</exec_depend>
+  <exec_depend>octomap_server</exec_depend>
+
   <test_depend>rostest</test_depend>
-  <test_depend>rviz</test_depend>
+  <test_depend>rosbash</test_depend>
+  <test_depend>rosnode</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>boost</test_depend>
+  <test_depend>python3-toml</test_depend>
+  <!-- The rviz test: a virtual screen and its screenshot. -->
+  <test_depend>xvfb</test_depend>
+  <test_depend>imagemagick</test_depend>
 
   <export>
     <nav_core plugin="${prefix}/nbv_planner_plugins.xml"/>

@@ -1,10 +1,16 @@
 <launch>
   <!-- move_base with the NBV planner on a Jackal with a ZED 2, mapping its
        point cloud into a full OctoMap with the paper's range-aware clamping
-       (nbv_mapper) or with octomap_server (mapper:=octomap_server). -->
+       (nbv_mapper) or with octomap_server (mapper:=octomap_server).
+       Wired as jackal_navigation wires move_base: velocity commands go to
+       cmd_vel, one of twist_mux's inputs (so teleop still overrides
+       navigation and the e-stop lock applies), and the local planner reads
+       the EKF's odometry/filtered. Other robots: cmd_vel_topic:=...,
+       odom_topic:=.... -->
   <arg name="planner" default="nbv_planner/NBVPlanner"/>
   <arg name="cloud_topic" default="/zed2/zed_node/point_cloud/cloud_registered"/>
-  <arg name="cmd_vel_topic" default="/jackal_velocity_controller/cmd_vel"/>
+  <arg name="cmd_vel_topic" default="cmd_vel"/>
+  <arg name="odom_topic" default="odometry/filtered"/>
   <arg name="map_frame" default="map"/>
   <arg name="odom_frame" default="odom"/>
   <arg name="base_frame" default="base_link"/>
@@ -42,6 +48,7 @@
 
   <node pkg="move_base" type="move_base" name="move_base" output="screen">
     <remap from="cmd_vel" to="$(arg cmd_vel_topic)"/>
+    <remap from="odom" to="$(arg odom_topic)"/>
     <rosparam file="$(find nbv_planner)/config/move_base.yaml" command="load"/>
     <param name="base_global_planner" value="$(arg planner)"/>
     <!-- Both planners' namespaces, so that switching base_global_planner at

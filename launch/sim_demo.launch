@@ -31,6 +31,7 @@
     <arg name="planner" value="nbv_planner/$(arg planner)"/>
     <arg name="cloud_topic" value="/cloud"/>
     <arg name="cmd_vel_topic" value="/cmd_vel"/>
+    <arg name="odom_topic" value="/odom"/>
     <arg name="max_range" value="$(arg max_range)"/>
     <arg name="variant" value="$(arg variant)"/>
     <arg name="mapper_respawn" value="$(arg mapper_respawn)"/>

@@ -20,7 +20,7 @@ for prefix in /opt/ros/*; do
   fi
 done
 if [ -z "$INCLUDE" ]; then
-  scripts/build-navigation.sh >/dev/null
+  bash scripts/build-navigation.sh >/dev/null
   WS="$ROOT/target/navigation-ws"
   INCLUDE=$(dirname "$(dirname "$(find "$WS/src" -path '*/navfn/include/navfn/navfn.h' | head -n 1)")")
   LIBDIR="$WS/devel/lib"

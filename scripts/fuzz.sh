@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the cargo-fuzz targets of fuzz/ for a given time each.
-#   scripts/fuzz.sh SECONDS TARGET...
+#   bash scripts/fuzz.sh SECONDS TARGET...
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
 # Seeds: maps of the built-in worlds made with `nbv map` (the project's
 # mapper, noise-free views), as .ot files and as octomap messages, and the

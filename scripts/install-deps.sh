@@ -12,6 +12,9 @@ PACKAGES=(
   libnav-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libsensor-msgs-dev
   libtopic-tools-dev liboctomap-dev libclang-dev cmake g++ pkg-config libgtest-dev
   rviz xvfb xauth imagemagick
+  # The move_base tests read the worlds' TOML on Python 3.8 too (no tomllib);
+  # the Noetic checks make a virtualenv of PyPI tools.
+  python3-toml python3-venv
   # The upstream navigation stack (nav_core, costmap_2d, base_local_planner,
   # navfn, move_base, recoveries) built from source for the move_base tests,
   # and the action client of nbv_send_goal.py and the tests.

@@ -6,6 +6,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 LOG_DIR=${NBV_TEST_LOG_DIR:-$ROOT/target/test-logs}
 mkdir -p "$LOG_DIR"
+SYS_PATH="/usr/sbin:/usr/bin:/sbin:/bin"
 
 passed=0
 failed=0
@@ -31,46 +32,73 @@ count_cargo() {
   failed=$((failed + ${counts#* }))
 }
 
-rust_tests() {
-  cargo test --workspace --all-targets 2>&1 | tee "$LOG_DIR/cargo-test.log"
-  local rc=${PIPESTATUS[0]}
-  count_cargo "$LOG_DIR/cargo-test.log"
-  return "$rc"
+# Adds the "check NAME: ok|FAILED" lines of a log to the totals.
+count_checks() {
+  passed=$((passed + $(grep -c '^check .*: ok$' "$1" || true)))
+  failed=$((failed + $(grep -c '^check .*: FAILED$' "$1" || true)))
 }
 
-doc_tests() {
-  cargo test --workspace --doc 2>&1 | tee "$LOG_DIR/cargo-doctest.log"
-  local rc=${PIPESTATUS[0]}
-  count_cargo "$LOG_DIR/cargo-doctest.log"
-  return "$rc"
-}
-
-catkin_tests() {
-  scripts/catkin-test.sh 2>&1 | tee "$LOG_DIR/catkin.log"
-  local rc=${PIPESTATUS[0]}
-  # catkin_test_results: "Summary: N tests, E errors, F failures, S skipped"
+# Adds catkin_test_results' "Summary: N tests, E errors, F failures, S skipped".
+count_catkin() {
   local counts
-  counts=$(awk '/^Summary: [0-9]+ tests/ { n = $2; e = $4; f = $6 } END { print n+0 - e - f, e + f }' "$LOG_DIR/catkin.log")
+  counts=$(awk '/^Summary: [0-9]+ tests/ { n = $2; e = $4; f = $6 } END { print n+0 - e - f, e + f }' "$1")
   passed=$((passed + ${counts% *}))
   failed=$((failed + ${counts#* }))
+}
+
+# Runs a command with its output in a log, then counts the log.
+logged() {
+  local log=$1 counter=$2; shift 2
+  "$@" 2>&1 | tee "$LOG_DIR/$log"
+  local rc=${PIPESTATUS[0]}
+  "$counter" "$LOG_DIR/$log"
   return "$rc"
 }
 
-stage "dependencies" scripts/install-deps.sh
-stage "cargo fmt --check" cargo fmt --all -- --check
-stage "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings
-stage "cargo test" rust_tests
-stage "doc tests" doc_tests
+# What the suite needs from outside the repository, checked before anything
+# runs: the ROS navigation stack (installed, or an upstream source archive
+# to build it from) and a rosdistro snapshot for the offline rosdep checks.
+prerequisites() {
+  local missing=()
+  if ! PATH="$SYS_PATH" rospack find move_base >/dev/null 2>&1 &&
+    { [ -z "${NBV_NAVIGATION_ARCHIVE:-}" ] || [ ! -f "$NBV_NAVIGATION_ARCHIVE" ]; }; then
+    missing+=("the ROS navigation stack: install it (ROS Noetic: apt install ros-noetic-navigation) or set
+    NBV_NAVIGATION_ARCHIVE to a ros-planning/navigation noetic-devel source archive (.tar.gz)")
+  fi
+  if [ -z "${NBV_ROSDISTRO_ARCHIVE:-}" ] || [ ! -f "$NBV_ROSDISTRO_ARCHIVE" ]; then
+    missing+=("a rosdistro snapshot for the offline rosdep checks: set NBV_ROSDISTRO_ARCHIVE to a
+    ros/rosdistro archive (.tar.gz) holding index-v4.yaml, noetic/ and rosdep/")
+  fi
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "make test needs, and this machine lacks:" >&2
+    printf '  - %s\n' "${missing[@]}" >&2
+    echo "e.g. NBV_NAVIGATION_ARCHIVE=/path/navigation-noetic.tar.gz NBV_ROSDISTRO_ARCHIVE=/path/rosdistro.tar.gz make test" >&2
+    return 1
+  fi
+  echo "navigation stack: ${NBV_NAVIGATION_ARCHIVE:-installed}; rosdistro: $NBV_ROSDISTRO_ARCHIVE"
+}
+
 # Debian ships no navigation stack: build upstream move_base for the tests
 # (once; kept in target/navigation-ws) unless one is installed.
 navigation() {
-  if PATH="/usr/sbin:/usr/bin:/sbin:/bin" rospack find move_base >/dev/null 2>&1; then
+  if PATH="$SYS_PATH" rospack find move_base >/dev/null 2>&1; then
     echo "move_base is installed: using it"
   else
-    scripts/build-navigation.sh >/dev/null
+    bash scripts/build-navigation.sh >/dev/null
   fi
 }
+
+stage "prerequisites" prerequisites
+stage "dependencies" bash scripts/install-deps.sh
+stage "Noetic checks (rosdep, package.xml, catkin_lint, Python 3.8, MSRV, CMake 3.16)" \
+  logged noetic-checks.log count_checks bash scripts/noetic-checks.sh
+stage "cargo fmt --check" cargo fmt --all -- --check
+stage "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings
+stage "cargo test" logged cargo-test.log count_cargo cargo test --workspace --all-targets
+stage "doc tests" logged cargo-doctest.log count_cargo cargo test --workspace --doc
 stage "navigation stack (upstream move_base)" navigation
-stage "catkin build and tests" catkin_tests
+stage "catkin_make (CMake 3.16, cargo offline) and rostests" logged catkin.log count_catkin scripts/catkin-test.sh
+stage "catkin build --install and a rostest from the install space" \
+  logged install-test.log count_checks bash scripts/install-test.sh
 
 echo "$passed passed, $failed failed"

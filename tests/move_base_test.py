@@ -13,7 +13,7 @@ wall_new_goal | wall_mapper_restart), ~planner
 import json
 import math
 import subprocess
-import tomllib
+import toml
 import threading
 import time
 import unittest
@@ -165,8 +165,8 @@ class MoveBaseTest(unittest.TestCase):
         # xy_goal_tolerance (0.2 m) plus a control step when the plan ends on
         # the goal; more where the goal lies beside a wall (~goal_tolerance).
         cls.goal_tolerance = rospy.get_param("~goal_tolerance", 0.25)
-        with open(rospy.get_param("~world"), "rb") as f:
-            cls.boxes = tomllib.load(f).get("box", [])
+        with open(rospy.get_param("~world"), encoding="utf-8") as f:
+            cls.boxes = toml.load(f).get("box", [])
         cls.nav = Navigation(cls.planner)
         cls.nav.wait_for_map()
 
