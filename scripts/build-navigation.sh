@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the parts of the upstream ROS navigation stack that the move_base
-# tests need (nav_core, costmap_2d, voxel_grid, base_local_planner, navfn,
+# tests need (nav_core, costmap_2d, voxel_grid, base_local_planner, dwa_local_planner, navfn,
 # move_base and the two recovery behaviours) from a ros-planning/navigation
 # noetic-devel source archive, once, into target/navigation-ws. Debian
 # ships no navigation stack; where one is installed the tests use it and
@@ -33,7 +33,7 @@ rm -rf "$WS"
 mkdir -p "$WS/src" "$WS/devel/lib/python3/dist-packages"
 tar -xzf "$ARCHIVE" -C "$WS/src"
 cd "$WS"
-PACKAGES="nav_core;costmap_2d;voxel_grid;base_local_planner;navfn;move_base;clear_costmap_recovery;rotate_recovery"
+PACKAGES="nav_core;costmap_2d;voxel_grid;base_local_planner;dwa_local_planner;navfn;move_base;clear_costmap_recovery;rotate_recovery"
 # pyenv's python3 lacks catkin_pkg: ROS tools run with the system's.
 PATH="/usr/sbin:/usr/bin:/sbin:/bin" catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
   -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF \

@@ -46,11 +46,13 @@ check() {
   if "$@"; then echo "check $name: ok"; else echo "check $name: FAILED"; failed=$((failed + 1)); fi
 }
 
-# Nothing installed may reach back into the sources or the build.
+# Nothing installed may reach back into the sources or the build. (The
+# underlay's path, which catkin's setup files name, may lie in target/ here.)
 no_source_paths() {
   local hits
-  hits=$(grep -rIl -e "$ROOT" -e "$WS/src" -e "$WS/build" "$WS/install" || true)
-  [ -z "$hits" ] || { echo "installed files that name the source tree or the build: $hits"; return 1; }
+  hits=$(grep -rIo -e "$ROOT[^\"' :;]*" -e "$WS/src[^\"' :;]*" -e "$WS/build[^\"' :;]*" "$WS/install" |
+    grep -v -e ":$ROOT/target/navigation-ws" || true)
+  [ -z "$hits" ] || { echo "installed files that name the source tree or the build:"; echo "$hits"; return 1; }
 }
 check install-no-source-paths no_source_paths
 

@@ -15,8 +15,11 @@ fn generate_header(name: &str) {
     let crate_dir = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
     let config = cbindgen::Config::from_file(crate_dir.join("cbindgen.toml"))
         .expect("cbindgen.toml is valid");
+    // The crate's root file (cbindgen follows its `mod`s), not the crate:
+    // with_crate runs `cargo metadata`, a cargo of its own that sees neither
+    // the vendored sources of an offline build (`--config`) nor `--offline`.
     let bindings = cbindgen::Builder::new()
-        .with_crate(&crate_dir)
+        .with_src(crate_dir.join("src").join("lib.rs"))
         .with_config(config)
         .generate()
         .expect("cbindgen could not read the crate's src/lib.rs");
