@@ -8,6 +8,9 @@
        the EKF's odometry/filtered. Other robots: cmd_vel_topic:=...,
        odom_topic:=.... -->
   <arg name="planner" default="nbv_planner/NBVPlanner"/>
+  <!-- base_local_planner/TrajectoryPlannerROS or dwa_local_planner/DWAPlannerROS
+       (both configured: config/move_base.yaml, config/dwa_local_planner.yaml). -->
+  <arg name="local_planner" default="base_local_planner/TrajectoryPlannerROS"/>
   <arg name="cloud_topic" default="/zed2/zed_node/point_cloud/cloud_registered"/>
   <arg name="cmd_vel_topic" default="cmd_vel"/>
   <arg name="odom_topic" default="odometry/filtered"/>
@@ -51,6 +54,8 @@
     <remap from="odom" to="$(arg odom_topic)"/>
     <rosparam file="$(find nbv_planner)/config/move_base.yaml" command="load"/>
     <param name="base_global_planner" value="$(arg planner)"/>
+    <rosparam file="$(find nbv_planner)/config/dwa_local_planner.yaml" command="load"/>
+    <param name="base_local_planner" value="$(arg local_planner)"/>
     <!-- Both planners' namespaces, so that switching base_global_planner at
          run time (dynamic reconfigure) keeps the configured parameters. -->
     <rosparam file="$(find nbv_planner)/config/nbv_planner.yaml" command="load" ns="NBVPlanner"/>

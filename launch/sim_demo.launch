@@ -11,8 +11,11 @@
   <arg name="goal" default="world"/>
   <arg name="noise" default="low"/>
   <arg name="seed" default="1"/>
-  <!-- NBVPlanner or ThresholdPlanner. -->
+  <!-- NBVPlanner or ThresholdPlanner, or any global planner as pkg/Class
+       (e.g. navfn/NavfnROS, move_base's default, to compare). -->
   <arg name="planner" default="NBVPlanner"/>
+  <!-- base_local_planner/TrajectoryPlannerROS or dwa_local_planner/DWAPlannerROS. -->
+  <arg name="local_planner" default="base_local_planner/TrajectoryPlannerROS"/>
   <!-- 7 m for NBV and B7, 3.5 m for B3.5. -->
   <arg name="max_range" default="7.0"/>
   <!-- NBVPlanner's variant: paper (Sec. IV) or opt (nbv-opt). -->
@@ -28,7 +31,8 @@
   </node>
 
   <include file="$(find nbv_planner)/launch/nbv_move_base.launch">
-    <arg name="planner" value="nbv_planner/$(arg planner)"/>
+    <arg name="planner" value="$(eval planner if '/' in planner else 'nbv_planner/' + planner)"/>
+    <arg name="local_planner" value="$(arg local_planner)"/>
     <arg name="cloud_topic" value="/cloud"/>
     <arg name="cmd_vel_topic" value="/cmd_vel"/>
     <arg name="odom_topic" value="/odom"/>

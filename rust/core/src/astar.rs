@@ -363,7 +363,7 @@ impl AStar {
             self.expansions += 1;
             // A jump-point expansion can scan whole grid lines (thousands of
             // cells on an open map): look at the clock every 8 expansions.
-            if self.expansions % 8 == 0
+            if self.expansions.is_multiple_of(8)
                 && self.until.is_some_and(|u| std::time::Instant::now() >= u)
             {
                 break Err(SearchFailure::OutOfTime);

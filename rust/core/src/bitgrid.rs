@@ -446,7 +446,7 @@ mod tests {
     fn transpose_swaps_the_axes() {
         for (w, h) in [(1, 1), (5, 70), (63, 2), (130, 67), (200, 9)] {
             let mut r = lcg((w * 1000 + h) as u64);
-            let g = BitGrid::from_fn(w, h, |_| r() % 3 == 0);
+            let g = BitGrid::from_fn(w, h, |_| r().is_multiple_of(3));
             let t = g.transpose();
             assert_eq!((t.width(), t.height()), (h, w));
             for y in 0..h {
@@ -484,7 +484,7 @@ mod tests {
         ] {
             let fp = Footprint::new(radius, res);
             let mut r = lcg((w * h) as u64);
-            let g = BitGrid::from_fn(w, h, |_| r() % 17 == 0);
+            let g = BitGrid::from_fn(w, h, |_| r().is_multiple_of(17));
             let d = g.dilate(&fp, &Deadline::none()).unwrap();
             for y in 0..h {
                 for x in 0..w {
@@ -520,7 +520,7 @@ mod tests {
     fn rows_filled_a_word_at_a_time_and_complements_match_cell_by_cell() {
         for (w, h) in [(1, 1), (63, 3), (64, 2), (130, 5)] {
             let mut r = lcg((w + h) as u64);
-            let cells: Vec<bool> = (0..w * h).map(|_| r() % 3 == 0).collect();
+            let cells: Vec<bool> = (0..w * h).map(|_| r().is_multiple_of(3)).collect();
             let mut g = BitGrid::from_fn(w, h, |i| cells[i]);
             g.complement();
             assert_eq!(g, BitGrid::from_fn(w, h, |i| !cells[i]));

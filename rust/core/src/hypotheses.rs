@@ -173,7 +173,7 @@ pub fn mask_cells(
     let mut visited = 0usize;
     while let Some(i) = queue.pop_front() {
         visited += 1;
-        if visited % 4096 == 0 && deadline.expired() {
+        if visited.is_multiple_of(4096) && deadline.expired() {
             return Err(OutOfTime("D_HYP mask"));
         }
         let d = dist[i];

@@ -167,7 +167,7 @@ fn fine_map() -> nbv_octomap::OcTree {
                 let h = block ^ 0x9e37;
                 values.push(if iz >= 1 && blocked[iy * SIDE + ix] {
                     3.5
-                } else if h % 4 == 0 {
+                } else if h.is_multiple_of(4) {
                     -2.0
                 } else {
                     -0.4 - (h % 3) as f32 * 0.5

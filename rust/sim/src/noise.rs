@@ -699,7 +699,7 @@ mod tests {
         let (cam, img) = scene(8.0);
         let cos = cam.renderer().cosines();
         let w = img.width;
-        let read = |j: usize| (j % w) % 2 == 0 && (j / w) % 2 == 0;
+        let read = |j: usize| (j % w).is_multiple_of(2) && (j / w).is_multiple_of(2);
         for name in ["literal", "additive", "square", "depth"] {
             // Without σ the update is a function of the image alone: at the
             // read pixels, stride 2 must give what every pixel gives.
