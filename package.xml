@@ -47,6 +47,8 @@
   <exec_depend>move_base_msgs</exec_depend>
   <exec_depend>move_base</exec_depend>
   <exec_depend>base_local_planner</exec_depend>
+  <!-- local_planner:=dwa_local_planner/DWAPlannerROS (config/dwa_local_planner.yaml). -->
+  <exec_depend>dwa_local_planner</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>octomap_server</exec_depend>
 

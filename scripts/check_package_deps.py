@@ -9,7 +9,8 @@ sources themselves:
 - the Rust crates' build scripts: pkg-config probes (the module and
   pkg-config itself) and bindgen, which needs libclang (build);
 - C++ sources: the package of every #include <pkg/...> (build; tests: test);
-- launch files: every pkg="..." and $(find ...) (exec; tests/*.test: test);
+- launch files: every pkg="..." and $(find ...), and the plugins named as
+  pkg/Class in their values (exec; tests/*.test: test);
 - config/*.yaml: the packages of the plugins move_base loads
   (base_local_planner: pkg/Class, costmap layers' type: "pkg::Class") (exec);
 - Python files: every import that is not the standard library, and the
@@ -156,12 +157,16 @@ def cpp_uses(root):
                     yield path, n, PREFIX_KEY.get(m.group(1), m.group(1)), kind
 
 
-def launch_uses(root):
+def launch_uses(root, ros_packages):
+    """Nodes and $(find)s; and plugins named pkg/Class in values (a planner)."""
     for subdir, kind in (("launch", "exec"), ("tests", "test")):
         for path in files(root, subdir, (".launch", ".test", ".xml")):
             for n, line in lines(path):
                 for m in re.finditer(r'\bpkg="([^"$]+)"|\$\(find ([A-Za-z0-9_]+)\)', line):
                     yield path, n, m.group(1) or m.group(2), kind
+                for m in re.finditer(r'\b(?:value|default)="([A-Za-z0-9_]+)/[A-Za-z0-9_]+"', line):
+                    if m.group(1) in ros_packages:
+                        yield path, n, m.group(1), kind
 
 
 def stdlib_module(name):
@@ -248,7 +253,7 @@ def main(argv):
     pkg = parse_package(os.path.join(root, "package.xml"))
     have = declared(pkg)
     uses = []
-    for gen in (cmake_uses(root), rust_uses(root), cpp_uses(root), launch_uses(root), config_uses(root)):
+    for gen in (cmake_uses(root), rust_uses(root), cpp_uses(root), launch_uses(root, ros_packages), config_uses(root)):
         uses.extend(gen)
     uses.extend(python_uses(root, ros_packages))
     problems = []

@@ -22,13 +22,14 @@
 # ros/rosdistro archive holding index-v4.yaml, noetic/ and rosdep/).
 set -uo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-WORK=$ROOT/target/noetic-checks
+# Outside the source tree: a second copy of the package inside it would
+# make `roslaunch nbv_planner FILE` find every launch file twice.
+WORK=$(mktemp -d /tmp/nbv_noetic_checks.XXXXXX)
+trap 'rm -rf "$WORK"' EXIT
 # shellcheck source=scripts/pytools.sh
 source "$ROOT/scripts/pytools.sh" || exit 1
 VENV=$PYTOOLS_VENV
 
-rm -rf "$WORK"
-mkdir -p "$WORK"
 # The package as it would be released: the files git knows (tracked, or new
 # and not ignored), without target/, vendor/ and other build output.
 PKG=$WORK/nbv_planner
