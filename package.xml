@@ -53,6 +53,8 @@
   <exec_depend>octomap_server</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <!-- move_base's default global planner, through the doorway beside ours. -->
+  <test_depend>navfn</test_depend>
   <test_depend>rosbash</test_depend>
   <test_depend>rosnode</test_depend>
   <test_depend>rosgraph</test_depend>

@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
-"""rostest: the real move_base (TrajectoryPlannerROS as local planner) with
-the shipped launch and config files, on nbv_sim_node, with the planner under
-test. Each scenario sends goals through move_base's action interface and
+"""rostest: the real move_base (TrajectoryPlannerROS or DWAPlannerROS as
+local planner) with the shipped launch and config files, on nbv_sim_node,
+with the planner under test. Each scenario sends goals through move_base's action interface and
 checks what a user sees: the outcome, where the robot stopped, the stages the
 planner went through and whether the robot passed by the NBV pose.
 
 Parameters: ~world (the world's TOML file, for the robot's clearance from
 its boxes), ~scenario (nbv_open | nbv_opt_open | threshold_open | wall_nbv | wall_box |
-wall_new_goal | wall_mapper_restart), ~planner
-(NBVPlanner | ThresholdPlanner).
+wall_new_goal | wall_mapper_restart | doorway | doorway_closed), ~planner
+(NBVPlanner | ThresholdPlanner, or another global planner as pkg/Class:
+navfn/NavfnROS), ~test_name (the result's name; move_base_SCENARIO).
 """
 import json
 import math
@@ -44,6 +45,8 @@ class Navigation:
     """Watches the robot and the planner while goals are sent."""
 
     def __init__(self, planner):
+        # A planner's topics live under its class name (navfn/NavfnROS: NavfnROS).
+        planner = planner.split("/")[-1]
         self.lock = threading.Lock()
         self.poses = []  # (t, x, y, yaw)
         self.stages = []  # (t, text): the reasons, for the failure messages
@@ -189,6 +192,7 @@ class MoveBaseTest(unittest.TestCase):
             x, y, time.time() - t0, travelled, off, clearance,
         )
         self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed a box")
+        self.travelled = travelled
         # Every plan move_base got ends in the goal region, so the local
         # planner can only end the goal at the goal.
         with self.nav.lock:
@@ -300,6 +304,35 @@ class WallMapperRestart(MoveBaseTest):
         self.assertGreater(t_kill, t0)
 
 
+DOOR_GOAL = (0.0, 6.1)
+# Through the 1.0 m opening of tests/worlds/doorway.toml the way is about
+# 6.2 m; round either end of the wall it is 11 m or more.
+DOOR_WAY_MAX_M = 8.0
+
+
+class Doorway(MoveBaseTest):
+    def test_through_the_doorway_the_shortest_way(self):
+        self.reach(*DOOR_GOAL, timeout=120.0)
+        self.assertLessEqual(self.travelled, DOOR_WAY_MAX_M, "%.2f m: not through the doorway" % self.travelled)
+
+
+class DoorwayClosed(MoveBaseTest):
+    def test_a_closed_doorway_is_gone_round_or_the_goal_aborted(self):
+        t0 = self.nav.send(*DOOR_GOAL)
+        state = self.nav.wait(300.0)
+        poses, stages, _ = self.nav.since(t0)
+        self.assertIn(state_name(state), ("SUCCEEDED", "ABORTED"), [s[1] for s in stages[-3:]])
+        clearance = min(box_distance(b, p[1], p[2]) for b in self.boxes for p in poses)
+        self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed the wall")
+        travelled = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
+        _, rx, ry, _ = self.nav.robot()
+        rospy.loginfo("move_base_test: closed doorway: %s after %.1f s, %.2f m travelled, at (%.2f, %.2f)",
+                      state_name(state), time.time() - t0, travelled, rx, ry)
+        if state_name(state) == "SUCCEEDED":
+            self.assertLessEqual(math.hypot(rx - DOOR_GOAL[0], ry - DOOR_GOAL[1]), self.goal_tolerance)
+            self.assertGreater(travelled, DOOR_WAY_MAX_M, "reached the goal without going round the wall")
+
+
 if __name__ == "__main__":
     rospy.init_node("move_base_test")
     cases = {
@@ -310,6 +343,8 @@ if __name__ == "__main__":
         "wall_box": WallBox,
         "wall_new_goal": WallNewGoal,
         "wall_mapper_restart": WallMapperRestart,
+        "doorway": Doorway,
+        "doorway_closed": DoorwayClosed,
     }
     scenario = rospy.get_param("~scenario")
-    rostest.rosrun("nbv_planner", "move_base_" + scenario, cases[scenario])
+    rostest.rosrun("nbv_planner", rospy.get_param("~test_name", "move_base_" + scenario), cases[scenario])

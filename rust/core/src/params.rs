@@ -227,7 +227,8 @@ pub struct Params {
     pub beta: f64,
     /// γ in the paper: visibility floor defining C′ for the distance term (Eq. 5). Paper: 0.05.
     pub gamma: f64,
-    /// Radius of the footprint c(p) (m): cells whose centres lie within it.
+    /// Radius of the footprint c(p) (m): every cell the disc of this radius
+    /// around the pose touches.
     /// Jackal's circumscribed radius (0.51 × 0.43 m body) is about 0.34 m.
     pub footprint_radius_m: f64,
     /// The camera model used for the camera-plane test and for visibility.
