@@ -19,10 +19,9 @@ TrajectoryPlannerROS:
   acc_lim_x: 1.5
   acc_lim_theta: 3.0
   holonomic_robot: false
-  # Doorways: with the defaults (1 s, 3 speeds) no sampled trajectory that
-  # enters a 1.0 m opening survives, and the robot turns away and stops in
-  # front of it. Looking 1.7 s ahead over 8 speeds (as DWA does) finds the
-  # ones that go through.
+  # Doorways: with the defaults (1 s, 3 speeds) the robot turns away in
+  # front of a 1.0 m opening and stops; looking 1.7 s ahead (DWAPlannerROS's
+  # default) over 8 speeds it drives through (docs/DESIGN.md §29).
   sim_time: 1.7
   vx_samples: 8
   vtheta_samples: 20

@@ -11,24 +11,8 @@
 # empty CARGO_HOME, CARGO_NET_OFFLINE=true), building from vendor/
 # (scripts/vendor.sh, `make vendor`).
 set -euo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
-CARGO_BIN=$(dirname "$(command -v cargo)")
-# shellcheck source=scripts/pytools.sh
-source "$ROOT/scripts/pytools.sh"
-bash "$ROOT/scripts/vendor.sh"
-# pyenv's python3 lacks catkin_pkg: ROS tools run with the system's.
-export PATH="$PYTOOLS_CMAKE_BIN:/usr/sbin:/usr/bin:/sbin:/bin:$CARGO_BIN"
-echo "catkin-test: $(cmake --version | head -n 1)"
-
-if ! rospack find move_base >/dev/null 2>&1; then
-  t0=$SECONDS
-  setup=$(bash "$ROOT/scripts/build-navigation.sh")
-  set +u
-  # shellcheck disable=SC1090
-  source "$setup"
-  set -u
-  echo "catkin-test: navigation stack ready ($((SECONDS - t0)) s)"
-fi
+# shellcheck source=scripts/catkin-env.sh
+source "$(dirname "$0")/catkin-env.sh"
 
 WS=$(mktemp -d /tmp/nbv_ws.XXXXXX)
 trap 'rm -rf "$WS"' EXIT

@@ -12,21 +12,9 @@
 #
 # Like catkin-test.sh: CMake 3.16, cargo offline from vendor/.
 set -euo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
-CARGO_BIN=$(dirname "$(command -v cargo)")
-# shellcheck source=scripts/pytools.sh
-source "$ROOT/scripts/pytools.sh"
-bash "$ROOT/scripts/vendor.sh"
-export PATH="$PYTOOLS_CMAKE_BIN:/usr/sbin:/usr/bin:/sbin:/bin:$CARGO_BIN"
+# shellcheck source=scripts/catkin-env.sh
+source "$(dirname "$0")/catkin-env.sh"
 CATKIN="$PYTOOLS_VENV/bin/catkin"
-
-if ! rospack find move_base >/dev/null 2>&1; then
-  setup=$(bash "$ROOT/scripts/build-navigation.sh")
-  set +u
-  # shellcheck disable=SC1090
-  source "$setup"
-  set -u
-fi
 
 WS=$(mktemp -d /tmp/nbv_install_ws.XXXXXX)
 trap 'rm -rf "$WS"' EXIT
