@@ -65,13 +65,13 @@ set(NBV_SIM_FFI_LIB "${NBV_RUST_OUT}/libnbv_sim_ffi.a")
 set(NBV_SIM_FFI_HEADER "${NBV_HEADER_DIR}/nbv_planner/nbv_sim_ffi.h")
 set(NBV_TOOL "${NBV_RUST_OUT}/nbv")
 
-# An offline build: `make vendor` puts every locked crate in vendor/ with a
-# cargo configuration that uses it; with it present cargo never touches the
-# network (an air-gapped robot, a build farm).
 # The source tree by its real path: a workspace's src/ often holds a symlink
 # to a clone, and cargo keys its build cache by the manifest's path, so every
 # workspace on one clone shares one build.
 get_filename_component(NBV_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}" REALPATH)
+# An offline build: `make vendor` puts every locked crate in vendor/ with a
+# cargo configuration that uses it; with it present cargo never touches the
+# network (an air-gapped robot, a build farm).
 set(NBV_CARGO_OFFLINE)
 if(EXISTS "${NBV_SOURCE_DIR}/vendor/cargo-config.toml")
   message(STATUS "nbv_planner: building the Rust core offline from vendor/")
