@@ -19,12 +19,6 @@ TrajectoryPlannerROS:
   acc_lim_x: 1.5
   acc_lim_theta: 3.0
   holonomic_robot: false
-  # Doorways: with the defaults (1 s, 3 speeds) the robot turns away in
-  # front of a 1.0 m opening and stops; looking 1.7 s ahead (DWAPlannerROS's
-  # default) over 8 speeds it drives through (docs/DESIGN.md §29).
-  sim_time: 1.7
-  vx_samples: 8
-  vtheta_samples: 20
   # The local planner ends the goal within these of the plan's last pose,
   # which the planners put on the goal itself whenever a pose there is
   # collision-free.
@@ -36,8 +30,8 @@ TrajectoryPlannerROS:
   path_distance_bias: 32.0
   goal_distance_bias: 24.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
-  # footprint. In a 1.0 m opening the footprint's sides pass 0.28 m from the
-  # jambs, where the inflation of costmap_common.yaml costs ~190: at 0.1 that
-  # outweighs 0.6 m of path distance and the robot will not enter; at 0.02
-  # it still prefers the middle of a passage.
-  occdist_scale: 0.02
+  # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
+  # robot clear of walls instead of grazing them. It also keeps
+  # TrajectoryPlannerROS out of 1.0 m doorways (docs/DESIGN.md §29): for
+  # buildings with doors use DWAPlannerROS (local_planner:=...).
+  occdist_scale: 0.1
