@@ -22,9 +22,10 @@ and fails, naming the file and line, for each use whose rosdep key is not
 declared with a fitting dependency type. Runs on Python 3.8 (the package's
 Python files are checked with vermin); needs catkin_pkg.
 
-Usage: check_package_deps.py PACKAGE_DIR ROS_PACKAGE_NAMES_FILE
-(the second: one released ROS package name a line, e.g. from the
-distribution file of rosdistro).
+Usage: check_package_deps.py PACKAGE_DIR DISTRIBUTION_YAML
+(rosdistro's distribution file, e.g. noetic/distribution.yaml: its released
+package names tell a ROS package's include or import from a system
+library's; needs PyYAML).
 """
 
 import ast
@@ -232,6 +233,18 @@ def python_uses(root, ros_packages):
                             yield path, node.lineno, PROGRAM_KEY[first.value], kind
 
 
+def released_packages(distribution_yaml):
+    """The package names a rosdistro distribution file releases."""
+    import yaml
+
+    with open(distribution_yaml, encoding="utf-8") as f:
+        repos = yaml.safe_load(f)["repositories"]
+    names = set()
+    for name, repo in repos.items():
+        names.update((repo.get("release") or {}).get("packages", [name]))
+    return names
+
+
 def dotted(func):
     """`subprocess.run` for the call subprocess.run(...)."""
     parts = []
@@ -245,11 +258,10 @@ def dotted(func):
 
 def main(argv):
     if len(argv) != 3:
-        print("usage: check_package_deps.py PACKAGE_DIR ROS_PACKAGE_NAMES_FILE", file=sys.stderr)
+        print("usage: check_package_deps.py PACKAGE_DIR DISTRIBUTION_YAML", file=sys.stderr)
         return 2
-    root, names_file = argv[1], argv[2]
-    with open(names_file, encoding="utf-8") as f:
-        ros_packages = {l.strip() for l in f if l.strip()}
+    root = argv[1]
+    ros_packages = released_packages(argv[2])
     pkg = parse_package(os.path.join(root, "package.xml"))
     have = declared(pkg)
     uses = []

@@ -76,17 +76,7 @@ rosdep_keys() {
 }
 
 package_deps() {
-  # The names of the released ROS packages, to tell a ROS package's include
-  # or import from a system library's.
-  "$VENV/bin/python" - "$DISTRO/noetic/distribution.yaml" >"$WORK/ros-packages.txt" <<'PY' || return 1
-import sys, yaml
-repos = yaml.safe_load(open(sys.argv[1]))["repositories"]
-names = set()
-for name, repo in repos.items():
-    names.update((repo.get("release") or {}).get("packages", [name]))
-print("\n".join(sorted(names)))
-PY
-  "$VENV/bin/python" "$ROOT/scripts/check_package_deps.py" "$PKG" "$WORK/ros-packages.txt"
+  "$VENV/bin/python" "$ROOT/scripts/check_package_deps.py" "$PKG" "$DISTRO/noetic/distribution.yaml"
 }
 
 catkin_lint_check() {
