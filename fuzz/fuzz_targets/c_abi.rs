@@ -52,7 +52,7 @@ fuzz_target!(|bytes: &[u8]| {
         );
         assert_ne!(s, NbvStatus::Internal);
         for _ in 0..2 {
-            let st = nbv_planner_plan(h, pose(&head[1..4]), pose(&head[4..7]), head[0] & 4 != 0);
+            let st = nbv_planner_plan(h, pose(&head[1..4]), pose(&head[4..7]), head[0] & 4 != 0, 0.0);
             assert_ne!(
                 st,
                 NbvStatus::Internal,

@@ -128,6 +128,7 @@ fn demo(params: Params) -> Result<serde_json::Value> {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     let mut out = serde_json::Map::new();
     let mut planners: Vec<(&str, Box<dyn GlobalPlanner>)> = vec![

@@ -296,6 +296,7 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
         start: a.start,
         goal: a.goal,
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     let result = planner.plan(&grid, &req);
     if let Err(e @ (PlanError::InvalidInput(_) | PlanError::InvalidMap(_))) = &result {

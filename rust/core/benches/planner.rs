@@ -74,6 +74,7 @@ fn open_request(start: Pose2) -> PlanRequest {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     }
 }
 
@@ -373,6 +374,7 @@ fn bench_budget(c: &mut Criterion) {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     let mut group = c.benchmark_group("budget1000");
     group
@@ -446,6 +448,7 @@ fn bench_baseline1000(c: &mut Criterion) {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     let mut planner = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
     let plan = planner

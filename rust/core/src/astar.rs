@@ -23,6 +23,7 @@
 //! between calls (generation stamps avoid clearing them).
 
 use crate::bitgrid::BitGrid;
+use crate::budget::Until;
 use crate::map::GridGeometry;
 use std::collections::BinaryHeap;
 
@@ -193,7 +194,7 @@ pub struct AStar {
     heap: BinaryHeap<(u64, u32)>,
     expansions: usize,
     /// Searches give up at this instant (the planning call's budget).
-    until: Option<std::time::Instant>,
+    until: Until,
 }
 
 impl AStar {
@@ -211,8 +212,8 @@ impl AStar {
     }
 
     /// Searches from now on give up with [`SearchFailure::OutOfTime`] at
-    /// `until` (None: never).
-    pub fn limit(&mut self, until: Option<std::time::Instant>) {
+    /// `until`.
+    pub fn limit(&mut self, until: Until) {
         self.until = until;
     }
 
@@ -363,9 +364,7 @@ impl AStar {
             self.expansions += 1;
             // A jump-point expansion can scan whole grid lines (thousands of
             // cells on an open map): look at the clock every 8 expansions.
-            if self.expansions.is_multiple_of(8)
-                && self.until.is_some_and(|u| std::time::Instant::now() >= u)
-            {
+            if self.expansions.is_multiple_of(8) && self.until.reached() {
                 break Err(SearchFailure::OutOfTime);
             }
             if goal_bits.0.get_bit(p) {

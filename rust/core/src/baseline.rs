@@ -5,7 +5,7 @@
 
 use crate::astar::AStar;
 use crate::astar::GoalRegion;
-use crate::budget::{elapsed_ms, Deadline};
+use crate::budget::{elapsed_ms, CancelToken, Deadline};
 use crate::cells::Thresholds;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
@@ -26,6 +26,7 @@ pub struct ThresholdPlanner {
     /// Allocations reused from call to call.
     buffers: Buffers,
     report: Option<Report>,
+    cancel: Option<CancelToken>,
 }
 
 impl ThresholdPlanner {
@@ -61,6 +62,7 @@ impl ThresholdPlanner {
     ///     start: Pose2::new(sx, sy, std::f64::consts::FRAC_PI_2),
     ///     goal: Goal { x: gx, y: gy, yaw: None },
     ///     map_stamp: 0,
+    ///     tolerance_m: 0.0,
     /// };
     /// let mut planner = ThresholdPlanner::new(Params::default()).unwrap();
     /// let plan = planner.plan(&map.grid, &req).unwrap().plan;
@@ -74,15 +76,20 @@ impl ThresholdPlanner {
             astar: AStar::new(),
             buffers: Buffers::default(),
             report: None,
+            cancel: None,
         })
     }
 }
 
-impl GlobalPlanner for ThresholdPlanner {
-    fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
+impl ThresholdPlanner {
+    fn plan_within(
+        &mut self,
+        map: &dyn OccupancyMap,
+        req: &PlanRequest,
+        deadline: &Deadline,
+    ) -> Result<Planned, PlanError> {
         let t0 = Instant::now();
-        let deadline = Deadline::after_ms(self.params.time_budget_ms);
-        self.astar.limit(deadline.at(1.0));
+        self.astar.limit(deadline.until(1.0));
         check_finite(req)?;
         // With one threshold there are no N cells, so C_N plays no part.
         let thresholds = Thresholds::Single {
@@ -94,14 +101,14 @@ impl GlobalPlanner for ThresholdPlanner {
             &self.params,
             0,
             req,
-            &deadline,
+            deadline,
             &mut self.buffers,
         )?;
         let snapshot_ms = elapsed_ms(t0);
         let region = GoalRegion {
             x: req.goal.x,
             y: req.goal.y,
-            radius_m: self.params.goal_tolerance_m,
+            radius_m: req.goal_radius_m(&self.params),
         };
         let t = Instant::now();
         let path = stage3::replan(&snap, &mut self.astar, req.start, &region, req.goal.yaw);
@@ -134,6 +141,27 @@ impl GlobalPlanner for ThresholdPlanner {
         self.report = Some(report);
         self.buffers.recycle(snap);
         result
+    }
+}
+
+impl GlobalPlanner for ThresholdPlanner {
+    fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
+        let deadline =
+            Deadline::after_ms(self.params.time_budget_ms).cancellable(self.cancel.clone());
+        // The report is the only state a call changes.
+        let before = self.cancel.as_ref().map(|_| self.report.clone());
+        let result = self.plan_within(map, req, &deadline);
+        if deadline.cancelled() {
+            if let Some(report) = before {
+                self.report = report;
+            }
+            return Err(PlanError::Cancelled);
+        }
+        result
+    }
+
+    fn set_cancel(&mut self, token: Option<CancelToken>) {
+        self.cancel = token;
     }
 
     fn last_report(&self) -> Option<&Report> {

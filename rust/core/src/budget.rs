@@ -9,14 +9,75 @@
 //! and the call goes on with what they have; steps without which there is
 //! no plan (the footprint dilations, A\*) end the call with
 //! [`crate::PlanError::TimeBudget`], which names the step.
+//!
+//! A call can also be cancelled from another thread (Move Base Flex's
+//! `cancel`): a [`CancelToken`] raised while the call runs makes every
+//! check below answer "time is up", so the call winds down at the same
+//! points the budget would stop it, and the planner then reports
+//! [`crate::PlanError::Cancelled`] and forgets what the call did.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// A flag shared with the thread that may cancel a planning call.
+#[derive(Debug, Clone, Default)]
+pub struct CancelToken(Arc<AtomicBool>);
+
+impl CancelToken {
+    /// A token not raised.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Asks the call in progress (if any) to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Lowers the flag (before a new call).
+    pub fn clear(&self) {
+        self.0.store(false, Ordering::SeqCst);
+    }
+
+    /// Whether the flag is raised.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// The moment a step must stop: an instant of the budget, or a cancel.
+/// Cheap to clone (an `Instant` and an `Arc`).
+#[derive(Debug, Clone, Default)]
+pub struct Until {
+    at: Option<Instant>,
+    cancel: Option<CancelToken>,
+}
+
+impl Until {
+    /// Never: the step runs to completion.
+    pub fn never() -> Self {
+        Self::default()
+    }
+
+    /// At `at` (None: never); no cancel.
+    pub fn at(at: Option<Instant>) -> Self {
+        Self { at, cancel: None }
+    }
+
+    /// Whether the step must stop now.
+    pub fn reached(&self) -> bool {
+        self.cancel.as_ref().is_some_and(CancelToken::is_cancelled)
+            || self.at.is_some_and(|u| Instant::now() >= u)
+    }
+}
+
 /// When the current planning call must end.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Deadline {
     start: Instant,
     budget: Option<Duration>,
+    cancel: Option<CancelToken>,
 }
 
 impl Deadline {
@@ -25,6 +86,7 @@ impl Deadline {
         Self {
             start: Instant::now(),
             budget: None,
+            cancel: None,
         }
     }
 
@@ -39,7 +101,19 @@ impl Deadline {
         Self {
             start,
             budget: budget.filter(|b| start.checked_add(*b).is_some()),
+            cancel: None,
         }
+    }
+
+    /// The same deadline, also reached as soon as `token` is raised.
+    pub fn cancellable(mut self, token: Option<CancelToken>) -> Self {
+        self.cancel = token;
+        self
+    }
+
+    /// Whether the call was cancelled.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.as_ref().is_some_and(CancelToken::is_cancelled)
     }
 
     /// Whether a budget is set.
@@ -53,12 +127,20 @@ impl Deadline {
         self.start.checked_add(b.mul_f64(fraction.clamp(0.0, 1.0)))
     }
 
-    /// Whether `fraction` of the budget is used up.
-    pub fn passed(&self, fraction: f64) -> bool {
-        self.at(fraction).is_some_and(|d| Instant::now() >= d)
+    /// When a step given `fraction` of the budget must stop.
+    pub fn until(&self, fraction: f64) -> Until {
+        Until {
+            at: self.at(fraction),
+            cancel: self.cancel.clone(),
+        }
     }
 
-    /// Whether the whole budget is used up.
+    /// Whether `fraction` of the budget is used up (or the call cancelled).
+    pub fn passed(&self, fraction: f64) -> bool {
+        self.until(fraction).reached()
+    }
+
+    /// Whether the whole budget is used up (or the call cancelled).
     pub fn expired(&self) -> bool {
         self.passed(1.0)
     }
@@ -86,6 +168,19 @@ mod tests {
         assert!(!Deadline::after_ms(1e22).is_set());
         assert!(Deadline::after_ms(100.0).is_set());
         assert!(!Deadline::none().is_set());
+    }
+
+    #[test]
+    fn a_cancel_ends_every_step_at_once() {
+        let token = CancelToken::new();
+        let d = Deadline::none().cancellable(Some(token.clone()));
+        let until = d.until(0.5);
+        assert!(!d.expired() && !until.reached() && !d.cancelled());
+        token.cancel();
+        assert!(d.expired() && d.passed(0.0) && until.reached() && d.cancelled());
+        token.clear();
+        assert!(!d.expired() && !until.reached());
+        assert!(!Until::never().reached());
     }
 
     #[test]

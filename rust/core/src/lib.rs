@@ -35,7 +35,7 @@
 //! let (sx, sy) = map.marks[&'S'];
 //! let (gx, gy) = map.marks[&'G'];
 //! let mut planner = NbvPlanner::new(Params::default()).unwrap();
-//! let req = PlanRequest { start: Pose2::new(sx, sy, 0.0), goal: Goal { x: gx, y: gy, yaw: None }, map_stamp: 0 };
+//! let req = PlanRequest { start: Pose2::new(sx, sy, 0.0), goal: Goal { x: gx, y: gy, yaw: None }, map_stamp: 0, tolerance_m: 0.0 };
 //! let planned = planner.plan(&map.grid, &req).unwrap();
 //! assert_eq!(planned.stage, nbv_core::Stage::Replanning); // a known-free map needs no NBV
 //! ```
@@ -65,6 +65,7 @@ pub mod visibility;
 pub mod worth;
 
 pub use baseline::ThresholdPlanner;
+pub use budget::CancelToken;
 pub use cells::{CellClass, ClassGrid, Thresholds};
 pub use geometry::Pose2;
 pub use map::{DenseGrid, GridGeometry, OccupancyMap};

@@ -16,6 +16,7 @@
 //! computed sequentially in a fixed cell order, so the result does not
 //! depend on the number of threads.
 
+use crate::budget::Until;
 use crate::cells::CellClass;
 use crate::geometry::Pose2;
 use crate::hypotheses::{unsure_cells_along, Hypothesis};
@@ -24,7 +25,6 @@ use crate::snapshot::Snapshot;
 use crate::visibility::{visibility, Camera};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::time::Instant;
 
 /// A cell the NBV should look at.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,7 +113,7 @@ pub fn evaluate(
     camera: &CameraParams,
     alpha: f64,
     gamma: f64,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Vec<Option<Score>> {
     let mut scores: Vec<Option<Score>> = candidates
         .par_iter()
@@ -135,13 +135,13 @@ fn raw_terms(
     pose: &Pose2,
     model: &CameraParams,
     gamma: f64,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Option<Score> {
     let cam = Camera::at(pose, model);
     let mut s = Score::default();
     for (k, c) in targets.iter().enumerate() {
         // Each target costs one ray cast: look at the clock every 64.
-        if k % 64 == 0 && until.is_some_and(|u| Instant::now() >= u) {
+        if k % 64 == 0 && until.reached() {
             return None;
         }
         if !cam.sees_ground(c.x, c.y) {

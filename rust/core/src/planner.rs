@@ -31,7 +31,7 @@
 //! `nbv_max_calls` calls.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
-use crate::budget::{elapsed_ms, Deadline, OutOfTime};
+use crate::budget::{elapsed_ms, CancelToken, Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
 use crate::geometry::Pose2;
 use crate::hypotheses::HypothesisSettings;
@@ -70,6 +70,19 @@ pub struct PlanRequest {
     /// (e.g. the map message's sequence number). Stage 2 waits for an
     /// update after arriving at the NBV pose.
     pub map_stamp: u64,
+    /// The caller's goal tolerance (m): the goal region's radius is the
+    /// larger of this and the parameter `goal_tolerance_m`, so a caller
+    /// that accepts ending farther from an obstructed goal (Move Base
+    /// Flex's `tolerance`) gets a plan where the parameter alone would
+    /// give `GoalBlocked`. 0: the parameter's.
+    pub tolerance_m: f64,
+}
+
+impl PlanRequest {
+    /// The radius of the goal region for this request (m).
+    pub fn goal_radius_m(&self, params: &Params) -> f64 {
+        params.goal_tolerance_m.max(self.tolerance_m)
+    }
 }
 
 /// A map update and where the robot was when its measurements were taken
@@ -96,8 +109,11 @@ pub struct Planned {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     #[error("invalid input: {0}")]
-    /// A malformed request (a pose off the map or not finite).
+    /// A malformed request (a pose or a tolerance not finite).
     InvalidInput(String),
+    /// The start or the goal lies outside the map.
+    #[error("off the map: {0}")]
+    OffMap(String),
     #[error("invalid map: {0}")]
     /// The map cannot be planned on.
     InvalidMap(String),
@@ -111,6 +127,10 @@ pub enum PlanError {
     /// there is no plan (named) was done.
     #[error("time budget reached: {0}")]
     TimeBudget(String),
+    /// The call's [`CancelToken`] was raised while it ran. The planner's
+    /// state (goal, stage, report) is as it was before the call.
+    #[error("cancelled")]
+    Cancelled,
 }
 
 impl PlanError {
@@ -129,6 +149,9 @@ pub trait GlobalPlanner: Send {
     fn last_report(&self) -> Option<&Report>;
     /// Forgets the current goal and its state.
     fn reset(&mut self);
+    /// From now on a call stops as soon as `token` is raised (None: calls
+    /// cannot be cancelled). The caller lowers the token before a call.
+    fn set_cancel(&mut self, token: Option<CancelToken>);
     /// Notes that the map was updated from `view` (see [`MapView`]). Call it
     /// for every update, before the plan call that uses the updated map.
     fn observe(&mut self, _view: MapView) {}
@@ -141,13 +164,13 @@ pub(crate) fn check_request(snap: &Snapshot, req: &PlanRequest) -> Result<(), Pl
     let g = snap.geometry();
     let [x0, y0, x1, y1] = g.bounds();
     if !g.contains(req.start.x, req.start.y) {
-        return Err(PlanError::InvalidInput(format!(
+        return Err(PlanError::OffMap(format!(
             "start ({:.2}, {:.2}) is off the map [{x0:.2}, {y0:.2}] – [{x1:.2}, {y1:.2}]",
             req.start.x, req.start.y
         )));
     }
     if !g.contains(req.goal.x, req.goal.y) {
-        return Err(PlanError::InvalidInput(format!(
+        return Err(PlanError::OffMap(format!(
             "goal ({:.2}, {:.2}) is off the map [{x0:.2}, {y0:.2}] – [{x1:.2}, {y1:.2}]",
             req.goal.x, req.goal.y
         )));
@@ -171,6 +194,12 @@ pub(crate) fn check_finite(req: &PlanRequest) -> Result<(), PlanError> {
             req.goal
         )));
     }
+    if !(req.tolerance_m.is_finite() && req.tolerance_m >= 0.0) {
+        return Err(PlanError::InvalidInput(format!(
+            "goal tolerance is not a finite length >= 0: {}",
+            req.tolerance_m
+        )));
+    }
     Ok(())
 }
 
@@ -184,7 +213,7 @@ pub(crate) fn search_error(f: SearchFailure, goal: &Goal) -> PlanError {
             "no path to ({:.2}, {:.2}) even with unknown space free",
             goal.x, goal.y
         )),
-        SearchFailure::StartOffGrid => PlanError::InvalidInput("start is off the map".into()),
+        SearchFailure::StartOffGrid => PlanError::OffMap("start is off the map".into()),
         SearchFailure::OutOfTime => PlanError::TimeBudget(format!(
             "A* towards ({:.2}, {:.2}) cut short",
             goal.x, goal.y
@@ -268,6 +297,7 @@ pub struct NbvPlanner {
     /// Allocations reused from call to call.
     buffers: Buffers,
     report: Option<Report>,
+    cancel: Option<CancelToken>,
 }
 
 impl NbvPlanner {
@@ -305,6 +335,7 @@ impl NbvPlanner {
     ///     start: Pose2::new(sx, sy, std::f64::consts::FRAC_PI_2),
     ///     goal: Goal { x: gx, y: gy, yaw: None },
     ///     map_stamp: 0,
+    ///     tolerance_m: 0.0,
     /// };
     /// let mut paper = NbvPlanner::new(Params::default()).unwrap();
     /// assert_eq!(paper.plan(&map.grid, &req).unwrap().stage, Stage::NavigateToNbv);
@@ -323,6 +354,7 @@ impl NbvPlanner {
             astar: AStar::new(),
             buffers: Buffers::default(),
             report: None,
+            cancel: None,
         })
     }
 
@@ -342,11 +374,11 @@ impl NbvPlanner {
         }
     }
 
-    fn region(&self, goal: &Goal) -> GoalRegion {
+    fn region(&self, req: &PlanRequest) -> GoalRegion {
         GoalRegion {
-            x: goal.x,
-            y: goal.y,
-            radius_m: self.params.goal_tolerance_m,
+            x: req.goal.x,
+            y: req.goal.y,
+            radius_m: req.goal_radius_m(&self.params),
         }
     }
 
@@ -357,7 +389,7 @@ impl NbvPlanner {
         report: &mut Report,
         deadline: &Deadline,
     ) -> Result<Vec<Pose2>, PlanError> {
-        let region = self.region(&req.goal);
+        let region = self.region(req);
         let s1 = stage1::run(
             snap,
             &mut self.astar,
@@ -507,7 +539,7 @@ impl NbvPlanner {
             Step::Decide(trigger) => trigger,
         };
         let t = Instant::now();
-        let region = self.region(&req.goal);
+        let region = self.region(req);
         let settings = self.settings();
         let decision = stage2::decide(
             snap,
@@ -561,7 +593,7 @@ impl NbvPlanner {
             describe_stage1(s1, report);
         }
         let t = Instant::now();
-        let region = self.region(&req.goal);
+        let region = self.region(req);
         let path = stage3::replan(snap, &mut self.astar, req.start, &region, req.goal.yaw);
         report.timings.astar_ms = elapsed_ms(t);
         let path = path.map_err(|f| search_error(f, &req.goal))?;
@@ -645,11 +677,15 @@ fn describe_stage1(s1: &Stage1, report: &mut Report) {
     }
 }
 
-impl GlobalPlanner for NbvPlanner {
-    fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
+impl NbvPlanner {
+    fn plan_within(
+        &mut self,
+        map: &dyn OccupancyMap,
+        req: &PlanRequest,
+        deadline: &Deadline,
+    ) -> Result<Planned, PlanError> {
         let t0 = Instant::now();
-        let deadline = Deadline::after_ms(self.params.time_budget_ms);
-        self.astar.limit(deadline.at(1.0));
+        self.astar.limit(deadline.until(1.0));
         check_finite(req)?;
         let thresholds = Thresholds::Uncertainty {
             p_l: self.params.p_l,
@@ -661,7 +697,7 @@ impl GlobalPlanner for NbvPlanner {
             &self.params,
             self.params.c_n,
             req,
-            &deadline,
+            deadline,
             &mut self.buffers,
         )?;
         let snapshot_ms = elapsed_ms(t0);
@@ -672,7 +708,7 @@ impl GlobalPlanner for NbvPlanner {
         }
         let mut report = Report::new(self.stage(), "");
         report.cells = Some(cells_report(&snap));
-        let region = self.region(&req.goal);
+        let region = self.region(req);
         let result = if region.contains(req.start.x, req.start.y) {
             report.reason = "goal region reached".into();
             report.outcome = Outcome::GoalReached;
@@ -680,8 +716,8 @@ impl GlobalPlanner for NbvPlanner {
             Ok(vec![req.start, Pose2::new(req.goal.x, req.goal.y, yaw)])
         } else {
             match self.state {
-                State::Fresh => self.run_stage1(&snap, req, &mut report, &deadline),
-                State::ToNbv(_) => match self.stage2(&snap, req, &mut report, &deadline) {
+                State::Fresh => self.run_stage1(&snap, req, &mut report, deadline),
+                State::ToNbv(_) => match self.stage2(&snap, req, &mut report, deadline) {
                     Ok(Some(plan)) => Ok(plan),
                     Ok(None) => self.stage3(&snap, req, &mut report),
                     Err(e) => Err(e),
@@ -701,11 +737,41 @@ impl GlobalPlanner for NbvPlanner {
         }
         self.report = Some(report);
         let planned = result.map(|plan| Planned {
-            plan: end_on_goal(&snap, plan, &req.goal, self.params.goal_tolerance_m),
+            plan: end_on_goal(&snap, plan, &req.goal, req.goal_radius_m(&self.params)),
             stage: self.stage(),
         });
         self.buffers.recycle(snap);
         planned
+    }
+}
+
+impl GlobalPlanner for NbvPlanner {
+    fn plan(&mut self, map: &dyn OccupancyMap, req: &PlanRequest) -> Result<Planned, PlanError> {
+        let deadline =
+            Deadline::after_ms(self.params.time_budget_ms).cancellable(self.cancel.clone());
+        // A cancellable call may have to be undone: keep what it can change.
+        // (A copy of the stage's state per call, paid only by callers that
+        // can cancel.)
+        let before = self.cancel.as_ref().map(|_| {
+            (
+                self.goal,
+                self.state.clone(),
+                self.epoch,
+                self.report.clone(),
+            )
+        });
+        let result = self.plan_within(map, req, &deadline);
+        if deadline.cancelled() {
+            if let Some((goal, state, epoch, report)) = before {
+                (self.goal, self.state, self.epoch, self.report) = (goal, state, epoch, report);
+            }
+            return Err(PlanError::Cancelled);
+        }
+        result
+    }
+
+    fn set_cancel(&mut self, token: Option<CancelToken>) {
+        self.cancel = token;
     }
 
     fn last_report(&self) -> Option<&Report> {

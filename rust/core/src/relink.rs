@@ -44,7 +44,7 @@ impl Relinked {
 }
 
 /// Settings of one relinking attempt.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RelinkSettings {
     /// How the relinking tree grows.
     pub growth: Growth,

@@ -10,6 +10,7 @@
 //! within the radius; near-duplicates of existing nodes are dropped so the
 //! candidates spread out.
 
+use crate::budget::Until;
 use crate::geometry::{angle_diff, wrap_angle, Pose2};
 use crate::params::PrimitiveParams;
 use rand::{Rng, RngExt};
@@ -114,7 +115,7 @@ pub struct Tree {
 }
 
 /// Limits of one growth.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Growth {
     /// Nodes to add (besides the root).
     pub max_nodes: usize,
@@ -125,7 +126,7 @@ pub struct Growth {
     /// Spacing of the safety checks along a primitive (m).
     pub check_step_m: f64,
     /// Growth stops at this instant, if given (the planning call's time budget).
-    pub deadline: Option<std::time::Instant>,
+    pub deadline: Until,
 }
 
 /// Weight of heading misalignment in the nearest-node metric (m): a node
@@ -192,11 +193,7 @@ impl Tree {
             if added >= limits.max_nodes {
                 break;
             }
-            if attempt % 8 == 0
-                && limits
-                    .deadline
-                    .is_some_and(|d| std::time::Instant::now() >= d)
-            {
+            if attempt % 8 == 0 && limits.deadline.reached() {
                 break;
             }
             let (tx, ty) = target(rng);
@@ -219,7 +216,7 @@ impl Tree {
                 if index.has_duplicate(&end) {
                     continue;
                 }
-                if !Self::primitive_ok(&prim, &from, trig, &root, limits, &safe) {
+                if !Self::primitive_ok(&prim, &from, trig, &root, &limits, &safe) {
                     continue;
                 }
                 self.nodes.push(Node {
@@ -245,7 +242,7 @@ impl Tree {
         from: &Pose2,
         trig: (f64, f64),
         root: &Pose2,
-        limits: Growth,
+        limits: &Growth,
         safe: &impl Fn(f64, f64) -> bool,
     ) -> bool {
         let steps = (prim.length_m / limits.check_step_m).ceil().max(1.0) as usize;
@@ -536,7 +533,7 @@ mod tests {
             max_tries: 3000,
             radius_m: 2.0,
             check_step_m: 0.1,
-            deadline: None,
+            deadline: Until::never(),
         };
         let grow = |seed| {
             let mut t = Tree::new(Pose2::new(0.0, 0.0, 0.0));
@@ -544,7 +541,7 @@ mod tests {
             // A wall at x = 1 the tree must not cross.
             t.grow(
                 &prims,
-                limits,
+                limits.clone(),
                 &mut rng,
                 |r| sample_disc(r, 0.0, 0.0, 2.0),
                 |x, _| x < 1.0,

@@ -11,7 +11,7 @@
 //!    it is the common segment handed to move_base. None → Stage 3.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
-use crate::budget::{elapsed_ms, Deadline};
+use crate::budget::{elapsed_ms, Deadline, Until};
 use crate::geometry::path_length;
 use crate::geometry::Pose2;
 use crate::hypotheses::{generate, masked_passable, Hypothesis, HypothesisSet, HypothesisSettings};
@@ -169,7 +169,7 @@ pub fn run(
         max_tries: n * params.rrt_tries_per_node as usize,
         radius_m: radius,
         check_step_m: step,
-        deadline: deadline.at(RRT_SHARE),
+        deadline: deadline.until(RRT_SHARE),
     };
     let mut tree = Tree::new(start);
     let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20));
@@ -204,7 +204,7 @@ pub fn run(
         &params.camera,
         params.alpha,
         params.gamma,
-        deadline.at(OBJECTIVE_SHARE),
+        &deadline.until(OBJECTIVE_SHARE),
     );
     let mut cut_short = Vec::new();
     if tree.nodes.len() <= n && deadline.at(RRT_SHARE).is_some_and(|d| t_rrt_end >= d) {
@@ -244,7 +244,7 @@ pub fn run(
             max_tries: params.relink_max_nodes as usize * params.rrt_tries_per_node as usize,
             radius_m: radius,
             check_step_m: step,
-            deadline: deadline.at(1.0),
+            deadline: deadline.until(1.0),
         },
         tolerance_m: params.relink_tolerance_m,
     };
@@ -253,7 +253,14 @@ pub fn run(
             return None;
         }
         let mut rng = rng_for(params.seed, stream.wrapping_mul(1 << 20) + 1 + rank as u64);
-        relink(pose, &ranked, &primitives, relink_settings, &mut rng, safe)
+        relink(
+            pose,
+            &ranked,
+            &primitives,
+            relink_settings.clone(),
+            &mut rng,
+            safe,
+        )
     };
     let result = match params.variant {
         Variant::Paper => {
@@ -300,7 +307,7 @@ pub fn run(
                         goal,
                         &params.camera,
                         params.opt_resolve_range_m,
-                        deadline.at(OBJECTIVE_SHARE),
+                        &deadline.until(OBJECTIVE_SHARE),
                     );
                     let found = prior.as_ref().map(|prior| {
                         OptCandidates {
@@ -313,8 +320,8 @@ pub fn run(
                             poses: &poses,
                             params,
                             step,
-                            until: deadline.at(OBJECTIVE_SHARE),
-                            pull_until: deadline.at(1.0),
+                            until: deadline.until(OBJECTIVE_SHARE),
+                            pull_until: deadline.until(1.0),
                         }
                         .best(&relink_one)
                     });
@@ -378,9 +385,9 @@ struct OptCandidates<'a> {
     params: &'a Params,
     step: f64,
     /// When scoring what the views show must stop.
-    until: Option<std::time::Instant>,
+    until: Until,
     /// When string pulling must stop (the rest of a path is kept as it is).
-    pull_until: Option<std::time::Instant>,
+    pull_until: Until,
 }
 
 /// The best look found: its worth, the candidate, its links, the segment
@@ -399,14 +406,14 @@ impl OptCandidates<'_> {
         relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
     ) -> Result<OptFound, bool> {
         let (h1, h2) = (self.ranked[0], self.ranked[1]);
-        let l1 = worth::pulled_length(self.snap, h1, self.until);
+        let l1 = worth::pulled_length(self.snap, h1, &self.until);
         let shows = worth::shows(
             self.snap,
             self.prior,
             self.poses,
             &self.params.camera,
             self.params.opt_resolve_range_m,
-            self.until,
+            &self.until,
         );
         let estimate: Vec<f64> = self
             .poses
@@ -459,7 +466,7 @@ impl OptCandidates<'_> {
         let head = self.tree.branch_poses(parent, self.step);
         let full = self.tree.branch_poses(node, self.step);
         let mut segment =
-            worth::shortcut_safe(self.snap, &head, 0, head.len() - 1, self.pull_until);
+            worth::shortcut_safe(self.snap, &head, 0, head.len() - 1, &self.pull_until);
         segment.extend_from_slice(&full[head.len()..]);
         segment
     }
@@ -479,6 +486,6 @@ impl OptCandidates<'_> {
             .len()
             - 1;
         let end = worth::index_within(&route, linked_at, self.params.r_rrt_m);
-        worth::shortcut_safe(self.snap, &route, keep, end, self.pull_until)
+        worth::shortcut_safe(self.snap, &route, keep, end, &self.pull_until)
     }
 }

@@ -30,6 +30,7 @@
 //! map, the hypotheses and the sensor's resolve range.
 
 use crate::astar::{AStar, GoalRegion, Passable};
+use crate::budget::Until;
 use crate::cells::CellClass;
 use crate::geometry::{path_length, Pose2};
 use crate::hypotheses::{with_headings, Hypothesis};
@@ -38,7 +39,6 @@ use crate::snapshot::Snapshot;
 use crate::visibility::Camera;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::time::Instant;
 
 /// One U or N cell of hypothesis 1 that may block it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,10 +208,10 @@ pub fn prior(
     goal: &GoalRegion,
     camera: &CameraParams,
     resolve_range_m: f64,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Option<Prior> {
     let g = snap.geometry();
-    let out_of_time = || until.is_some_and(|u| Instant::now() >= u);
+    let out_of_time = || until.reached();
     let lambda = unknown_blocker_rate(snap);
     let share = if snap.footprint.radius_m() > 0.0 {
         (g.resolution / (2.0 * snap.footprint.radius_m())).min(1.0)
@@ -320,13 +320,13 @@ pub fn shows(
     poses: &[Pose2],
     camera: &CameraParams,
     resolve_range_m: f64,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Vec<f64> {
     let model = resolving(camera, resolve_range_m);
     poses
         .par_iter()
         .map(|p| {
-            if until.is_some_and(|u| Instant::now() >= u) {
+            if until.reached() {
                 return 0.0;
             }
             let cam = Camera::at(p, &model);
@@ -381,7 +381,7 @@ pub fn shortcut(
     poses: &[Pose2],
     (keep, end): (usize, usize),
     ok: impl Fn(f64, f64) -> bool,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Vec<Pose2> {
     let end = end.min(poses.len().saturating_sub(1));
     if keep >= end {
@@ -391,7 +391,7 @@ pub fn shortcut(
     let mut out: Vec<(f64, f64)> = poses[..=keep].iter().map(|p| (p.x, p.y)).collect();
     let mut i = keep;
     while i < end {
-        let pull = until.is_none_or(|u| Instant::now() < u);
+        let pull = !until.reached();
         let j = (i + 2..=end.min(i + PULL_WINDOW))
             .filter(|_| pull)
             .rev()
@@ -423,7 +423,7 @@ pub fn shortcut_safe(
     poses: &[Pose2],
     keep: usize,
     end: usize,
-    until: Option<Instant>,
+    until: &Until,
 ) -> Vec<Pose2> {
     shortcut(snap, poses, (keep, end), |x, y| snap.safe_at(x, y), until)
 }
@@ -433,7 +433,7 @@ pub fn shortcut_safe(
 /// so the L1 a look's detour is measured against — a shortcut segment
 /// compared with the raw 8-connected path would look shorter than the
 /// path it leaves.
-pub fn pulled_length(snap: &Snapshot, h: &Hypothesis, until: Option<Instant>) -> f64 {
+pub fn pulled_length(snap: &Snapshot, h: &Hypothesis, until: &Until) -> f64 {
     let g = snap.geometry();
     let ok = |x: f64, y: f64| {
         g.cell_of(x, y)

@@ -47,6 +47,7 @@ fn a_footprint_too_large_for_the_map_is_a_clear_error() {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     for planner in [
         &mut NbvPlanner::new(params.clone()).unwrap() as &mut dyn GlobalPlanner,
@@ -235,6 +236,7 @@ proptest! {
             start: Pose2::new(sx, sy, 0.3),
             goal: Goal { x: gx, y: gy, yaw: None },
             map_stamp: 0,
+            tolerance_m: 0.0,
         };
         // A few calls, the robot jumping along the plan, so that the NBV
         // planner passes through its stages.

@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use nbv_core::budget::Until;
 use nbv_core::footprint::Footprint;
 use nbv_core::geometry::path_length;
 use nbv_core::map::AsciiMap;
@@ -206,7 +207,7 @@ fn shortcut_segments_keep_the_safety_rules() {
             Pose2::new(x, y, 0.0)
         })
         .collect();
-    let pulled = worth::shortcut_safe(&snap, &zig, 0, zig.len() - 1, None);
+    let pulled = worth::shortcut_safe(&snap, &zig, 0, zig.len() - 1, &Until::never());
     assert!(path_length(&pulled) < path_length(&zig) - 1.0);
     assert_eq!(
         pulled.last().map(|p| (p.x, p.y)),
@@ -221,7 +222,7 @@ fn shortcut_segments_keep_the_safety_rules() {
         Pose2::new(sx + 6.0, sy + 3.0, 0.0),
         Pose2::new(sx, sy + 3.0, 0.0),
     ];
-    let kept = worth::shortcut_safe(&snap, &around, 0, around.len() - 1, None);
+    let kept = worth::shortcut_safe(&snap, &around, 0, around.len() - 1, &Until::never());
     assert!(all_safe(&m, &kept));
     assert!(kept.windows(2).all(|w| all_safe(&m, &[w[0], w[1]])));
     assert!((path_length(&kept) - path_length(&around)).abs() < 1e-6);
@@ -248,6 +249,7 @@ fn the_blocker_rate_is_read_off_the_known_walls() {
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     let snap = snapshot(&m, &params, &req);
     let lambda = worth::unknown_blocker_rate(&snap);

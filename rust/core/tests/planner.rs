@@ -7,8 +7,8 @@ use common::*;
 use nbv_core::cells::CellClass;
 use nbv_core::footprint::Footprint;
 use nbv_core::{
-    ClassGrid, GlobalPlanner, Goal, MapView, NbvPlanner, OccupancyMap, Outcome, Params, PlanError,
-    PlanRequest, Pose2, Stage, Thresholds, Trigger,
+    CancelToken, ClassGrid, GlobalPlanner, Goal, MapView, NbvPlanner, OccupancyMap, Outcome,
+    Params, PlanError, PlanRequest, Pose2, Stage, Thresholds, Trigger,
 };
 
 fn planner() -> NbvPlanner {
@@ -152,7 +152,7 @@ fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
         &params.camera,
         params.alpha,
         params.gamma,
-        None,
+        &nbv_core::budget::Until::never(),
     );
     let scores: Vec<_> = scores.into_iter().map(Option::unwrap).collect();
     assert!(scores[0].j > scores[1].j, "{:?}", scores);
@@ -349,7 +349,16 @@ fn invalid_parameters_and_poses_are_errors_that_change_nothing() {
         },
     ] {
         let e = p.plan(&m.grid, &bad).unwrap_err();
-        assert!(matches!(e, PlanError::InvalidInput(_)), "{e}");
+        assert!(
+            matches!(e, PlanError::InvalidInput(_) | PlanError::OffMap(_)),
+            "{e}"
+        );
+        // A pose off the map is told apart from a malformed one.
+        assert_eq!(
+            matches!(e, PlanError::OffMap(_)),
+            bad.start.x == -3.0 || bad.goal.x == 100.0,
+            "{e}"
+        );
         assert!(p.last_report().is_none(), "a rejected call leaves no trace");
     }
     // After the rejected calls the planner behaves like a fresh one.
@@ -765,6 +774,7 @@ fn a_robot_in_a_goal_region_cell_but_outside_the_radius_gets_a_plan_ending_on_th
             yaw: None,
         },
         map_stamp: 0,
+        tolerance_m: 0.0,
     };
     for mut planner in [
         Box::new(planner()) as Box<dyn GlobalPlanner>,
@@ -774,4 +784,120 @@ fn a_robot_in_a_goal_region_cell_but_outside_the_radius_gets_a_plan_ending_on_th
         let last = plan.last().unwrap();
         assert_eq!((last.x, last.y), (gx, gy), "{plan:?}");
     }
+}
+
+#[test]
+fn a_cancelled_call_leaves_goal_stage_and_report_as_they_were() {
+    let m = ascii(GAPS);
+    let (mut p, req, _, _) = stage1_on_gaps();
+    let (mut reference, ..) = stage1_on_gaps();
+    let token = CancelToken::new();
+    p.set_cancel(Some(token.clone()));
+    let reason = p.last_report().unwrap().reason.clone();
+    token.cancel();
+    // A new goal (which would reset the stages) and the current one.
+    let near = PlanRequest {
+        goal: Goal {
+            x: 6.0,
+            y: 1.5,
+            yaw: None,
+        },
+        ..req
+    };
+    assert_eq!(p.plan(&m.grid, &near), Err(PlanError::Cancelled));
+    assert_eq!(p.plan(&m.grid, &req), Err(PlanError::Cancelled));
+    assert_eq!(p.last_report().unwrap().reason, reason);
+    // Lowered: the planner goes on from Stage 2 exactly as one that was
+    // never cancelled.
+    token.clear();
+    let moved = PlanRequest {
+        map_stamp: 1,
+        ..req
+    };
+    let out = p.plan(&m.grid, &moved).unwrap();
+    assert_eq!(out, reference.plan(&m.grid, &moved).unwrap());
+    assert_eq!(out.stage, Stage::NavigateToNbv);
+    assert_eq!(p.last_report().unwrap().outcome, Outcome::ToNbv);
+    // Cancels landing anywhere in a call that changes the goal: whenever
+    // the call reports the cancel, the planner is as it was. (Spread over
+    // one uncancelled call's duration, so most land mid-call; no timing is
+    // asserted.)
+    let other = PlanRequest {
+        goal: Goal {
+            yaw: Some(0.0),
+            ..req.goal
+        },
+        ..req
+    };
+    let t = std::time::Instant::now();
+    stage1_on_gaps().0.plan(&m.grid, &other).unwrap();
+    let full = t.elapsed();
+    let mut cancelled = 0;
+    for k in 0..24 {
+        let (mut p, ..) = stage1_on_gaps();
+        let token = CancelToken::new();
+        p.set_cancel(Some(token.clone()));
+        let raiser = {
+            let token = token.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(full.mul_f64(f64::from(k) / 20.0));
+                token.cancel();
+            })
+        };
+        let result = p.plan(&m.grid, &other);
+        raiser.join().unwrap();
+        if result == Err(PlanError::Cancelled) {
+            cancelled += 1;
+            token.clear();
+            let (mut reference, ..) = stage1_on_gaps();
+            assert_eq!(
+                p.plan(&m.grid, &moved).unwrap(),
+                reference.plan(&m.grid, &moved).unwrap(),
+                "cancel {k}/20 of the way"
+            );
+        }
+    }
+    assert!(cancelled > 0);
+    // The baseline, too, reports the cancel and keeps its report.
+    let mut b = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+    b.plan(&m.grid, &req).unwrap();
+    let reason = b.last_report().unwrap().reason.clone();
+    b.set_cancel(Some(token.clone()));
+    token.cancel();
+    assert_eq!(b.plan(&m.grid, &near), Err(PlanError::Cancelled));
+    assert_eq!(b.last_report().unwrap().reason, reason);
+}
+
+#[test]
+fn a_caller_tolerance_widens_the_goal_region_of_an_obstructed_goal() {
+    // The goal G one cell inside a wall block: blocked under the default
+    // 0.3 m region, reachable when the caller accepts 1 m.
+    let m = ascii(
+        "
+        ################
+        #..............#
+        #.S.......###..#
+        #.........#G#..#
+        #.........###..#
+        #..............#
+        ################
+        ",
+    );
+    let req = request(&m, 0);
+    let e = planner().plan(&m.grid, &req).unwrap_err();
+    assert!(matches!(e, PlanError::GoalBlocked(_)), "{e}");
+    let tolerant = PlanRequest {
+        tolerance_m: 1.0,
+        ..req
+    };
+    let plan = planner().plan(&m.grid, &tolerant).unwrap().plan;
+    let (gx, gy) = m.marks[&'G'];
+    let end = plan.last().unwrap();
+    assert!(end.distance_to(gx, gy) <= 1.0 + 1e-9, "{end:?}");
+    let bad = PlanRequest {
+        tolerance_m: f64::NAN,
+        ..req
+    };
+    let e = planner().plan(&m.grid, &bad).unwrap_err();
+    assert!(matches!(e, PlanError::InvalidInput(_)), "{e}");
 }

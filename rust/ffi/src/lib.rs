@@ -27,6 +27,7 @@
 
 use nbv_core::cells::CellClass;
 use nbv_core::params::FieldKind;
+use nbv_core::CancelToken;
 use nbv_core::OccupancyMap;
 use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Outcome, Params, PlanError, PlanRequest, Pose2,
@@ -72,6 +73,37 @@ pub enum NbvStatus {
     /// The time budget (time_budget_ms) ran out before a step without which
     /// there is no plan; nbv_last_error() names the step.
     TimeBudget = 8,
+    /// The start or the goal lies outside the map the planner can plan on
+    /// (start and goal farther apart than the planning window allows).
+    OffMap = 9,
+    /// nbv_planner_cancel() stopped the call; the planner's state is as it
+    /// was before the call.
+    Cancelled = 10,
+}
+
+impl NbvStatus {
+    /// The status's name: logs, the plugin's outcome topic, tests.
+    pub fn name(self) -> &'static CStr {
+        match self {
+            NbvStatus::Ok => c"ok",
+            NbvStatus::InvalidArgument => c"invalid_argument",
+            NbvStatus::InvalidMap => c"invalid_map",
+            NbvStatus::BinaryMap => c"binary_map",
+            NbvStatus::NoMap => c"no_map",
+            NbvStatus::GoalBlocked => c"goal_blocked",
+            NbvStatus::Unreachable => c"unreachable",
+            NbvStatus::Internal => c"internal",
+            NbvStatus::TimeBudget => c"time_budget",
+            NbvStatus::OffMap => c"off_map",
+            NbvStatus::Cancelled => c"cancelled",
+        }
+    }
+}
+
+/// The name of a status ("ok", "goal_blocked", ...), a static string.
+#[no_mangle]
+pub extern "C" fn nbv_status_name(status: NbvStatus) -> *const c_char {
+    status.name().as_ptr()
 }
 
 /// Which planner a handle runs.

@@ -32,6 +32,10 @@ pub struct NbvPlannerHandle {
     /// Viewpoints of the maps set since the last plan call, oldest first.
     views: Mutex<Vec<MapView>>,
     inner: Mutex<Inner>,
+    /// Raised by nbv_planner_cancel(), from any thread, while a plan call
+    /// holds `inner`: outside that lock so that the cancel is not stuck
+    /// behind the call it cancels.
+    cancel: CancelToken,
 }
 
 /// Viewpoints kept between two plan calls: at 1 Hz planning and a map rate
@@ -88,6 +92,7 @@ pub unsafe extern "C" fn nbv_planner_new(
             map: Mutex::new(None),
             views: Mutex::new(Vec::new()),
             inner: Mutex::new(inner),
+            cancel: CancelToken::new(),
         }));
         NbvStatus::Ok
     });
@@ -286,7 +291,9 @@ pub unsafe extern "C" fn nbv_planner_set_obstacles(
 }
 
 /// Plans from `start` to `goal` (its yaw is used when `use_goal_yaw`) on the
-/// current map. Read the result back with the functions below.
+/// current map. The goal region's radius is the larger of `tolerance_m`
+/// and the parameter goal_tolerance_m (pass 0 for the parameter's). Read
+/// the result back with the functions below.
 ///
 /// # Safety
 /// `h` must be a live handle.
@@ -296,6 +303,7 @@ pub unsafe extern "C" fn nbv_planner_plan(
     start: NbvPose,
     goal: NbvPose,
     use_goal_yaw: bool,
+    tolerance_m: f64,
 ) -> NbvStatus {
     guarded(|| {
         // SAFETY: forwarded from the caller.
@@ -325,7 +333,7 @@ pub unsafe extern "C" fn nbv_planner_plan(
             .window_around(&[(start.x, start.y), (goal.x, goal.y)])
         {
             Ok(w) => w,
-            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            Err(e) => return fail(NbvStatus::OffMap, e.to_string()),
         };
         let (mut grid, stamp) = {
             let map = lock(&h.map);
@@ -347,12 +355,15 @@ pub unsafe extern "C" fn nbv_planner_plan(
         for view in std::mem::take(&mut *lock(&h.views)) {
             inner.planner.observe(view);
         }
+        // A cancel counts from the start of this call on.
+        h.cancel.clear();
         let result = inner.planner.plan(
             &grid,
             &PlanRequest {
                 start,
                 goal,
                 map_stamp: stamp,
+                tolerance_m,
             },
         );
         inner.report = inner.planner.last_report().cloned();
@@ -384,9 +395,56 @@ pub unsafe extern "C" fn nbv_planner_plan(
                     PlanError::GoalBlocked(_) => NbvStatus::GoalBlocked,
                     PlanError::Unreachable(_) => NbvStatus::Unreachable,
                     PlanError::TimeBudget(_) => NbvStatus::TimeBudget,
+                    PlanError::OffMap(_) => NbvStatus::OffMap,
+                    PlanError::Cancelled => NbvStatus::Cancelled,
                 };
                 fail(status, e.to_string())
             }
+        }
+    })
+}
+
+/// Makes the following plan calls cancellable by nbv_planner_cancel() (or
+/// not). A cancellable call keeps a copy of the planner's state to restore
+/// on a cancel, which a caller that never cancels need not pay for.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_set_cancellable(
+    h: *mut NbvPlannerHandle,
+    cancellable: bool,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        match unsafe { handle(h) } {
+            Ok(h) => {
+                let token = cancellable.then(|| h.cancel.clone());
+                lock(&h.inner).planner.set_cancel(token);
+                NbvStatus::Ok
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+/// Asks the plan call running on `h` (on another thread) to stop: it
+/// returns `NBV_STATUS_CANCELLED` promptly and leaves the planner's state
+/// as it was. Has no effect unless nbv_planner_set_cancellable() was set,
+/// and none on a call that starts afterwards. Never blocks.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_cancel(h: *const NbvPlannerHandle) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        match unsafe { handle(h) } {
+            Ok(h) => {
+                h.cancel.cancel();
+                NbvStatus::Ok
+            }
+            Err(s) => s,
         }
     })
 }

@@ -71,11 +71,11 @@ fn bad_arguments_are_statuses_not_crashes() {
             yaw: 0.0,
         };
         assert_eq!(
-            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false, 0.0),
             NbvStatus::NoMap
         );
         assert_eq!(
-            nbv_planner_plan(h, NbvPose { x: f64::NAN, ..p }, p, false),
+            nbv_planner_plan(h, NbvPose { x: f64::NAN, ..p }, p, false, 0.0),
             NbvStatus::InvalidArgument
         );
         assert_eq!(
@@ -109,7 +109,7 @@ fn bad_arguments_are_statuses_not_crashes() {
             NbvStatus::InvalidArgument
         );
         assert_eq!(
-            nbv_planner_plan(std::ptr::null_mut(), p, p, false),
+            nbv_planner_plan(std::ptr::null_mut(), p, p, false, 0.0),
             NbvStatus::InvalidArgument
         );
         // A NaN viewpoint is refused before the map is even parsed.
@@ -129,7 +129,7 @@ fn bad_arguments_are_statuses_not_crashes() {
         );
         assert!(err().contains("viewpoint"), "{}", err());
         assert_eq!(
-            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false),
+            nbv_planner_plan(h, p, NbvPose { x: 1.0, ..p }, false, 0.0),
             NbvStatus::NoMap
         );
         assert_eq!(
@@ -180,7 +180,7 @@ fn plans_on_a_full_octomap_message() {
             yaw: 0.5,
         };
         assert_eq!(
-            nbv_planner_plan(h, start, goal, true),
+            nbv_planner_plan(h, start, goal, true, 0.0),
             NbvStatus::Ok,
             "{}",
             err()
@@ -247,7 +247,7 @@ fn plans_on_a_full_octomap_message() {
         );
         nbv_planner_reset(h);
         assert_eq!(
-            nbv_planner_plan(h, start, goal, true),
+            nbv_planner_plan(h, start, goal, true, 0.0),
             NbvStatus::Ok,
             "{}",
             err()
@@ -302,5 +302,105 @@ fn the_mapper_builds_full_maps_the_planner_reads() {
         assert_eq!(set_map(h, c"OcTree".as_ptr(), false, p, n), NbvStatus::Ok);
         nbv_planner_free(h);
         nbv_mapper_free(m);
+    }
+}
+
+#[test]
+fn a_cancel_from_another_thread_stops_the_call_and_changes_nothing() {
+    let mut tree = OcTree::new(0.25).unwrap();
+    let mapper = nbv_octomap::RangeAwareMapper::default();
+    // A wall at x = 3 with a few returns only, so the way to the goal
+    // behind it is uncertain and Stage 1 has work to do.
+    let cloud: Vec<[f32; 3]> = (0..40).map(|k| [3.0, -2.0 + 0.1 * k as f32, 0.4]).collect();
+    mapper.insert(&mut tree, [0.0, 0.0, 0.4], &cloud).unwrap();
+    let data = tree.full_data().unwrap();
+    let start = NbvPose::default();
+    let goal = NbvPose {
+        x: 6.0,
+        ..NbvPose::default()
+    };
+    struct Shared(*mut NbvPlannerHandle);
+    // SAFETY: the handle is thread-safe (its state is behind mutexes);
+    // the test frees it only after the thread has ended.
+    unsafe impl Send for Shared {}
+    unsafe impl Sync for Shared {}
+    let plan_of = |h: *mut NbvPlannerHandle| unsafe {
+        let n = nbv_planner_plan_poses(h, std::ptr::null_mut(), 0);
+        let mut poses = vec![NbvPose::default(); n];
+        nbv_planner_plan_poses(h, poses.as_mut_ptr(), n);
+        poses
+    };
+    unsafe {
+        let new = || {
+            let h = nbv_planner_new(NbvPlannerKind::Nbv, std::ptr::null());
+            assert_eq!(
+                set_map(h, c"OcTree".as_ptr(), false, data.as_ptr(), data.len()),
+                NbvStatus::Ok
+            );
+            h
+        };
+        let reference = new();
+        assert_eq!(
+            nbv_planner_plan(reference, start, goal, false, 0.0),
+            NbvStatus::Ok,
+            "{}",
+            err()
+        );
+        let h = new();
+        assert_eq!(nbv_planner_set_cancellable(h, true), NbvStatus::Ok);
+        let done = std::sync::atomic::AtomicBool::new(false);
+        let shared = Shared(h);
+        let status = std::thread::scope(|s| {
+            s.spawn(|| {
+                let shared = &shared;
+                // Keeps cancelling until the call has returned: the call
+                // lowers the flag when it starts, so a cancel lands in it.
+                while !done.load(std::sync::atomic::Ordering::SeqCst) {
+                    assert_eq!(nbv_planner_cancel(shared.0), NbvStatus::Ok);
+                    std::thread::sleep(std::time::Duration::from_micros(200));
+                }
+            });
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            let status = nbv_planner_plan(h, start, goal, false, 0.0);
+            done.store(true, std::sync::atomic::Ordering::SeqCst);
+            status
+        });
+        assert_eq!(status, NbvStatus::Cancelled, "{}", err());
+        assert_eq!(
+            CStr::from_ptr(nbv_status_name(status)).to_str().unwrap(),
+            "cancelled"
+        );
+        assert_eq!(nbv_planner_plan_poses(h, std::ptr::null_mut(), 0), 0);
+        // Not cancelled again: the same plan as a planner never cancelled.
+        assert_eq!(
+            nbv_planner_plan(h, start, goal, false, 0.0),
+            NbvStatus::Ok,
+            "{}",
+            err()
+        );
+        assert_eq!(plan_of(h), plan_of(reference));
+        assert_eq!(nbv_planner_stage(h), nbv_planner_stage(reference));
+        // Not cancellable: a cancel is ignored.
+        assert_eq!(nbv_planner_set_cancellable(h, false), NbvStatus::Ok);
+        nbv_planner_reset(h);
+        nbv_planner_reset(reference);
+        assert_eq!(nbv_planner_cancel(h), NbvStatus::Ok);
+        assert_eq!(nbv_planner_plan(h, start, goal, false, 0.0), NbvStatus::Ok);
+        assert_eq!(
+            nbv_planner_cancel(std::ptr::null()),
+            NbvStatus::InvalidArgument
+        );
+        // Planning windows that cannot hold start and goal: off the map.
+        let far = NbvPose {
+            x: 1e4,
+            ..NbvPose::default()
+        };
+        assert_eq!(
+            nbv_planner_plan(h, start, far, false, 0.0),
+            NbvStatus::OffMap
+        );
+        assert!(err().contains("max_window_m"), "{}", err());
+        nbv_planner_free(h);
+        nbv_planner_free(reference);
     }
 }

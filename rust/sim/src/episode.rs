@@ -390,6 +390,7 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
                 start: believed,
                 goal,
                 map_stamp: frames,
+                tolerance_m: 0.0,
             };
             let result = planner.plan(&grid, &req);
             wall.planning_s += elapsed_s(t0);

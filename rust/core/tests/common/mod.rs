@@ -71,6 +71,7 @@ pub fn request(m: &AsciiMap, stamp: u64) -> PlanRequest {
             yaw: None,
         },
         map_stamp: stamp,
+        tolerance_m: 0.0,
     }
 }
 
