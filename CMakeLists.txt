@@ -126,6 +126,32 @@ endif()
 target_link_options(nbv_planner_plugins PRIVATE -Wl,--exclude-libs,ALL)
 add_dependencies(nbv_planner_plugins nbv_rust)
 
+# The native Move Base Flex planners, where MBF is installed: a library of
+# their own on top of the move_base one (same shim, same core), so that the
+# move_base plugins neither need nor load MBF.
+find_package(mbf_costmap_core QUIET)
+find_package(mbf_msgs QUIET)
+if(nav_core_FOUND AND mbf_costmap_core_FOUND AND mbf_msgs_FOUND)
+  message(STATUS "nbv_planner: building the Move Base Flex planners against ${mbf_costmap_core_DIR}")
+  add_library(nbv_planner_mbf_plugins cpp_plugin/src/mbf_planner.cpp)
+  target_include_directories(nbv_planner_mbf_plugins PRIVATE cpp_plugin/include)
+  target_include_directories(nbv_planner_mbf_plugins SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${mbf_costmap_core_INCLUDE_DIRS}
+                             ${mbf_msgs_INCLUDE_DIRS} ${catkin_INCLUDE_DIRS})
+  target_compile_options(nbv_planner_mbf_plugins PRIVATE -Wall -Wextra)
+  target_compile_features(nbv_planner_mbf_plugins PRIVATE cxx_std_14)
+  target_compile_definitions(nbv_planner_mbf_plugins PRIVATE NBV_HAVE_COSTMAP_2D)
+  # The generated header only (nbv_planner_ffi.h's types): the Rust code is in nbv_planner_plugins.
+  target_include_directories(nbv_planner_mbf_plugins PRIVATE ${NBV_HEADER_DIR})
+  target_link_libraries(nbv_planner_mbf_plugins nbv_planner_plugins ${mbf_costmap_core_LIBRARIES} ${catkin_LIBRARIES})
+  install(TARGETS nbv_planner_mbf_plugins
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  set(NBV_HAVE_MBF TRUE)
+else()
+  message(STATUS "nbv_planner: Move Base Flex (mbf_costmap_core) not found; building the move_base plugins only")
+  set(NBV_HAVE_MBF FALSE)
+endif()
+
 # The mapping node: octomap_full with the paper's range-aware clamping.
 add_executable(nbv_mapper cpp_plugin/src/mapper_node.cpp)
 target_include_directories(nbv_mapper PRIVATE cpp_plugin/include)
@@ -148,7 +174,7 @@ install(TARGETS nbv_mapper nbv_planner_plugins nbv_sim_node
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 catkin_install_python(PROGRAMS scripts/nbv_send_goal.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(FILES nbv_planner_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nbv_planner_plugins.xml nbv_planner_mbf_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The nbv tool is cargo's output, a byproduct of nbv_rust (catkin_lint sees
 # no rule that makes it, hence the pragma).
 #catkin_lint: ignore_once missing_file

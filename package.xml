@@ -38,6 +38,9 @@
   <depend>visualization_msgs</depend>
   <depend>topic_tools</depend>
   <depend>dynamic_reconfigure</depend>
+  <!-- The native Move Base Flex planners (built where MBF is found). -->
+  <depend>mbf_costmap_core</depend>
+  <depend>mbf_msgs</depend>
 
   <!-- nbv_send_goal.py, the launch files and the shipped move_base
        configuration (its local planner, its costmap layers). -->
@@ -51,6 +54,8 @@
   <exec_depend>dwa_local_planner</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>octomap_server</exec_depend>
+  <!-- nbv_mbf.launch: MBF's costmap navigation server. -->
+  <exec_depend>mbf_costmap_nav</exec_depend>
 
   <test_depend>rostest</test_depend>
   <!-- move_base's default global planner, through the doorway beside ours. -->
@@ -67,5 +72,6 @@
 
   <export>
     <nav_core plugin="${prefix}/nbv_planner_plugins.xml"/>
+    <mbf_costmap_core plugin="${prefix}/nbv_planner_mbf_plugins.xml"/>
   </export>
 </package>

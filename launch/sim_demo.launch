@@ -20,6 +20,9 @@
   <arg name="max_range" default="7.0"/>
   <!-- NBVPlanner's variant: paper (Sec. IV) or opt (nbv-opt). -->
   <arg name="variant" default="paper"/>
+  <!-- move_base, or mbf (Move Base Flex with the native MBF planners:
+       launch/nbv_mbf.launch; the goal goes to its move_base action). -->
+  <arg name="navigation" default="move_base"/>
   <arg name="rviz" default="true"/>
   <arg name="mapper_respawn" default="false"/>
 
@@ -30,9 +33,18 @@
     <param name="seed" value="$(arg seed)"/>
   </node>
 
-  <include file="$(find nbv_planner)/launch/nbv_move_base.launch">
+  <include if="$(eval navigation == 'move_base')" file="$(find nbv_planner)/launch/nbv_move_base.launch">
     <arg name="planner" value="$(eval planner if '/' in planner else 'nbv_planner/' + planner)"/>
     <arg name="local_planner" value="$(arg local_planner)"/>
+    <arg name="cloud_topic" value="/cloud"/>
+    <arg name="cmd_vel_topic" value="/cmd_vel"/>
+    <arg name="odom_topic" value="/odom"/>
+    <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="variant" value="$(arg variant)"/>
+    <arg name="mapper_respawn" value="$(arg mapper_respawn)"/>
+  </include>
+
+  <include if="$(eval navigation == 'mbf')" file="$(find nbv_planner)/launch/nbv_mbf.launch">
     <arg name="cloud_topic" value="/cloud"/>
     <arg name="cmd_vel_topic" value="/cmd_vel"/>
     <arg name="odom_topic" value="/odom"/>
@@ -44,6 +56,10 @@
   <node unless="$(eval goal == 'none')" pkg="nbv_planner" type="nbv_send_goal.py" name="nbv_send_goal" output="screen">
     <param name="goal" value="$(arg goal)"/>
     <param name="world" value="$(arg world)"/>
+    <param if="$(eval navigation == 'mbf')" name="action" value="move_base_flex/move_base"/>
+    <!-- MBF names its plugins: NBVPlanner, ThresholdPlanner; TrajectoryPlannerROS, DWAPlannerROS. -->
+    <param if="$(eval navigation == 'mbf')" name="planner" value="$(eval planner.split('/')[-1])"/>
+    <param if="$(eval navigation == 'mbf')" name="controller" value="$(eval local_planner.split('/')[-1])"/>
   </node>
 
   <include if="$(arg rviz)" file="$(find nbv_planner)/launch/rviz.launch"/>

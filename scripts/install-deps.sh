@@ -23,6 +23,8 @@ PACKAGES=(
   python3-map-msgs libmove-base-msgs-dev python3-move-base-msgs
   libtf2-sensor-msgs-dev libtf-dev python3-tf python3-actionlib python3-tf2-ros
   libbullet-dev libyaml-cpp-dev python3-numpy libsdl-image1.2-dev libsdl1.2-dev
+  # Move Base Flex, built from source for its tests, on top of the above.
+  libstd-srvs-dev python3-std-srvs libactionlib-dev
 )
 
 missing=()

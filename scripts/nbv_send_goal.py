@@ -53,11 +53,23 @@ def main():
         x, y, yaw_deg = (float(v) for v in spec.split(","))
         yaw = math.radians(yaw_deg)
     odometer = Odometer()
-    client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+    # "move_base" (move_base_msgs), or Move Base Flex's mbf_msgs action
+    # (e.g. move_base_flex/move_base) with the planner and controller by name.
+    action = rospy.get_param("~action", "move_base")
+    mbf = action != "move_base"
+    if mbf:
+        import mbf_msgs.msg  # only where MBF is used
+
+        client = actionlib.SimpleActionClient(action, mbf_msgs.msg.MoveBaseAction)
+        goal = mbf_msgs.msg.MoveBaseGoal()
+        goal.planner = rospy.get_param("~planner", "NBVPlanner")
+        goal.controller = rospy.get_param("~controller", "TrajectoryPlannerROS")
+    else:
+        client = actionlib.SimpleActionClient(action, MoveBaseAction)
+        goal = MoveBaseGoal()
     if not client.wait_for_server(rospy.Duration(60.0)):
-        rospy.logerr("nbv_send_goal: no move_base action server")
+        rospy.logerr("nbv_send_goal: no %s action server", action)
         return
-    goal = MoveBaseGoal()
     goal.target_pose.header.frame_id = frame
     goal.target_pose.header.stamp = rospy.Time.now()
     goal.target_pose.pose.position.x = x
@@ -75,12 +87,17 @@ def main():
         distance, last = odometer.distance, odometer.last
     names = {v: k for k, v in GoalStatus.__dict__.items() if k.isupper()}
     off = math.hypot(last[0] - x, last[1] - y) if last else float("nan")
+    outcome = ""
+    result = client.get_result() if mbf else None
+    if result is not None:
+        outcome = " (MBF outcome %d: %s)" % (result.outcome, result.message)
     rospy.loginfo(
-        "nbv_send_goal: %s after %.1f s, %.2f m travelled, %.2f m from the goal",
+        "nbv_send_goal: %s after %.1f s, %.2f m travelled, %.2f m from the goal%s",
         names.get(state, state),
         (rospy.Time.now() - start).to_sec(),
         distance,
         off,
+        outcome,
     )
 
 

@@ -56,14 +56,20 @@ logged() {
 }
 
 # What the suite needs from outside the repository, checked before anything
-# runs: the ROS navigation stack (installed, or an upstream source archive
-# to build it from) and a rosdistro snapshot for the offline rosdep checks.
+# runs: the ROS navigation stack and Move Base Flex (installed, or upstream
+# source archives to build them from) and a rosdistro snapshot for the
+# offline rosdep checks.
 prerequisites() {
   local missing=()
   if ! PATH="$SYS_PATH" rospack find move_base >/dev/null 2>&1 &&
     { [ -z "${NBV_NAVIGATION_ARCHIVE:-}" ] || [ ! -f "$NBV_NAVIGATION_ARCHIVE" ]; }; then
     missing+=("the ROS navigation stack: install it (ROS Noetic: apt install ros-noetic-navigation) or set
     NBV_NAVIGATION_ARCHIVE to a ros-planning/navigation noetic-devel source archive (.tar.gz)")
+  fi
+  if ! PATH="$SYS_PATH" rospack find mbf_costmap_nav >/dev/null 2>&1 &&
+    { [ -z "${NBV_MBF_ARCHIVE:-}" ] || [ ! -f "$NBV_MBF_ARCHIVE" ]; }; then
+    missing+=("Move Base Flex: install it (ROS Noetic: apt install ros-noetic-move-base-flex) or set
+    NBV_MBF_ARCHIVE to a magazino/move_base_flex noetic source archive (.tar.gz)")
   fi
   if [ -z "${NBV_ROSDISTRO_ARCHIVE:-}" ] || [ ! -f "$NBV_ROSDISTRO_ARCHIVE" ]; then
     missing+=("a rosdistro snapshot for the offline rosdep checks: set NBV_ROSDISTRO_ARCHIVE to a
@@ -72,17 +78,19 @@ prerequisites() {
   if [ ${#missing[@]} -gt 0 ]; then
     echo "make test needs, and this machine lacks:" >&2
     printf '  - %s\n' "${missing[@]}" >&2
-    echo "e.g. NBV_NAVIGATION_ARCHIVE=/path/navigation-noetic.tar.gz NBV_ROSDISTRO_ARCHIVE=/path/rosdistro.tar.gz make test" >&2
+    echo "e.g. NBV_NAVIGATION_ARCHIVE=/path/navigation-noetic.tar.gz NBV_MBF_ARCHIVE=/path/move_base_flex-noetic.tar.gz NBV_ROSDISTRO_ARCHIVE=/path/rosdistro.tar.gz make test" >&2
     return 1
   fi
-  echo "navigation stack: ${NBV_NAVIGATION_ARCHIVE:-installed}; rosdistro: $NBV_ROSDISTRO_ARCHIVE"
+  echo "navigation stack: ${NBV_NAVIGATION_ARCHIVE:-installed}; MBF: ${NBV_MBF_ARCHIVE:-installed}; rosdistro: $NBV_ROSDISTRO_ARCHIVE"
 }
 
-# Debian ships no navigation stack: build upstream move_base for the tests
-# (once; kept in target/navigation-ws) unless one is installed.
+# Debian ships no navigation stack and no MBF: build upstream move_base and
+# MBF for the tests (once; kept in target/navigation-ws and target/mbf-ws)
+# unless they are installed.
 navigation() {
-  if PATH="$SYS_PATH" rospack find move_base >/dev/null 2>&1; then
-    echo "move_base is installed: using it"
+  if PATH="$SYS_PATH" rospack find move_base >/dev/null 2>&1 &&
+    PATH="$SYS_PATH" rospack find mbf_costmap_nav >/dev/null 2>&1; then
+    echo "move_base and MBF are installed: using them"
   else
     bash scripts/build-navigation.sh >/dev/null
   fi
@@ -96,7 +104,7 @@ stage "cargo fmt --check" cargo fmt --all -- --check
 stage "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings
 stage "cargo test" logged cargo-test.log count_cargo cargo test --workspace --all-targets
 stage "doc tests" logged cargo-doctest.log count_cargo cargo test --workspace --doc
-stage "navigation stack (upstream move_base)" navigation
+stage "navigation stack and Move Base Flex (upstream)" navigation
 stage "catkin_make (CMake 3.16, cargo offline) and rostests" logged catkin.log count_catkin scripts/catkin-test.sh
 stage "catkin build --install and a rostest from the install space" \
   logged install-test.log count_checks bash scripts/install-test.sh

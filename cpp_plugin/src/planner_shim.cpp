@@ -140,30 +140,6 @@ std::string toml(const std::vector<std::pair<std::string, std::string>>& entries
 
 const char* lastError() { return nbv_last_error(); }
 
-// A status as the outcome topic names it.
-const char* statusName(NbvStatus s) {
-  switch (s) {
-    case NBV_STATUS_OK:
-      return "ok";
-    case NBV_STATUS_INVALID_ARGUMENT:
-      return "invalid_argument";
-    case NBV_STATUS_INVALID_MAP:
-      return "invalid_map";
-    case NBV_STATUS_BINARY_MAP:
-      return "binary_map";
-    case NBV_STATUS_NO_MAP:
-      return "no_map";
-    case NBV_STATUS_GOAL_BLOCKED:
-      return "goal_blocked";
-    case NBV_STATUS_UNREACHABLE:
-      return "unreachable";
-    case NBV_STATUS_TIME_BUDGET:
-      return "time_budget";
-    default:
-      return "internal";
-  }
-}
-
 geometry_msgs::PoseStamped toMsg(const NbvPose& p, const std::string& frame, const ros::Time& stamp) {
   geometry_msgs::PoseStamped out;
   out.header.frame_id = frame;
@@ -206,8 +182,18 @@ PlannerShim::~PlannerShim() {
   nbv_planner_free(service_handle_);
 }
 
-NBVPlanner::NBVPlanner() : PlannerShim(NBV_PLANNER_KIND_NBV, "NBVPlanner") {}
-ThresholdPlanner::ThresholdPlanner() : PlannerShim(NBV_PLANNER_KIND_THRESHOLD, "ThresholdPlanner") {}
+NBVPlanner::NBVPlanner() : NavCorePlanner(NBV_PLANNER_KIND_NBV, "NBVPlanner") {}
+ThresholdPlanner::ThresholdPlanner() : NavCorePlanner(NBV_PLANNER_KIND_THRESHOLD, "ThresholdPlanner") {}
+
+void NavCorePlanner::initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) {
+  // move_base never cancels a call: no state copies for it.
+  shim_.initialize(name, costmap_ros, false);
+}
+
+bool NavCorePlanner::makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                              std::vector<geometry_msgs::PoseStamped>& plan) {
+  return shim_.plan(start, goal, 0.0, plan).ok() && !plan.empty();
+}
 
 std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   // Each parameter is checked alone, so that one bad value is reported by
@@ -256,7 +242,7 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   return toml(good);
 }
 
-void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) {
+void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* costmap_ros, bool cancellable) {
   if (initialized_) {
     ROS_WARN("%s: initialize called twice; ignored", class_name_.c_str());
     return;
@@ -271,6 +257,8 @@ void PlannerShim::initialize(std::string name, costmap_2d::Costmap2DROS* costmap
     applied_.clear();
     handle_.reset(nbv_planner_new(kind_, nullptr), nbv_planner_free);
   }
+  cancellable_ = cancellable;
+  if (cancellable) nbv_planner_set_cancellable(handle_.get(), true);
   // Defaults from the core, so they are written once.
   NbvGridSettings grid = nbv_grid_defaults();
   pnh.param("ground_z_m", grid.ground_z_m, grid.ground_z_m);
@@ -359,8 +347,14 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
     // One clear message, repeated at most every 10 s: a misconfigured topic
     // would otherwise flood the log at the map's rate.
     ROS_ERROR_THROTTLE(10.0, "%s: map refused: %s", class_name_.c_str(), lastError());
+    {
+      std::lock_guard<std::mutex> lock(frame_mutex_);
+      map_error_ = lastError();
+    }
+    map_refused_.store(s);
     return;
   }
+  map_refused_.store(NBV_STATUS_OK);
   {
     std::lock_guard<std::mutex> lock(frame_mutex_);
     map_frame_ = m.frame_id;
@@ -400,42 +394,71 @@ bool PlannerShim::toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs
   }
 }
 
-bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
-                           std::vector<geometry_msgs::PoseStamped>& plan) {
+bool PlannerShim::cancel() {
+  const std::shared_ptr<NbvPlannerHandle> current = std::atomic_load(&handle_);
+  return current && nbv_planner_cancel(current.get()) == NBV_STATUS_OK;
+}
+
+PlanResult PlannerShim::plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                             double tolerance, std::vector<geometry_msgs::PoseStamped>& plan) {
   plan.clear();
+  PlanResult result;
+  auto fail = [&](PlanProblem problem, NbvStatus status, const std::string& message) {
+    result.problem = problem;
+    result.status = status;
+    result.message = message;
+    ROS_ERROR_THROTTLE(kErrorRepeatS, "%s: %s", class_name_.c_str(), message.c_str());
+    return result;
+  };
   // The handle of this call: a reconfiguration may swap in a new one meanwhile.
   const std::shared_ptr<NbvPlannerHandle> current = std::atomic_load(&handle_);
   NbvPlannerHandle* handle = current.get();
-  if (!initialized_ || !handle) {
-    ROS_ERROR("%s: makePlan before initialize", class_name_.c_str());
-    return false;
-  }
-  if (!finitePose(start) || !finitePose(goal)) {
-    ROS_ERROR("%s: start or goal pose is not finite", class_name_.c_str());
-    return false;
+  if (!initialized_ || !handle) return fail(PlanProblem::NotInitialized, NBV_STATUS_OK, "makePlan before initialize");
+  if (!finitePose(start)) return fail(PlanProblem::InvalidStart, NBV_STATUS_INVALID_ARGUMENT, "the start pose is not finite");
+  if (!finitePose(goal)) return fail(PlanProblem::InvalidGoal, NBV_STATUS_INVALID_ARGUMENT, "the goal pose is not finite");
+  if (!(std::isfinite(tolerance) && tolerance >= 0.0)) {
+    return fail(PlanProblem::InvalidGoal, NBV_STATUS_INVALID_ARGUMENT,
+                "the goal tolerance " + std::to_string(tolerance) + " is not a finite length >= 0");
   }
   if (map_count_.load() == 0) {
-    ROS_ERROR_THROTTLE(5.0, "%s: no full OctoMap received yet on %s", class_name_.c_str(), map_sub_.getTopic().c_str());
-    return false;
+    // Maps came but were refused (a binary OctoMap, truncated bytes): say why.
+    const NbvStatus refused = static_cast<NbvStatus>(map_refused_.load());
+    if (refused != NBV_STATUS_OK) {
+      std::lock_guard<std::mutex> lock(frame_mutex_);
+      return fail(PlanProblem::None, refused, "every map received on " + map_sub_.getTopic() + " was refused: " + map_error_);
+    }
+    return fail(PlanProblem::None, NBV_STATUS_NO_MAP, "no full OctoMap received yet on " + map_sub_.getTopic());
   }
   geometry_msgs::PoseStamped s, g;
-  if (!toMapFrame(start, s) || !toMapFrame(goal, g)) return false;
+  if (!toMapFrame(start, s) || !toMapFrame(goal, g)) {
+    return fail(PlanProblem::Transform, NBV_STATUS_OK, "cannot transform the start or the goal into the map frame");
+  }
   NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
-  if (use_costmap_obstacles_ && !setCostmapObstacles(handle, s.header.frame_id)) return false;
+  if (use_costmap_obstacles_ && !setCostmapObstacles(handle, s.header.frame_id)) {
+    return fail(PlanProblem::Transform, NBV_STATUS_OK, "cannot place the costmap's obstacles in the map frame");
+  }
   auto t0 = std::chrono::steady_clock::now();
-  NbvStatus st = nbv_planner_plan(handle, sp, gp, true);
+  NbvStatus st = nbv_planner_plan(handle, sp, gp, true, tolerance);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  result.status = st;
+  if (st == NBV_STATUS_CANCELLED) {
+    // The core left its state (and report) as before the call: nothing new to show.
+    result.message = "cancelled";
+    ROS_INFO("%s: planning cancelled after %.1f ms", class_name_.c_str(), ms);
+    return result;
+  }
   // The core bounds the whole call by the budget: steps that can be cut
   // (the RRT, the objective, relinking) stop and the reason says so; a step
   // without which there is no plan ends the call with
   // NBV_STATUS_TIME_BUDGET. Say also when the call still ran long.
   const std::string reason = nbv_planner_reason(handle);
+  const double budget_ms = time_budget_ms_.load();
   if (nbv_planner_budget_hit(handle)) {
     ROS_WARN("%s: %s", class_name_.c_str(), reason.c_str());
-  } else if (time_budget_ms_ > 0 && ms > time_budget_ms_) {
-    ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms,
-             time_budget_ms_, nbv_planner_stage(handle), reason.c_str());
+  } else if (budget_ms > 0 && ms > budget_ms) {
+    ROS_WARN("%s: planning took %.1f ms, over the %.0f ms budget (stage %d: %s)", class_name_.c_str(), ms, budget_ms,
+             nbv_planner_stage(handle), reason.c_str());
   }
   bool ok = st == NBV_STATUS_OK;
   if (!ok) {
@@ -443,17 +466,24 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
     // planner_patience runs out: say each new failure once, and a repeated
     // one at most every few seconds.
     const std::string error = lastError();
+    result.message = error;
     const ros::WallTime now = ros::WallTime::now();
+    std::lock_guard<std::mutex> lock(log_mutex_);
     if (error != last_error_ || (now - last_error_time_).toSec() >= kErrorRepeatS) {
       ROS_ERROR("%s: %s", class_name_.c_str(), error.c_str());
       last_error_ = error;
       last_error_time_ = now;
     }
   } else {
-    last_error_.clear();
+    {
+      std::lock_guard<std::mutex> lock(log_mutex_);
+      last_error_.clear();
+    }
+    result.message = reason;
     size_t n = nbv_planner_plan_poses(handle, nullptr, 0);
     std::vector<NbvPose> poses(n);
     nbv_planner_plan_poses(handle, poses.data(), n);
+    for (size_t i = 1; i < n; ++i) result.length_m += std::hypot(poses[i].x - poses[i - 1].x, poses[i].y - poses[i - 1].y);
     // The plan comes back in the map frame; hand it over in the start's.
     const std::string& map_frame = s.header.frame_id;
     geometry_msgs::TransformStamped to_start;
@@ -462,8 +492,8 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
       try {
         to_start = tf_->lookupTransform(start.header.frame_id, map_frame, ros::Time(0), ros::Duration(0.05));
       } catch (const tf2::TransformException& e) {
-        ROS_ERROR("%s: cannot transform the plan into %s: %s", class_name_.c_str(), start.header.frame_id.c_str(), e.what());
-        return false;
+        return fail(PlanProblem::Transform, st,
+                    "cannot transform the plan into " + start.header.frame_id + ": " + e.what());
       }
     }
     for (const auto& p : poses) {
@@ -476,14 +506,11 @@ bool PlannerShim::makePlan(const geometry_msgs::PoseStamped& start, const geomet
       plan.push_back(m);
     }
   }
-  // A stage change (and what decided it) is worth a line in move_base's log.
+  // A stage change (and what decided it) is worth a line in the log.
   const int stage = nbv_planner_stage(handle);
-  if (ok && stage != last_stage_) {
-    ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
-    last_stage_ = stage;
-  }
+  if (ok && stage != last_stage_.exchange(stage)) ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
   publish(handle, s.header.frame_id, start.header.stamp, st);
-  return ok && !plan.empty();
+  return result;
 }
 
 bool PlannerShim::setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame) {
@@ -557,7 +584,7 @@ bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan:
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
   // Every query is a goal of its own: a fresh Stage 1.
   nbv_planner_reset(service_handle_);
-  if (nbv_planner_plan(service_handle_, sp, gp, true) != NBV_STATUS_OK) {
+  if (nbv_planner_plan(service_handle_, sp, gp, true, 0.0) != NBV_STATUS_OK) {
     ROS_ERROR("%s: make_plan: %s", class_name_.c_str(), lastError());
     return true;
   }
@@ -686,7 +713,7 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
   const std::string trigger = trigger_name.empty() ? "null" : "\"" + trigger_name + "\"";
   std::ostringstream js;
   js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
-     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << statusName(status)
+     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << nbv_status_name(status)
      << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << "}";
   outcome.data = js.str();
   outcome_pub_.publish(outcome);
@@ -852,6 +879,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
       ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), lastError());
     } else {
       nbv_planner_set_grid(fresh.get(), grid_);
+      if (cancellable_) nbv_planner_set_cancellable(fresh.get(), true);
       {
         // The latest map, so that the next call plans at once.
         std::lock_guard<std::mutex> map_lock(service_mutex_);

@@ -1,8 +1,11 @@
-// The move_base global-planner plugins: nbv_planner::NBVPlanner (the
-// paper's next-best-view planner) and nbv_planner::ThresholdPlanner (its
-// single-threshold baseline). A thin shim: it converts ROS messages, calls
-// the Rust core through its C ABI (nbv_planner_ffi.h) and publishes what the
-// core decided for rviz. No planning logic lives here.
+// The global-planner plugins: nbv_planner::NBVPlanner (the paper's
+// next-best-view planner) and nbv_planner::ThresholdPlanner (its
+// single-threshold baseline), for move_base (nav_core) and, where Move Base
+// Flex is installed, natively for MBF (mbf_costmap_core, see mbf_planner.h).
+// A thin shim: it converts ROS messages, calls the Rust core through its C
+// ABI (nbv_planner_ffi.h) and publishes what the core decided for rviz. No
+// planning logic lives here. Both front-ends run the same PlannerShim, so
+// they read the same parameters and publish on the same topics.
 #ifndef NBV_PLANNER_PLANNER_SHIM_H
 #define NBV_PLANNER_PLANNER_SHIM_H
 
@@ -23,15 +26,40 @@
 
 namespace nbv_planner {
 
-class PlannerShim : public nav_core::BaseGlobalPlanner {
- public:
-  ~PlannerShim() override;
-  void initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) override;
-  bool makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
-                std::vector<geometry_msgs::PoseStamped>& plan) override;
+// Why a planning call failed before or after the core ran: the front-ends
+// turn this (and the core's status) into their own result.
+enum class PlanProblem {
+  None,            // the core ran; its status says how it went
+  NotInitialized,  // called before initialize()
+  InvalidStart,    // a start pose with NaN/inf or a zero quaternion
+  InvalidGoal,     // the same for the goal, or a negative or NaN tolerance
+  Transform,       // no transform between the poses' frames and the map's
+};
 
- protected:
+struct PlanResult {
+  PlanProblem problem = PlanProblem::None;
+  NbvStatus status = NBV_STATUS_OK;
+  std::string message;  // the core's reason, or what went wrong
+  double length_m = 0.0;
+  bool ok() const { return problem == PlanProblem::None && status == NBV_STATUS_OK; }
+};
+
+// The plugin proper, for both front-ends.
+class PlannerShim {
+ public:
   PlannerShim(NbvPlannerKind kind, const char* class_name);
+  ~PlannerShim();
+  PlannerShim(const PlannerShim&) = delete;
+  PlannerShim& operator=(const PlannerShim&) = delete;
+  // `cancellable`: calls can be stopped by cancel() (MBF); the core then
+  // keeps a copy of its state per call to restore.
+  void initialize(const std::string& name, costmap_2d::Costmap2DROS* costmap_ros, bool cancellable);
+  // One planning call; `tolerance` (m) widens the goal region (0: the
+  // goal_tolerance_m parameter's).
+  PlanResult plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal, double tolerance,
+                  std::vector<geometry_msgs::PoseStamped>& plan);
+  // Stops the call in progress (from another thread); never blocks.
+  bool cancel();
 
  private:
   void onMap(const topic_tools::ShapeShifter::ConstPtr& msg);
@@ -71,11 +99,16 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   std::mutex reconfigure_mutex_;
   ros::ServiceServer reconfigure_srv_;
   ros::Publisher descriptions_pub_, updates_pub_;
-  bool initialized_ = false;
-  double time_budget_ms_ = kDefaultBudgetMs;
+  std::atomic<bool> initialized_{false};
+  bool cancellable_ = false;  // set once by initialize()
+  // Written by a reconfiguration (a spinner thread), read by plan().
+  std::atomic<double> time_budget_ms_{kDefaultBudgetMs};
   std::string base_frame_ = "base_link";
+  // Repeated-failure logging: plan() may run on MBF's planner thread and
+  // move_base's at once (one plugin instance each, but a test may share).
+  std::mutex log_mutex_;
   std::string last_error_;
-  int last_stage_ = -1;
+  std::atomic<int> last_stage_{-1};
   bool use_costmap_obstacles_ = false;
   costmap_2d::Costmap2DROS* costmap_ros_ = nullptr;
   ros::WallTime last_error_time_;
@@ -83,6 +116,10 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
   // Written by the map callback (spinner thread), read by makePlan.
   std::mutex frame_mutex_;
   std::string map_frame_;
+  // Why the last map was refused (NBV_STATUS_OK: it was not), so that a
+  // planner that never got a usable map says so rather than "no map yet".
+  std::atomic<int> map_refused_{NBV_STATUS_OK};
+  std::string map_error_;  // guarded by frame_mutex_
   std::atomic<uint64_t> map_count_{0};
 
   // The ~make_plan planner and the latest map message it has not seen yet
@@ -106,12 +143,26 @@ class PlannerShim : public nav_core::BaseGlobalPlanner {
       stage_marker_pub_, params_pub_, outcome_pub_;
 };
 
-class NBVPlanner : public PlannerShim {
+// The move_base front-end.
+class NavCorePlanner : public nav_core::BaseGlobalPlanner {
+ public:
+  void initialize(std::string name, costmap_2d::Costmap2DROS* costmap_ros) override;
+  bool makePlan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                std::vector<geometry_msgs::PoseStamped>& plan) override;
+
+ protected:
+  NavCorePlanner(NbvPlannerKind kind, const char* class_name) : shim_(kind, class_name) {}
+
+ private:
+  PlannerShim shim_;
+};
+
+class NBVPlanner : public NavCorePlanner {
  public:
   NBVPlanner();
 };
 
-class ThresholdPlanner : public PlannerShim {
+class ThresholdPlanner : public NavCorePlanner {
  public:
   ThresholdPlanner();
 };
