@@ -214,4 +214,12 @@ if(CATKIN_ENABLE_TESTING)
           doorway_nbv_dwa doorway_threshold_dwa doorway_navfn_dwa doorway_closed wall_nbv_dwa nbv_open_dwa)
     add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node)
   endforeach()
+  # Move Base Flex's real mbf_costmap_nav with the native MBF planners: each
+  # get_path outcome code in a scene made for it, and MBF's move_base action
+  # through the NBV detour with each local planner.
+  if(NBV_HAVE_MBF)
+    foreach(scenario mbf_outcomes mbf_nbv_open mbf_wall_nbv_dwa)
+      add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_mbf_plugins nbv_mapper nbv_sim_node)
+    endforeach()
+  endif()
 endif()

@@ -24,9 +24,10 @@ robot_frame: base_link
 # As move_base.yaml: the stages run across calls, replanning at 1 Hz.
 planner_frequency: 1.0
 planner_patience: 5.0
-# 0: MBF's get_path returns the planner's own outcome at once (a retry
-# would plan the same failure again on the same map).
-planner_max_retries: 0
+# A failure repeated on two retries (MBF retries at once, without waiting)
+# ends the call with the planner's own outcome code (MAX_RETRIES passes it
+# on); planner_patience, 5 s, bounds the whole.
+planner_max_retries: 2
 controller_frequency: 10.0
 controller_patience: 15.0
 controller_max_retries: -1

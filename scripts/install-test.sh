@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The package as a ROS Noetic user installs it: built with catkin_tools
-# (`catkin build`) into an install space, on top of the navigation stack,
-# then used from the install space alone (only install/setup.bash sourced):
+# (`catkin build`) into an install space, on top of the navigation stack
+# and Move Base Flex, then used from the install space alone (only
+# install/setup.bash sourced):
 #
 #   - no installed file names the source tree or the build space;
-#   - pluginlib's index (rospack plugins) finds both planners, and the
-#     library its XML names is installed;
+#   - pluginlib's index (rospack plugins) finds both planners for move_base
+#     (nav_core) and for MBF (mbf_costmap_core), and the library each XML
+#     names is installed;
 #   - the installed nbv tool runs;
 #   - a move_base rostest (NBVPlanner on nbv_sim_node with nbv_mapper, the
 #     installed sim_demo.launch, the Open world's right start) passes.
@@ -53,13 +55,16 @@ set -u
 export ROS_HOME="$WS/ros_home" ROSCONSOLE_STDOUT_LINE_BUFFERED=1
 
 plugins() {
-  local xml lib
-  xml=$(rospack plugins --attrib=plugin nav_core | awk '$1 == "nbv_planner" { print $2 }')
-  echo "install-test: nav_core plugins of nbv_planner: $xml"
-  [[ "$xml" == "$WS/install/"* ]] || { echo "not from the install space"; return 1; }
-  grep -q 'name="nbv_planner/NBVPlanner"' "$xml" && grep -q 'name="nbv_planner/ThresholdPlanner"' "$xml" || return 1
-  lib=$(sed -n 's/.*library path="\([^"]*\)".*/\1/p' "$xml")
-  [ -f "$WS/install/$lib.so" ] || { echo "$WS/install/$lib.so is not installed"; return 1; }
+  local base xml lib
+  # move_base's base class and Move Base Flex's.
+  for base in nav_core mbf_costmap_core; do
+    xml=$(rospack plugins --attrib=plugin "$base" | awk '$1 == "nbv_planner" { print $2 }')
+    echo "install-test: $base plugins of nbv_planner: $xml"
+    [[ "$xml" == "$WS/install/"* ]] || { echo "not from the install space"; return 1; }
+    grep -q 'name="nbv_planner/NBVPlanner"' "$xml" && grep -q 'name="nbv_planner/ThresholdPlanner"' "$xml" || return 1
+    lib=$(sed -n 's/.*library path="\([^"]*\)".*/\1/p' "$xml")
+    [ -f "$WS/install/$lib.so" ] || { echo "$WS/install/$lib.so is not installed"; return 1; }
+  done
 }
 check install-pluginlib plugins
 

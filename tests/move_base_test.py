@@ -1,18 +1,23 @@
 #!/usr/bin/env python3
-"""rostest: the real move_base (TrajectoryPlannerROS or DWAPlannerROS as
-local planner) with the shipped launch and config files, on nbv_sim_node,
-with the planner under test. Each scenario sends goals through move_base's action interface and
-checks what a user sees: the outcome, where the robot stopped, the stages the
-planner went through and whether the robot passed by the NBV pose.
+"""rostest: the real move_base, or Move Base Flex (MBF) with the native MBF
+planners (TrajectoryPlannerROS or DWAPlannerROS as local planner), with the
+shipped launch and config files, on nbv_sim_node, with the planner under
+test. Each scenario sends goals through the move_base action interface (or
+MBF's) and checks what a user sees: the outcome, where the robot stopped,
+the stages the planner went through and whether the robot passed by the NBV
+pose. The mbf_outcomes scenario asks MBF's get_path action for a plan in
+situations made for each outcome code.
 
 Parameters: ~world (the world's TOML file, for the robot's clearance from
 its boxes), ~scenario (nbv_open | nbv_opt_open | threshold_open | wall_nbv | wall_box |
-wall_new_goal | wall_mapper_restart | doorway | doorway_closed), ~planner
+wall_new_goal | wall_mapper_restart | doorway | doorway_closed | mbf_outcomes), ~planner
 (NBVPlanner | ThresholdPlanner, or another global planner as pkg/Class:
-navfn/NavfnROS), ~test_name (the result's name; move_base_SCENARIO).
+navfn/NavfnROS), ~navigation (move_base | mbf), ~controller (MBF's local
+planner by name), ~test_name (the result's name; move_base_SCENARIO).
 """
 import json
 import math
+import struct
 import subprocess
 import toml
 import threading
@@ -27,6 +32,11 @@ from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry, Path
 from std_msgs.msg import String
+
+try:  # MBF's messages, where MBF is installed (the mbf scenarios)
+    import mbf_msgs.msg as mbf_msgs
+except ImportError:
+    mbf_msgs = None
 
 # The robot's body never comes closer to a box than this (centre to box
 # edge, m): the Jackal's half width (0.215 m) plus a margin.
@@ -44,9 +54,13 @@ NBV_PASS_M = 0.3
 class Navigation:
     """Watches the robot and the planner while goals are sent."""
 
-    def __init__(self, planner):
-        # A planner's topics live under its class name (navfn/NavfnROS: NavfnROS).
+    def __init__(self, planner, navigation="move_base", controller="TrajectoryPlannerROS"):
+        # A planner's topics live under its class name (navfn/NavfnROS:
+        # NavfnROS), in the navigation node's namespace.
         planner = planner.split("/")[-1]
+        self.mbf = navigation == "mbf"
+        self.planner, self.controller = planner, controller
+        node = "/move_base_flex" if self.mbf else "/move_base"
         self.lock = threading.Lock()
         self.poses = []  # (t, x, y, yaw)
         self.stages = []  # (t, text): the reasons, for the failure messages
@@ -54,14 +68,17 @@ class Navigation:
         self.nbv = []  # (t, x, y)
         self.maps = []  # t
         self.plans = []  # (t, x, y) of each plan's last pose
-        rospy.Subscriber("/move_base/%s/plan" % planner, Path, self.on_plan, queue_size=100)
+        rospy.Subscriber(node + "/%s/plan" % planner, Path, self.on_plan, queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
-        rospy.Subscriber("/move_base/%s/stage" % planner, String, self.on_stage, queue_size=100)
-        rospy.Subscriber("/move_base/%s/outcome" % planner, String, self.on_outcome, queue_size=100)
-        rospy.Subscriber("/move_base/%s/nbv_pose" % planner, PoseStamped, self.on_nbv, queue_size=10)
+        rospy.Subscriber(node + "/%s/stage" % planner, String, self.on_stage, queue_size=100)
+        rospy.Subscriber(node + "/%s/outcome" % planner, String, self.on_outcome, queue_size=100)
+        rospy.Subscriber(node + "/%s/nbv_pose" % planner, PoseStamped, self.on_nbv, queue_size=10)
         rospy.Subscriber("octomap_full", rospy.AnyMsg, self.on_map, queue_size=1)
-        self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
-        assert self.client.wait_for_server(rospy.Duration(90.0)), "no move_base action server"
+        if self.mbf:
+            self.client = actionlib.SimpleActionClient("move_base_flex/move_base", mbf_msgs.MoveBaseAction)
+        else:
+            self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        assert self.client.wait_for_server(rospy.Duration(90.0)), "no %s action server" % navigation
 
     def on_odom(self, m):
         p, q = m.pose.pose.position, m.pose.pose.orientation
@@ -101,7 +118,10 @@ class Navigation:
         assert len(self.maps) >= frames, "no octomap_full"
 
     def send(self, x, y):
-        g = MoveBaseGoal()
+        if self.mbf:
+            g = mbf_msgs.MoveBaseGoal(planner=self.planner, controller=self.controller)
+        else:
+            g = MoveBaseGoal()
         g.target_pose.header.frame_id = "map"
         g.target_pose.header.stamp = rospy.Time.now()
         g.target_pose.pose.position.x = x
@@ -170,7 +190,11 @@ class MoveBaseTest(unittest.TestCase):
         cls.goal_tolerance = rospy.get_param("~goal_tolerance", 0.25)
         with open(rospy.get_param("~world"), encoding="utf-8") as f:
             cls.boxes = toml.load(f).get("box", [])
-        cls.nav = Navigation(cls.planner)
+        cls.nav = Navigation(
+            cls.planner,
+            rospy.get_param("~navigation", "move_base"),
+            rospy.get_param("~controller", "TrajectoryPlannerROS"),
+        )
         cls.nav.wait_for_map()
 
     def reach(self, x, y, timeout=150.0):
@@ -333,6 +357,151 @@ class DoorwayClosed(MoveBaseTest):
             self.assertGreater(travelled, DOOR_WAY_MAX_M, "reached the goal without going round the wall")
 
 
+class BinaryOctomap(rospy.Message):
+    """An octomap_msgs/Octomap with binary = true, written by hand: Debian
+    ships no octomap_msgs for Python, and the planner is to refuse it."""
+
+    _type = "octomap_msgs/Octomap"
+    _md5sum = "9a45536b45c5e409cd49f04bb2d9999f"
+    _has_header = False  # serialize() writes the header itself
+    _full_text = """Header header
+bool binary
+string id
+float64 resolution
+int8[] data
+
+================================================================================
+MSG: std_msgs/Header
+uint32 seq
+time stamp
+string frame_id
+"""
+    __slots__ = []
+
+    def serialize(self, buff):
+        frame, ident, data = b"map", b"OcTree", bytes(64)
+        buff.write(struct.pack("<3I", 0, 0, 0) + struct.pack("<I", len(frame)) + frame)
+        buff.write(struct.pack("<B", 1) + struct.pack("<I", len(ident)) + ident)
+        buff.write(struct.pack("<d", 0.25) + struct.pack("<I", len(data)) + data)
+
+
+class MbfOutcomes(unittest.TestCase):
+    """MBF's get_path action with the native planners, one situation per
+    outcome code, in tests/worlds/doorway_closed.toml from its start: a wall
+    3.1 m ahead, seen as certain obstacle cells within 1.4 m either side
+    (farther out the oblique view leaves them uncertain). The planners
+    (tests/move_base_mbf_outcomes.test): NBVPlanner as shipped; WindowNBV,
+    whose planning window ends 1 m beside start and goal, so the wall closes
+    it; TightNBV with a 1 us budget; NoMapNBV and BinaryNBV, whose map
+    topics carry nothing and a binary OctoMap; SlowNBV, unbounded and slow."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.client = actionlib.SimpleActionClient("move_base_flex/get_path", mbf_msgs.GetPathAction)
+        assert cls.client.wait_for_server(rospy.Duration(90.0)), "no move_base_flex/get_path action server"
+        cls.binary = rospy.Publisher("/nbv_test_binary_map", BinaryOctomap, queue_size=1, latch=True)
+        cls.binary.publish(BinaryOctomap())
+        maps = []
+        rospy.Subscriber("octomap_full", rospy.AnyMsg, lambda _: maps.append(1), queue_size=1)
+        end = time.time() + 60.0
+        while time.time() < end and len(maps) < 3:
+            time.sleep(0.2)
+        assert len(maps) >= 3, "no octomap_full"
+        time.sleep(1.0)  # the binary map has reached BinaryNBV
+
+    def get_path(self, x, y, planner="NBVPlanner", tolerance=0.0, start=None, timeout=60.0):
+        goal = mbf_msgs.GetPathGoal(planner=planner, tolerance=tolerance)
+        goal.target_pose.header.frame_id = "map"
+        goal.target_pose.pose.position.x = x
+        goal.target_pose.pose.position.y = y
+        goal.target_pose.pose.orientation.w = 1.0
+        if start is not None:
+            goal.use_start_pose = True
+            goal.start_pose.header.frame_id = "map"
+            goal.start_pose.pose.position.x, goal.start_pose.pose.position.y = start
+            goal.start_pose.pose.orientation.w = 1.0
+        self.client.send_goal(goal)
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)), "get_path did not return")
+        result = self.client.get_result()
+        rospy.loginfo("mbf_outcomes: %s to (%s, %s): outcome %d, cost %.2f: %s",
+                      planner, x, y, result.outcome, result.cost, result.message)
+        return result
+
+    def assertOutcome(self, result, code, says=""):
+        self.assertEqual(result.outcome, code, result.message)
+        self.assertIn(says, result.message)
+
+    def test_a_plan_succeeds_with_its_length_as_cost(self):
+        r = self.get_path(0.0, 2.0)
+        self.assertOutcome(r, mbf_msgs.GetPathResult.SUCCESS, "Stage")
+        poses = [(p.pose.position.x, p.pose.position.y) for p in r.path.poses]
+        length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
+        self.assertGreater(length, 1.5)
+        self.assertAlmostEqual(r.cost, length, delta=1e-3)
+        self.assertLessEqual(math.hypot(poses[-1][0], poses[-1][1] - 2.0), PLANNER_GOAL_REGION_M)
+
+    def test_a_goal_on_the_wall_is_an_invalid_goal_unless_the_tolerance_reaches_past_it(self):
+        self.assertOutcome(self.get_path(0.0, 3.2), mbf_msgs.GetPathResult.INVALID_GOAL, "goal blocked")
+        r = self.get_path(0.0, 3.2, tolerance=1.0)
+        self.assertOutcome(r, mbf_msgs.GetPathResult.SUCCESS)
+        end = r.path.poses[-1].pose.position
+        self.assertLessEqual(math.hypot(end.x, end.y - 3.2), 1.0 + 1e-6)
+
+    def test_no_way_through_the_window_is_no_path_found(self):
+        self.assertOutcome(self.get_path(0.0, 6.1, planner="WindowNBV"), mbf_msgs.GetPathResult.NO_PATH_FOUND,
+                           "goal unreachable")
+
+    def test_a_goal_beyond_the_planning_window_is_out_of_map(self):
+        self.assertOutcome(self.get_path(100.0, 0.0), mbf_msgs.GetPathResult.OUT_OF_MAP, "max_window_m")
+
+    def test_poses_that_are_not_finite_are_invalid(self):
+        nan = float("nan")
+        self.assertOutcome(self.get_path(0.0, 2.0, start=(nan, 0.0)), mbf_msgs.GetPathResult.INVALID_START)
+        self.assertOutcome(self.get_path(nan, 2.0), mbf_msgs.GetPathResult.INVALID_GOAL)
+        self.assertOutcome(self.get_path(0.0, 2.0, tolerance=-1.0), mbf_msgs.GetPathResult.INVALID_GOAL, "tolerance")
+
+    def test_the_time_budget_is_patience_exceeded(self):
+        self.assertOutcome(self.get_path(0.0, 2.0, planner="TightNBV"), mbf_msgs.GetPathResult.PAT_EXCEEDED,
+                           "time budget")
+
+    def test_no_map_is_not_initialized_and_a_binary_map_a_map_error(self):
+        self.assertOutcome(self.get_path(0.0, 2.0, planner="NoMapNBV"), mbf_msgs.GetPathResult.NOT_INITIALIZED,
+                           "no full OctoMap")
+        self.assertOutcome(self.get_path(0.0, 2.0, planner="BinaryNBV"), mbf_msgs.GetPathResult.MAP_ERROR,
+                           "binary")
+
+    def test_a_cancel_stops_a_running_call_promptly(self):
+        # How long SlowNBV's Stage 1 takes when left alone (MBF's planner
+        # patience, 5 s, ends it otherwise: MBF then cancels it itself).
+        t0 = time.time()
+        full = self.get_path(-0.5, 6.1, planner="SlowNBV")
+        t_full = time.time() - t0
+        self.assertIn(full.outcome, (mbf_msgs.GetPathResult.SUCCESS, mbf_msgs.GetPathResult.PAT_EXCEEDED),
+                      full.message)
+        self.assertGreater(t_full, 1.0, "SlowNBV is not slow enough to cancel")
+        goal = mbf_msgs.GetPathGoal(planner="SlowNBV")
+        goal.target_pose.header.frame_id = "map"
+        # Another goal: a fresh Stage 1.
+        goal.target_pose.pose.position.x = 0.5
+        goal.target_pose.pose.position.y = 6.1
+        goal.target_pose.pose.orientation.w = 1.0
+        self.client.send_goal(goal)
+        time.sleep(0.3 * t_full)
+        t_cancel = time.time()
+        self.client.cancel_goal()
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(60.0)))
+        latency = time.time() - t_cancel
+        result = self.client.get_result()
+        rospy.loginfo("mbf_outcomes: uncancelled %.2f s; cancelled after %.2f s, returned %.3f s later",
+                      t_full, 0.3 * t_full, latency)
+        self.assertEqual(state_name(self.client.get_state()), "PREEMPTED")
+        self.assertOutcome(result, mbf_msgs.GetPathResult.CANCELED)
+        # A ratio of one run's own times: the call stopped, it did not run out.
+        self.assertLess(latency, 0.25 * t_full, "the call was not stopped")
+        # The planner carries on: a call that is let run returns a plan.
+        self.assertOutcome(self.get_path(0.0, 2.0, planner="SlowNBV"), mbf_msgs.GetPathResult.SUCCESS)
+
+
 if __name__ == "__main__":
     rospy.init_node("move_base_test")
     cases = {
@@ -345,6 +514,7 @@ if __name__ == "__main__":
         "wall_mapper_restart": WallMapperRestart,
         "doorway": Doorway,
         "doorway_closed": DoorwayClosed,
+        "mbf_outcomes": MbfOutcomes,
     }
     scenario = rospy.get_param("~scenario")
     rostest.rosrun("nbv_planner", rospy.get_param("~test_name", "move_base_" + scenario), cases[scenario])
