@@ -111,6 +111,10 @@ set_target_properties(nbv_sim_ffi PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES ${NBV_HEADER_DIR}
   INTERFACE_LINK_LIBRARIES "${OCTOMAP_LIBRARIES};stdc++;pthread;dl;m;rt;util")
 add_dependencies(nbv_sim_ffi nbv_rust)
+# The C ABI's header alone (its types), for code that calls the core only
+# through the plugin library: the MBF front-end.
+add_library(nbv_planner_ffi_header INTERFACE IMPORTED GLOBAL)
+set_target_properties(nbv_planner_ffi_header PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${NBV_HEADER_DIR})
 
 add_library(nbv_planner_plugins cpp_plugin/src/planner_shim.cpp)
 target_include_directories(nbv_planner_plugins PRIVATE cpp_plugin/include)
@@ -140,9 +144,9 @@ if(nav_core_FOUND AND mbf_costmap_core_FOUND AND mbf_msgs_FOUND)
   target_compile_options(nbv_planner_mbf_plugins PRIVATE -Wall -Wextra)
   target_compile_features(nbv_planner_mbf_plugins PRIVATE cxx_std_14)
   target_compile_definitions(nbv_planner_mbf_plugins PRIVATE NBV_HAVE_COSTMAP_2D)
-  # The generated header only (nbv_planner_ffi.h's types): the Rust code is in nbv_planner_plugins.
-  target_include_directories(nbv_planner_mbf_plugins PRIVATE ${NBV_HEADER_DIR})
-  target_link_libraries(nbv_planner_mbf_plugins nbv_planner_plugins ${mbf_costmap_core_LIBRARIES} ${catkin_LIBRARIES})
+  # The Rust code is in nbv_planner_plugins; the generated header is needed for its types.
+  target_link_libraries(nbv_planner_mbf_plugins nbv_planner_plugins nbv_planner_ffi_header ${mbf_costmap_core_LIBRARIES}
+                        ${catkin_LIBRARIES})
   install(TARGETS nbv_planner_mbf_plugins
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

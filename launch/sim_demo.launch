@@ -56,7 +56,7 @@
   <node unless="$(eval goal == 'none')" pkg="nbv_planner" type="nbv_send_goal.py" name="nbv_send_goal" output="screen">
     <param name="goal" value="$(arg goal)"/>
     <param name="world" value="$(arg world)"/>
-    <param if="$(eval navigation == 'mbf')" name="action" value="move_base_flex/move_base"/>
+    <param if="$(eval navigation == 'mbf')" name="action" value="/move_base_flex/move_base"/>
     <!-- MBF names its plugins: NBVPlanner, ThresholdPlanner; TrajectoryPlannerROS, DWAPlannerROS. -->
     <param if="$(eval navigation == 'mbf')" name="planner" value="$(eval planner.split('/')[-1])"/>
     <param if="$(eval navigation == 'mbf')" name="controller" value="$(eval local_planner.split('/')[-1])"/>

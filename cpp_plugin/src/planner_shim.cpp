@@ -582,9 +582,11 @@ bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan:
 #endif
   NbvPose sp{s.pose.position.x, s.pose.position.y, tf2::getYaw(s.pose.orientation)};
   NbvPose gp{g.pose.position.x, g.pose.position.y, tf2::getYaw(g.pose.orientation)};
-  // Every query is a goal of its own: a fresh Stage 1.
+  // Every query is a goal of its own: a fresh Stage 1. The request's
+  // tolerance widens the goal region, as for MBF (navfn's meaning too).
   nbv_planner_reset(service_handle_);
-  if (nbv_planner_plan(service_handle_, sp, gp, true, 0.0) != NBV_STATUS_OK) {
+  const double tolerance = std::isfinite(req.tolerance) && req.tolerance > 0.0 ? req.tolerance : 0.0;
+  if (nbv_planner_plan(service_handle_, sp, gp, true, tolerance) != NBV_STATUS_OK) {
     ROS_ERROR("%s: make_plan: %s", class_name_.c_str(), lastError());
     return true;
   }
