@@ -69,6 +69,6 @@ pub use budget::CancelToken;
 pub use cells::{CellClass, ClassGrid, Thresholds};
 pub use geometry::Pose2;
 pub use map::{DenseGrid, GridGeometry, OccupancyMap};
-pub use params::{ParamError, Params, Variant};
+pub use params::{ParamError, ParamSet, ParamValue, Params, Variant};
 pub use planner::{GlobalPlanner, Goal, MapView, NbvPlanner, PlanError, PlanRequest, Planned};
 pub use report::{Outcome, Report, Stage, Trigger};

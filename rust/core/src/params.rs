@@ -430,10 +430,28 @@ impl Range {
             if self.lo_included { "[" } else { "(" },
             if self.hi_included { "]" } else { ")" },
         );
+        // A bound set by another field is named with its value:
+        // "[1, num_candidates = 200]".
+        let end = |e: End, value: f64| match e {
+            End::At(_) => format!("{value}"),
+            End::Field(f) => format!("{f} = {value}"),
+        };
         Err(ParamError::new(
             field,
-            format!("must lie in {open}{lo}, {hi}{close}, got {v}"),
+            format!(
+                "must lie in {open}{}, {}{close}, got {v}",
+                end(self.lo, lo),
+                end(self.hi, hi)
+            ),
         ))
+    }
+
+    /// The other field a bound of this range is set by, if any.
+    fn related(&self) -> Option<&'static str> {
+        [self.lo, self.hi].into_iter().find_map(|e| match e {
+            End::Field(f) => Some(f),
+            End::At(_) => None,
+        })
     }
 }
 
@@ -535,25 +553,37 @@ impl Params {
     ///   `c_n` by the cells one footprint can hold: beyond both, a larger
     ///   value changes nothing.
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.first_violation().map_or(Ok(()), |(e, _)| Err(e))
+    }
+
+    /// The first field out of its range, in the order of [`RANGES`] (a
+    /// field that bounds another comes first), and the other field its
+    /// bound depends on, if any.
+    fn first_violation(&self) -> Option<(ParamError, Option<&'static str>)> {
         // The ranges are read off the TOML form; the seed, which has none,
         // is left out of it (TOML integers stop at 2^63, seeds do not).
         let unseeded = Params {
             seed: 0,
             ..self.clone()
         };
-        let table = toml::Table::try_from(&unseeded)
-            .map_err(|e| ParamError::new("<toml>", e.to_string()))?;
+        let table = match toml::Table::try_from(&unseeded) {
+            Ok(t) => t,
+            Err(e) => return Some((ParamError::new("<toml>", e.to_string()), None)),
+        };
         for (field, range) in RANGES {
-            range.check(field, &table)?;
+            if let Err(e) = range.check(field, &table) {
+                return Some((e, range.related()));
+            }
             // Where p_h has just been checked: the classes need p_l < p_h.
             if *field == "p_h" && self.p_l >= self.p_h {
-                return Err(ParamError::new(
+                let e = ParamError::new(
                     "p_l",
                     format!("must be below p_h ({}), got {}", self.p_h, self.p_l),
-                ));
+                );
+                return Some((e, Some("p_h")));
             }
         }
-        Ok(())
+        None
     }
 
     /// Parses a TOML document (any subset of the fields; the rest keep the
@@ -593,9 +623,277 @@ impl Params {
     }
 }
 
+/// A parameter's value as a caller holds it (the ROS parameter server's
+/// types).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    /// A floating-point number.
+    Number(f64),
+    /// An integer.
+    Integer(i64),
+    /// `true` or `false`.
+    Boolean(bool),
+    /// A string (for `variant`, and for a seed beyond `i64`).
+    String(String),
+}
+
+impl ParamValue {
+    /// The value as TOML for a field of `kind`, or why it does not fit.
+    fn to_toml(&self, kind: FieldKind) -> Result<toml::Value, String> {
+        match (kind, self) {
+            (FieldKind::Number, ParamValue::Number(v)) if v.is_finite() => {
+                Ok(toml::Value::Float(*v))
+            }
+            (FieldKind::Number, ParamValue::Number(v)) => {
+                Err(format!("must be a finite number, got {v}"))
+            }
+            // A number written without a decimal point is still a number.
+            (FieldKind::Number, ParamValue::Integer(i)) => Ok(toml::Value::Float(*i as f64)),
+            (FieldKind::Integer, ParamValue::Integer(i)) => Ok(toml::Value::Integer(*i)),
+            (FieldKind::Boolean, ParamValue::Boolean(b)) => Ok(toml::Value::Boolean(*b)),
+            (FieldKind::String, ParamValue::String(t)) => Ok(toml::Value::String(t.clone())),
+            (kind, v) => Err(format!("must be {}, got {v:?}", kind.article())),
+        }
+    }
+}
+
+impl FieldKind {
+    /// "a number", "an integer", ...: for messages.
+    pub fn article(self) -> &'static str {
+        match self {
+            FieldKind::Number => "a number",
+            FieldKind::Integer => "an integer",
+            FieldKind::Boolean => "true or false",
+            FieldKind::String => "a string",
+        }
+    }
+}
+
+/// Parameters set by name on top of the paper's defaults, as a caller
+/// collects them (the plugin from the parameter server, a
+/// reconfiguration), then checked together by [`ParamSet::resolve`].
+/// Names are the fields' (`camera.range_m`; `camera/range_m` as on the
+/// parameter server); a name set twice keeps the last value.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ParamSet {
+    entries: Vec<(String, ParamValue)>,
+}
+
+impl ParamSet {
+    /// An empty set: the paper's parameters.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets `name`. An unknown name or a value of the wrong type is
+    /// refused at once (and nothing changes); ranges are checked by
+    /// [`ParamSet::resolve`], where they can depend on other fields.
+    pub fn set(&mut self, name: &str, value: ParamValue) -> Result<(), ParamError> {
+        let name = name.replace('/', ".");
+        if name == "seed" {
+            seed_of(&value).map_err(|reason| ParamError::new("seed", reason))?;
+        } else {
+            let field = Params::fields()
+                .into_iter()
+                .find(|f| f.name == name)
+                .ok_or_else(|| ParamError::new(&name, "is not a parameter"))?;
+            value
+                .to_toml(field.kind)
+                .map_err(|reason| ParamError::new(&name, reason))?;
+        }
+        self.entries.retain(|(n, _)| *n != name);
+        self.entries.push((name, value));
+        Ok(())
+    }
+
+    /// The names set, in the order they were set.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|(n, _)| n.as_str())
+    }
+
+    /// The parameters: the defaults with every entry applied that is
+    /// valid together with the others, and each entry left out with the
+    /// reason. An entry is left out when its own value is out of range, or
+    /// when it sets the bound another field's value breaks and that field
+    /// was not set (p_h below the default p_l); one entry at a time, in
+    /// the order of the ranges, so that a value refused as a bound does not
+    /// take down the values it would have bounded (num_candidates 0 with
+    /// n_rel 5: only num_candidates is refused).
+    pub fn resolve(&self) -> (Params, Vec<ParamError>) {
+        let mut active: Vec<&(String, ParamValue)> = self.entries.iter().collect();
+        let mut problems = Vec::new();
+        loop {
+            let params = match Self::build(&active) {
+                Ok(p) => p,
+                Err((index, e)) => {
+                    active.remove(index);
+                    problems.push(e);
+                    continue;
+                }
+            };
+            let Some((e, related)) = params.first_violation() else {
+                return (params, problems);
+            };
+            let set = |name: &str| active.iter().position(|(n, _)| n == name);
+            let Some(index) = set(&e.field).or_else(|| related.and_then(set)) else {
+                // Out of range with nothing set to blame: cannot happen for
+                // the defaults, which are valid; refuse everything rather
+                // than hand back invalid parameters.
+                problems.extend(
+                    active
+                        .iter()
+                        .map(|(n, _)| ParamError::new(n, e.to_string())),
+                );
+                return (Params::default(), problems);
+            };
+            let (name, _) = active.remove(index);
+            problems.push(if *name == e.field {
+                e
+            } else {
+                ParamError::new(
+                    name,
+                    format!("conflicts with `{}`, which {}", e.field, e.reason),
+                )
+            });
+        }
+    }
+
+    /// The defaults with `entries` applied, or the index of the first entry
+    /// that cannot be (a string no variant is called) and why.
+    fn build(entries: &[&(String, ParamValue)]) -> Result<Params, (usize, ParamError)> {
+        Self::apply(entries).map_err(|reason| {
+            // Each entry alone: the one serde refuses is named.
+            let index = entries
+                .iter()
+                .position(|entry| Self::apply(&[entry]).is_err())
+                .unwrap_or(0);
+            let name = entries.get(index).map_or("<toml>", |(n, _)| n.as_str());
+            (index, ParamError::new(name, reason))
+        })
+    }
+
+    fn apply(entries: &[&(String, ParamValue)]) -> Result<Params, String> {
+        let fields = Params::fields();
+        let mut table = toml::Table::try_from(Params {
+            seed: 0,
+            ..Params::default()
+        })
+        .map_err(|e| e.to_string())?;
+        let mut seed = Params::default().seed;
+        for (name, value) in entries {
+            if name == "seed" {
+                seed = seed_of(value)?;
+                continue;
+            }
+            let kind = fields
+                .iter()
+                .find(|f| f.name == *name)
+                .map(|f| f.kind)
+                .ok_or_else(|| format!("`{name}` is not a parameter"))?;
+            let v = value.to_toml(kind)?;
+            match name.split_once('.') {
+                Some((t, k)) => {
+                    if let Some(toml::Value::Table(sub)) = table.get_mut(t) {
+                        sub.insert(k.to_owned(), v);
+                    }
+                }
+                None => {
+                    table.insert(name.clone(), v);
+                }
+            }
+        }
+        let p: Params = table
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().trim().replace('\n', " "))?;
+        Ok(Params { seed, ..p })
+    }
+}
+
+/// A seed from an integer >= 0 or a string of digits (the whole u64 range).
+fn seed_of(value: &ParamValue) -> Result<u64, String> {
+    match value {
+        ParamValue::Integer(i) => u64::try_from(*i).map_err(|_| format!("must be >= 0, got {i}")),
+        ParamValue::String(t) => t
+            .trim()
+            .parse::<u64>()
+            .map_err(|_| format!("must be an integer in [0, 2^64), got {t:?}")),
+        v => Err(format!("must be an integer, got {v:?}")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn set(pairs: &[(&str, ParamValue)]) -> (Params, Vec<ParamError>) {
+        let mut s = ParamSet::new();
+        for (name, value) in pairs {
+            s.set(name, value.clone()).unwrap();
+        }
+        s.resolve()
+    }
+
+    #[test]
+    fn a_set_is_checked_as_a_whole() {
+        use ParamValue::*;
+        // Each value valid only with the other.
+        let (p, problems) = set(&[
+            ("num_candidates", Integer(500)),
+            ("n_rel", Integer(300)),
+            ("r_rrt_m", Number(8.0)),
+            ("relink_tolerance_m", Number(6.0)),
+            ("alpha", Number(0.7)),
+        ]);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!((p.num_candidates, p.n_rel, p.alpha), (500, 300, 0.7));
+        assert_eq!((p.r_rrt_m, p.relink_tolerance_m), (8.0, 6.0));
+        // n_rel alone breaks the default num_candidates: refused, the bound
+        // named; everything else applied.
+        let (p, problems) = set(&[
+            ("n_rel", Integer(300)),
+            ("alpha", Number(0.7)),
+            ("camera/range_m", Integer(5)),
+        ]);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].field, "n_rel");
+        assert!(
+            problems[0].reason.contains("num_candidates = 200"),
+            "{}",
+            problems[0]
+        );
+        assert_eq!(p.n_rel, Params::default().n_rel);
+        assert_eq!((p.alpha, p.camera.range_m), (0.7, 5.0));
+        // A bound refused does not take down the values it bounds.
+        let (p, problems) = set(&[("num_candidates", Integer(0)), ("n_rel", Integer(5))]);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].field, "num_candidates");
+        assert_eq!(p.n_rel, 5);
+        // The one set is blamed for a relation with a default.
+        let (p, problems) = set(&[("p_h", Number(0.1))]);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].field, "p_h");
+        assert!(problems[0].reason.contains("p_l"), "{}", problems[0]);
+        assert_eq!(p, Params::default());
+        // A string that names no variant; a seed beyond i64.
+        let (p, problems) = set(&[
+            ("variant", String("fastest".into())),
+            ("seed", String(u64::MAX.to_string())),
+        ]);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].field, "variant");
+        assert_eq!((p.variant, p.seed), (Variant::Paper, u64::MAX));
+        // Unknown names and wrong types are refused when set.
+        let mut s = ParamSet::new();
+        assert_eq!(s.set("alpah", Number(0.5)).unwrap_err().field, "alpah");
+        assert!(s
+            .set("c_n", Number(2.5))
+            .unwrap_err()
+            .reason
+            .contains("an integer"));
+        assert!(s.set("alpha", Number(f64::NAN)).is_err());
+        assert!(s.set("seed", Integer(-1)).is_err());
+        assert_eq!(s.names().count(), 0);
+    }
 
     #[test]
     fn any_seed_is_valid() {

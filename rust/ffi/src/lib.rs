@@ -27,8 +27,8 @@
 
 use nbv_core::cells::CellClass;
 use nbv_core::params::FieldKind;
-use nbv_core::CancelToken;
 use nbv_core::OccupancyMap;
+use nbv_core::{CancelToken, ParamError, ParamSet, ParamValue};
 use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Outcome, Params, PlanError, PlanRequest, Pose2,
     Report, ThresholdPlanner, Trigger,

@@ -91,3 +91,234 @@ pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -
         NbvStatus::Ok
     })
 }
+
+/// Planner parameters being collected by name and type (the plugin's ROS
+/// parameters, a reconfiguration), checked as a whole by
+/// nbv_param_set_resolve() and turned into a planner by
+/// nbv_planner_new_from_set(). Opaque.
+#[derive(Debug, Clone, Default)]
+pub struct NbvParamSet {
+    set: ParamSet,
+    /// Refused when set (unknown name, wrong type), then by resolve.
+    refused: Vec<ParamError>,
+    /// The last resolve's problems (refused ones first) and the parameters
+    /// it produced, as C strings for the caller.
+    problems: Vec<(CString, CString)>,
+    toml: CString,
+}
+
+/// A new, empty set (the paper's parameters). Free with nbv_param_set_free().
+#[no_mangle]
+pub extern "C" fn nbv_param_set_new() -> *mut NbvParamSet {
+    catch_unwind(|| Box::into_raw(Box::default())).unwrap_or(std::ptr::null_mut())
+}
+
+/// A copy of `s` (NULL on a NULL `s`).
+///
+/// # Safety
+/// `s` must be NULL or a live set.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_clone(s: *const NbvParamSet) -> *mut NbvParamSet {
+    // SAFETY: forwarded from the caller.
+    let Some(s) = (unsafe { s.as_ref() }) else {
+        return std::ptr::null_mut();
+    };
+    catch_unwind(AssertUnwindSafe(|| Box::into_raw(Box::new(s.clone()))))
+        .unwrap_or(std::ptr::null_mut())
+}
+
+/// Destroys a set (NULL is ignored).
+///
+/// # Safety
+/// `s` must be NULL or a set from nbv_param_set_new(), not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_free(s: *mut NbvParamSet) {
+    // SAFETY: forwarded from the caller.
+    unsafe { free_handle(s) }
+}
+
+/// Sets one parameter; `name` as nbv_param_info() spells it
+/// (`camera/range_m`). An unknown name or a value of the wrong type is
+/// refused with `InvalidArgument` (nbv_last_error() says why) and kept in
+/// the problems nbv_param_set_resolve() counts.
+///
+/// # Safety
+/// `s` a live set, `name` a NUL-terminated string.
+unsafe fn set_value(s: *mut NbvParamSet, name: *const c_char, value: ParamValue) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let s = match unsafe { handle_mut(s, "parameter set") } {
+            Ok(s) => s,
+            Err(st) => return st,
+        };
+        // SAFETY: forwarded from the caller.
+        let name = match unsafe { opt_str(name) } {
+            Ok(Some(n)) => n,
+            Ok(None) => return fail(NbvStatus::InvalidArgument, "null parameter name"),
+            Err(st) => return st,
+        };
+        match s.set.set(name, value) {
+            Ok(()) => NbvStatus::Ok,
+            Err(e) => {
+                let msg = e.to_string();
+                s.refused.retain(|r| r.field != e.field);
+                s.refused.push(e);
+                fail(NbvStatus::InvalidArgument, msg)
+            }
+        }
+    })
+}
+
+/// A number (a float parameter).
+///
+/// # Safety
+/// See set_value: `s` a live set, `name` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_number(
+    s: *mut NbvParamSet,
+    name: *const c_char,
+    value: f64,
+) -> NbvStatus {
+    // SAFETY: forwarded from the caller.
+    unsafe { set_value(s, name, ParamValue::Number(value)) }
+}
+
+/// An integer (also accepted for a float parameter).
+///
+/// # Safety
+/// `s` a live set, `name` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_integer(
+    s: *mut NbvParamSet,
+    name: *const c_char,
+    value: i64,
+) -> NbvStatus {
+    // SAFETY: forwarded from the caller.
+    unsafe { set_value(s, name, ParamValue::Integer(value)) }
+}
+
+/// A boolean.
+///
+/// # Safety
+/// `s` a live set, `name` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_boolean(
+    s: *mut NbvParamSet,
+    name: *const c_char,
+    value: bool,
+) -> NbvStatus {
+    // SAFETY: forwarded from the caller.
+    unsafe { set_value(s, name, ParamValue::Boolean(value)) }
+}
+
+/// A string (`variant`; the seed as decimal digits, for the whole u64 range).
+///
+/// # Safety
+/// `s` a live set, `name` and `value` NUL-terminated strings.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_string(
+    s: *mut NbvParamSet,
+    name: *const c_char,
+    value: *const c_char,
+) -> NbvStatus {
+    // SAFETY: forwarded from the caller.
+    let value = match unsafe { opt_str(value) } {
+        Ok(Some(v)) => v.to_owned(),
+        Ok(None) => return fail(NbvStatus::InvalidArgument, "null parameter value"),
+        Err(st) => return st,
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { set_value(s, name, ParamValue::String(value)) }
+}
+
+impl NbvParamSet {
+    fn resolve(&mut self) -> nbv_core::Params {
+        let (params, problems) = self.set.resolve();
+        let c = |t: &str| CString::new(t.replace('\0', " ")).unwrap_or_default();
+        self.problems = self
+            .refused
+            .iter()
+            .chain(&problems)
+            .map(|e| (c(&e.field.replace('.', "/")), c(&e.reason)))
+            .collect();
+        self.toml = c(&params.to_toml());
+        params
+    }
+}
+
+/// Checks the set as a whole (ranges that depend on other parameters
+/// included) and returns how many entries are refused — each left at its
+/// default, every other entry applied; read them with
+/// nbv_param_set_problem(). 0 for a NULL set.
+///
+/// # Safety
+/// `s` must be NULL or a live set.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_resolve(s: *mut NbvParamSet) -> usize {
+    // SAFETY: forwarded from the caller.
+    let Some(s) = (unsafe { s.as_mut() }) else {
+        return 0;
+    };
+    catch_unwind(AssertUnwindSafe(|| {
+        s.resolve();
+        s.problems.len()
+    }))
+    .unwrap_or(0)
+}
+
+/// Problem `index` of the last nbv_param_set_resolve(): the parameter's
+/// name and why it was refused (static until the set changes or is freed).
+///
+/// # Safety
+/// `s` a live set; `name` and `reason` writable or NULL.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_problem(
+    s: *const NbvParamSet,
+    index: usize,
+    name: *mut *const c_char,
+    reason: *mut *const c_char,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let s = match unsafe { handle_ref(s, "parameter set") } {
+            Ok(s) => s,
+            Err(st) => return st,
+        };
+        let Some((n, r)) = s.problems.get(index) else {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!(
+                    "problem index {index} out of range (0..{})",
+                    s.problems.len()
+                ),
+            );
+        };
+        // SAFETY: the caller passes writable pointers or NULL.
+        unsafe {
+            if let Some(out) = name.as_mut() {
+                *out = n.as_ptr();
+            }
+            if let Some(out) = reason.as_mut() {
+                *out = r.as_ptr();
+            }
+        }
+        NbvStatus::Ok
+    })
+}
+
+/// The parameters the last nbv_param_set_resolve() produced, as a TOML
+/// document ("" before the first): what a planner made from the set runs
+/// with (the plugin's `effective_params`).
+///
+/// # Safety
+/// `s` must be NULL or a live set.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_toml(s: *const NbvParamSet) -> *const c_char {
+    // SAFETY: forwarded from the caller.
+    unsafe { s.as_ref() }.map_or(c"".as_ptr(), |s| s.toml.as_ptr())
+}
+
+/// The resolved parameters of `s` (resolving it first).
+pub(crate) fn resolved(s: &mut NbvParamSet) -> nbv_core::Params {
+    s.resolve()
+}

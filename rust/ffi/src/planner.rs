@@ -54,19 +54,50 @@ pub unsafe extern "C" fn nbv_planner_new(
     kind: NbvPlannerKind,
     params_toml: *const c_char,
 ) -> *mut NbvPlannerHandle {
+    new_handle(
+        || {
+            // SAFETY: forwarded from the caller.
+            let toml = unsafe { opt_str(params_toml) }?;
+            toml.map(Params::from_toml)
+                .unwrap_or_else(|| Ok(Params::default()))
+                .map_err(|e| fail(NbvStatus::InvalidArgument, e.to_string()))
+        },
+        kind,
+    )
+}
+
+/// A new planner with the parameters of `set`, resolved as
+/// nbv_param_set_resolve() does (the entries it refuses keep their
+/// defaults; resolve first to report them). NULL on a NULL set.
+///
+/// # Safety
+/// `set` must be NULL or a live parameter set.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_planner_new_from_set(
+    kind: NbvPlannerKind,
+    set: *mut NbvParamSet,
+) -> *mut NbvPlannerHandle {
+    new_handle(
+        || {
+            // SAFETY: forwarded from the caller.
+            let set = unsafe { handle_mut(set, "parameter set") }?;
+            Ok(resolved(set))
+        },
+        kind,
+    )
+}
+
+/// A planner handle with the parameters `params` gives (behind the panic
+/// barrier), or NULL with the error recorded.
+fn new_handle(
+    params: impl FnOnce() -> Result<Params, NbvStatus>,
+    kind: NbvPlannerKind,
+) -> *mut NbvPlannerHandle {
     let mut out: *mut NbvPlannerHandle = std::ptr::null_mut();
     let status = guarded(|| {
-        // SAFETY: forwarded from the caller.
-        let toml = match unsafe { opt_str(params_toml) } {
-            Ok(t) => t,
-            Err(s) => return s,
-        };
-        let params = match toml
-            .map(Params::from_toml)
-            .unwrap_or_else(|| Ok(Params::default()))
-        {
+        let params = match params() {
             Ok(p) => p,
-            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            Err(s) => return s,
         };
         let planner: Box<dyn GlobalPlanner> = match kind {
             NbvPlannerKind::Nbv => match NbvPlanner::new(params) {

@@ -404,3 +404,94 @@ fn a_cancel_from_another_thread_stops_the_call_and_changes_nothing() {
         nbv_planner_free(reference);
     }
 }
+
+#[test]
+fn parameter_sets_are_checked_as_a_whole() {
+    unsafe {
+        let problems = |s: *mut NbvParamSet| -> Vec<(String, String)> {
+            let n = nbv_param_set_resolve(s);
+            (0..n)
+                .map(|i| {
+                    let (mut name, mut reason) = (std::ptr::null(), std::ptr::null());
+                    assert_eq!(
+                        nbv_param_set_problem(s, i, &mut name, &mut reason),
+                        NbvStatus::Ok
+                    );
+                    (
+                        CStr::from_ptr(name).to_string_lossy().into_owned(),
+                        CStr::from_ptr(reason).to_string_lossy().into_owned(),
+                    )
+                })
+                .collect()
+        };
+        let s = nbv_param_set_new();
+        assert_eq!(
+            nbv_param_set_integer(s, c"num_candidates".as_ptr(), 500),
+            NbvStatus::Ok
+        );
+        assert_eq!(
+            nbv_param_set_integer(s, c"n_rel".as_ptr(), 300),
+            NbvStatus::Ok
+        );
+        assert_eq!(
+            nbv_param_set_integer(s, c"camera/range_m".as_ptr(), 5),
+            NbvStatus::Ok
+        );
+        assert_eq!(
+            nbv_param_set_string(s, c"seed".as_ptr(), c"18446744073709551615".as_ptr()),
+            NbvStatus::Ok
+        );
+        assert!(problems(s).is_empty());
+        let toml = CStr::from_ptr(nbv_param_set_toml(s))
+            .to_str()
+            .unwrap()
+            .to_owned();
+        let p = nbv_core::Params::from_toml(&toml.replace("18446744073709551615", "1")).unwrap();
+        assert_eq!(
+            (p.num_candidates, p.n_rel, p.camera.range_m),
+            (500, 300, 5.0)
+        );
+        let h = nbv_planner_new_from_set(NbvPlannerKind::Nbv, s);
+        assert!(!h.is_null());
+        nbv_planner_free(h);
+        // n_rel alone: refused with the bound named; a wrong type and an
+        // unknown name refused when set; the rest applied.
+        let t = nbv_param_set_new();
+        assert_eq!(
+            nbv_param_set_integer(t, c"n_rel".as_ptr(), 300),
+            NbvStatus::Ok
+        );
+        assert_eq!(
+            nbv_param_set_number(t, c"alpha".as_ptr(), 0.7),
+            NbvStatus::Ok
+        );
+        assert_eq!(
+            nbv_param_set_boolean(t, c"c_n".as_ptr(), true),
+            NbvStatus::InvalidArgument
+        );
+        assert_eq!(
+            nbv_param_set_number(t, c"alpah".as_ptr(), 0.7),
+            NbvStatus::InvalidArgument
+        );
+        let found = problems(t);
+        let names: Vec<&str> = found.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["c_n", "alpah", "n_rel"], "{found:?}");
+        assert!(found[2].1.contains("num_candidates = 200"), "{found:?}");
+        let toml = CStr::from_ptr(nbv_param_set_toml(t)).to_str().unwrap();
+        let p = nbv_core::Params::from_toml(toml).unwrap();
+        assert_eq!((p.n_rel, p.alpha), (nbv_core::Params::default().n_rel, 0.7));
+        // Copies are independent.
+        let u = nbv_param_set_clone(t);
+        assert_eq!(
+            nbv_param_set_integer(u, c"num_candidates".as_ptr(), 400),
+            NbvStatus::Ok
+        );
+        assert_eq!(problems(u).len(), 2);
+        assert_eq!(problems(t).len(), 3);
+        assert!(nbv_planner_new_from_set(NbvPlannerKind::Nbv, std::ptr::null_mut()).is_null());
+        assert_eq!(nbv_param_set_resolve(std::ptr::null_mut()), 0);
+        for x in [s, t, u] {
+            nbv_param_set_free(x);
+        }
+    }
+}
