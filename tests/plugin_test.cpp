@@ -30,6 +30,7 @@
 
 #include "test_scene.h"
 
+#include <initializer_list>
 #include <mutex>
 
 #include <boost/shared_ptr.hpp>
@@ -105,7 +106,8 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   ASSERT_TRUE(params);
   EXPECT_NE(params->data.find("alpha = 0.7"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("c_n = 3"), std::string::npos) << params->data;
-  EXPECT_EQ(params->data.find("beta"), std::string::npos) << params->data;
+  // effective_params is every parameter the planner runs with: beta at its default.
+  EXPECT_NE(params->data.find("\nbeta = 2.0\n"), std::string::npos) << params->data;
   // Numbers as a user writes them: 30.0, not 3e+01.
   EXPECT_NE(params->data.find("nbv_yaw_tolerance_deg = 30.0\n"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("r_rrt_m = 12.5\n"), std::string::npos) << params->data;
@@ -121,7 +123,7 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
       pnh.getNamespace() + "/ThresholdPlanner/effective_params", ros::Duration(5.0));
   ASSERT_TRUE(tparams);
   EXPECT_NE(tparams->data.find("baseline_threshold = 0.4\n"), std::string::npos) << tparams->data;
-  EXPECT_EQ(tparams->data.find("alpha"), std::string::npos) << tparams->data;
+  EXPECT_NE(tparams->data.find("\nalpha = 0.5\n"), std::string::npos) << tparams->data;
   // A variant the core does not know, or a string where a number belongs,
   // is reported and the default kept.
   pnh.setParam("NBVPlannerBad/variant", std::string("fastest"));
@@ -132,9 +134,64 @@ TEST(Plugin, LoadsByNameAndReadsParameters) {
   auto bparams = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/NBVPlannerBad/effective_params",
                                                               ros::Duration(5.0));
   ASSERT_TRUE(bparams);
-  EXPECT_EQ(bparams->data.find("variant"), std::string::npos) << bparams->data;
-  EXPECT_EQ(bparams->data.find("opt_resolve_range_m"), std::string::npos) << bparams->data;
+  EXPECT_NE(bparams->data.find("variant = \"paper\"\n"), std::string::npos) << bparams->data;
+  EXPECT_NE(bparams->data.find("\nopt_resolve_range_m = 3.5\n"), std::string::npos) << bparams->data;
   EXPECT_NE(bparams->data.find("alpha = 0.6\n"), std::string::npos) << bparams->data;
+}
+
+namespace {
+std::mutex rosout_mutex;
+std::vector<rosgraph_msgs::Log> rosout;
+void onRosout(const rosgraph_msgs::Log::ConstPtr& m) {
+  std::lock_guard<std::mutex> lock(rosout_mutex);
+  rosout.push_back(*m);
+}
+
+// The error lines logged so far that contain every one of `words`.
+int errorsWith(std::initializer_list<const char*> words) {
+  std::lock_guard<std::mutex> lock(rosout_mutex);
+  int n = 0;
+  for (const auto& m : rosout) {
+    bool all = m.level == rosgraph_msgs::Log::ERROR;
+    for (const char* w : words) all = all && m.msg.find(w) != std::string::npos;
+    n += all;
+  }
+  return n;
+}
+}  // namespace
+
+TEST(Plugin, ChecksItsParametersAsAWhole) {
+  ros::NodeHandle nh, pnh("~");
+  ros::Subscriber log_sub = nh.subscribe("/rosout", 1000, onRosout);
+  ros::Duration(0.5).sleep();
+  auto effective = [&](const std::string& name) {
+    auto m = ros::topic::waitForMessage<std_msgs::String>(pnh.getNamespace() + "/" + name + "/effective_params",
+                                                          ros::Duration(5.0));
+    return m ? "\n" + m->data : std::string();
+  };
+  // Valid only together: both applied, and the lengths bounded by r_rrt_m too.
+  pnh.setParam("NBVPlannerSet/num_candidates", 500);
+  pnh.setParam("NBVPlannerSet/n_rel", 300);
+  pnh.setParam("NBVPlannerSet/r_rrt_m", 8.0);
+  pnh.setParam("NBVPlannerSet/relink_tolerance_m", 6.0);
+  auto together = make("nbv_planner/NBVPlanner", "NBVPlannerSet");
+  const std::string t = effective("NBVPlannerSet");
+  EXPECT_NE(t.find("\nnum_candidates = 500\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("\nn_rel = 300\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("\nrelink_tolerance_m = 6.0\n"), std::string::npos) << t;
+  EXPECT_EQ(errorsWith({"NBVPlannerSet"}), 0);
+  // n_rel alone breaks the default num_candidates: refused, with the field
+  // and the bound named; every other key still applied.
+  pnh.setParam("NBVPlannerAlone/n_rel", 300);
+  pnh.setParam("NBVPlannerAlone/alpha", 0.6);
+  pnh.setParam("NBVPlannerAlone/camera/range_m", 5);
+  auto alone = make("nbv_planner/NBVPlanner", "NBVPlannerAlone");
+  const std::string a = effective("NBVPlannerAlone");
+  EXPECT_NE(a.find("\nn_rel = 7\n"), std::string::npos) << a;
+  EXPECT_NE(a.find("\nalpha = 0.6\n"), std::string::npos) << a;
+  EXPECT_NE(a.find("\nrange_m = 5.0\n"), std::string::npos) << a;
+  ros::Duration(1.0).sleep();
+  EXPECT_EQ(errorsWith({"NBVPlannerAlone/n_rel", "num_candidates = 200"}), 1);
 }
 
 TEST(Plugin, EveryCoreParameterIsSettableFromRos) {
@@ -173,15 +230,6 @@ TEST(Plugin, EveryCoreParameterIsSettableFromRos) {
   const std::string text = "\n" + params->data;
   for (const auto& l : leaves) EXPECT_NE(text.find(l), std::string::npos) << l << " missing from\n" << params->data;
 }
-
-namespace {
-std::mutex rosout_mutex;
-std::vector<rosgraph_msgs::Log> rosout;
-void onRosout(const rosgraph_msgs::Log::ConstPtr& m) {
-  std::lock_guard<std::mutex> lock(rosout_mutex);
-  rosout.push_back(*m);
-}
-}  // namespace
 
 TEST(Plugin, EndsOnTheGoalPlansFromATightSpotAndThrottlesItsErrors) {
   ros::NodeHandle nh;

@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <map>
 #include <sstream>
 
 PLUGINLIB_EXPORT_CLASS(nbv_planner::NBVPlanner, nav_core::BaseGlobalPlanner)
@@ -32,110 +31,35 @@ namespace nbv_planner {
 
 namespace {
 
-// The kind of value a parameter takes.
-enum class Kind { Number, Integer, Boolean, String };
-
-Kind kindOf(NbvParamKind k) {
-  switch (k) {
-    case NBV_PARAM_KIND_INTEGER:
-      return Kind::Integer;
-    case NBV_PARAM_KIND_BOOLEAN:
-      return Kind::Boolean;
-    case NBV_PARAM_KIND_STRING:
-      return Kind::String;
-    default:
-      return Kind::Number;
-  }
-}
-
-const char* kindName(Kind k) {
-  switch (k) {
-    case Kind::Integer:
-      return "an integer";
-    case Kind::Boolean:
-      return "true or false";
-    case Kind::String:
-      return "a string";
-    default:
-      return "a number";
-  }
-}
-
-std::string tomlValue(const XmlRpc::XmlRpcValue& v, Kind kind, bool* ok) {
-  std::ostringstream os;
-  *ok = true;
+// Sets parameter `name` of `set` from a parameter-server value, by the
+// value's own type: the core refuses a type that does not fit the field
+// (and says so when the set is resolved).
+void setFromXmlRpc(NbvParamSet* set, const char* name, const XmlRpc::XmlRpcValue& v) {
   auto& value = const_cast<XmlRpc::XmlRpcValue&>(v);
-  if (kind == Kind::Boolean) {
-    *ok = v.getType() == XmlRpc::XmlRpcValue::TypeBoolean;
-    return *ok ? (static_cast<bool>(value) ? "true" : "false") : "";
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeInt:
+      nbv_param_set_integer(set, name, static_cast<int>(value));
+      break;
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      nbv_param_set_number(set, name, static_cast<double>(value));
+      break;
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      nbv_param_set_boolean(set, name, static_cast<bool>(value));
+      break;
+    case XmlRpc::XmlRpcValue::TypeString:
+      nbv_param_set_string(set, name, static_cast<std::string>(value).c_str());
+      break;
+    default:
+      // An array or a struct: no parameter takes one; the core says so.
+      nbv_param_set_string(set, name, v.toXml().c_str());
   }
-  if (kind == Kind::String) {
-    // A TOML basic string: printable ASCII only, quotes and backslashes
-    // escaped; the core then says whether the value is one it knows.
-    *ok = v.getType() == XmlRpc::XmlRpcValue::TypeString;
-    if (!*ok) return "";
-    const std::string text = static_cast<std::string>(value);
-    std::string quoted = "\"";
-    for (char c : text) {
-      if (c < 0x20 || c > 0x7e) {
-        *ok = false;
-        return "";
-      }
-      if (c == '"' || c == '\\') quoted += '\\';
-      quoted += c;
-    }
-    return quoted + "\"";
-  }
-  const bool integer = kind == Kind::Integer;
-  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
-    int i = static_cast<int>(value);
-    if (integer) {
-      os << i;
-    } else {
-      os << i << ".0";
-    }
-  } else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble && !integer) {
-    double d = static_cast<double>(value);
-    if (!std::isfinite(d)) {
-      *ok = false;
-      return "";
-    }
-    // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
-    // Exponent notation only where plain digits would be unwieldy: 30, not 3e+01.
-    const bool plain = d == 0.0 || (std::fabs(d) >= 1e-4 && std::fabs(d) < 1e15);
-    std::string text;
-    for (int precision = 1; precision <= 17; ++precision) {
-      std::ostringstream t;
-      t.precision(precision);
-      t << d;
-      text = t.str();
-      if (plain && text.find('e') != std::string::npos) continue;
-      if (std::stod(text) == d) break;
-    }
-    if (text.find_first_of(".eE") == std::string::npos) text += ".0";
-    os << text;
-  } else {
-    *ok = false;
-  }
-  return os.str();
 }
 
-// The TOML of a set of (table, key, value) entries.
-std::string toml(const std::vector<std::pair<std::string, std::string>>& entries) {
-  // "table/key" entries go under [table]; the tables are the core's own.
-  std::string top;
-  std::map<std::string, std::string> tables;
-  for (const auto& e : entries) {
-    const std::string& key = e.first;
-    auto slash = key.find('/');
-    if (slash == std::string::npos) {
-      top += key + " = " + e.second + "\n";
-    } else {
-      tables[key.substr(0, slash)] += key.substr(slash + 1) + " = " + e.second + "\n";
-    }
-  }
-  for (const auto& t : tables) top += "[" + t.first + "]\n" + t.second;
-  return top;
+// The value parameter `index` has in `set` (resolved).
+NbvParamValue valueOf(const NbvParamSet* set, size_t index) {
+  NbvParamValue v{};
+  nbv_param_set_value(set, index, &v);
+  return v;
 }
 
 const char* lastError() { return nbv_last_error(); }
@@ -196,50 +120,46 @@ bool NavCorePlanner::makePlan(const geometry_msgs::PoseStamped& start, const geo
 }
 
 std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
-  // Each parameter is checked alone, so that one bad value is reported by
-  // name and falls back to its default without discarding the others.
-  // The list is the core's own (every field of its parameter struct), so a
-  // new parameter is settable from ROS without being listed here.
-  std::vector<std::pair<std::string, std::string>> good;
+  // Every parameter the core has (its list, so a new one is settable from
+  // ROS without being listed here), by name and type, checked together:
+  // a value is refused (and reported by name, with why) only if it is out
+  // of range given all the others; it then keeps its default and every
+  // other value applies.
+  ParamSetPtr set(nbv_param_set_new(), nbv_param_set_free);
+  bool budget = false;
   const size_t count = nbv_param_count();
   for (size_t i = 0; i < count; ++i) {
     NbvParamInfo info{};
     if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
-    const char* name = info.name;
-    const Kind kind = kindOf(info.kind);
     XmlRpc::XmlRpcValue v;
-    if (!nh.getParam(name, v)) continue;
-    bool ok = false;
-    std::string value = tomlValue(v, kind, &ok);
-    if (!ok) {
-      ROS_ERROR("%s: parameter %s/%s has the wrong type (%s expected); using the default", class_name_.c_str(),
-                nh.getNamespace().c_str(), name, kindName(kind));
-      continue;
+    if (!nh.getParam(info.name, v)) continue;
+    setFromXmlRpc(set.get(), info.name, v);
+    budget |= std::strcmp(info.name, "time_budget_ms") == 0;
+  }
+  // In move_base and MBF every call is bounded by default (the core's
+  // own default, for reproducible experiments, is no budget).
+  if (!budget) nbv_param_set_number(set.get(), "time_budget_ms", nbv_plugin_time_budget_ms());
+  const size_t problems = nbv_param_set_resolve(set.get());
+  for (size_t i = 0; i < problems; ++i) {
+    const char* name = nullptr;
+    const char* reason = nullptr;
+    nbv_param_set_problem(set.get(), i, &name, &reason);
+    ROS_ERROR("%s: parameter %s/%s refused (%s); using the default", class_name_.c_str(), nh.getNamespace().c_str(),
+              name, reason);
+  }
+  applied_ = std::move(set);
+  updateBudget();
+  return nbv_param_set_toml(applied_.get());
+}
+
+void PlannerShim::updateBudget() {
+  const size_t count = nbv_param_count();
+  for (size_t i = 0; i < count; ++i) {
+    NbvParamInfo info{};
+    if (nbv_param_info(i, &info) == NBV_STATUS_OK && std::strcmp(info.name, "time_budget_ms") == 0) {
+      time_budget_ms_ = valueOf(applied_.get(), i).number;
     }
-    std::vector<std::pair<std::string, std::string>> one{{name, value}};
-    NbvPlannerHandle* probe = nbv_planner_new(kind_, toml(one).c_str());
-    if (!probe) {
-      ROS_ERROR("%s: parameter %s/%s = %s rejected (%s); using the default", class_name_.c_str(),
-                nh.getNamespace().c_str(), name, value.c_str(), lastError());
-      continue;
-    }
-    nbv_planner_free(probe);
-    good.emplace_back(name, value);
   }
-  // In move_base every call is bounded by default: the core ends it within
-  // the budget (the core's own default, for reproducible experiments, is
-  // no budget).
-  bool budget = false;
-  for (const auto& g : good) budget |= g.first == "time_budget_ms";
-  if (!budget) {
-    bool ok = false;
-    good.emplace_back("time_budget_ms", tomlValue(XmlRpc::XmlRpcValue(kDefaultBudgetMs), Kind::Number, &ok));
-  }
-  for (const auto& g : good) {
-    if (g.first == "time_budget_ms") time_budget_ms_ = std::stod(g.second);
-  }
-  applied_ = good;
-  return toml(good);
 }
 
 void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* costmap_ros, bool cancellable) {
@@ -248,15 +168,8 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
     return;
   }
   ros::NodeHandle pnh("~/" + name);
-  std::string params = readParams(pnh);
-  handle_.reset(nbv_planner_new(kind_, params.c_str()), nbv_planner_free);
-  if (!handle_) {
-    // Individually valid parameters can still clash (p_l >= p_h): fall back to defaults.
-    ROS_ERROR("%s: parameters rejected together (%s); using the paper's defaults", class_name_.c_str(), lastError());
-    params.clear();
-    applied_.clear();
-    handle_.reset(nbv_planner_new(kind_, nullptr), nbv_planner_free);
-  }
+  const std::string params = readParams(pnh);
+  handle_.reset(nbv_planner_new_from_set(kind_, applied_.get()), nbv_planner_free);
   cancellable_ = cancellable;
   if (cancellable) nbv_planner_set_cancellable(handle_.get(), true);
   // Defaults from the core, so they are written once.
@@ -272,7 +185,7 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
   }
   grid_ = grid;
   // The ~make_plan planner: the same parameters and grid settings.
-  service_handle_ = nbv_planner_new(kind_, params.c_str());
+  service_handle_ = nbv_planner_new_from_set(kind_, applied_.get());
   if (service_handle_) nbv_planner_set_grid(service_handle_, grid);
   std::string map_topic = "octomap_full";
   pnh.param("map_topic", map_topic, map_topic);
@@ -752,37 +665,34 @@ dynamic_reconfigure::Config PlannerShim::currentConfig() const {
   for (size_t i = 0; i < count; ++i) {
     NbvParamInfo info{};
     if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
-    std::string value = info.default_toml;
-    for (const auto& a : applied_) {
-      if (a.first == info.name) value = a.second;
-    }
+    const NbvParamValue v = valueOf(applied_.get(), i);
     const std::string name = reconfigureName(info.name);
     switch (info.kind) {
       case NBV_PARAM_KIND_INTEGER: {
         dynamic_reconfigure::IntParameter p;
         p.name = name;
-        p.value = static_cast<int>(std::min<long long>(std::stoll(value), std::numeric_limits<int>::max()));
+        p.value = static_cast<int>(std::min<int64_t>(v.integer, std::numeric_limits<int>::max()));
         c.ints.push_back(p);
         break;
       }
       case NBV_PARAM_KIND_BOOLEAN: {
         dynamic_reconfigure::BoolParameter p;
         p.name = name;
-        p.value = value == "true";
+        p.value = v.boolean;
         c.bools.push_back(p);
         break;
       }
       case NBV_PARAM_KIND_STRING: {
         dynamic_reconfigure::StrParameter p;
         p.name = name;
-        p.value = value.size() >= 2 ? value.substr(1, value.size() - 2) : value;
+        p.value = v.text;
         c.strs.push_back(p);
         break;
       }
       default: {
         dynamic_reconfigure::DoubleParameter p;
         p.name = name;
-        p.value = std::stod(value);
+        p.value = v.number;
         c.doubles.push_back(p);
       }
     }
@@ -844,16 +754,17 @@ void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
 bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
                                 dynamic_reconfigure::Reconfigure::Response& res) {
   std::lock_guard<std::mutex> lock(reconfigure_mutex_);
-  // The request's values by reconfigure name, as TOML.
-  std::vector<std::pair<std::string, std::string>> asked;
+  // The request on top of what is applied, checked as a whole like the
+  // ROS parameters; a change that the core refuses changes nothing.
+  ParamSetPtr next(nbv_param_set_clone(applied_.get()), nbv_param_set_free);
+  std::vector<std::string> asked;
   auto add = [&](const std::string& name, const XmlRpc::XmlRpcValue& v) {
     const size_t count = nbv_param_count();
     for (size_t i = 0; i < count; ++i) {
       NbvParamInfo info{};
       if (nbv_param_info(i, &info) != NBV_STATUS_OK || reconfigureName(info.name) != name) continue;
-      bool ok = false;
-      std::string value = tomlValue(v, kindOf(info.kind), &ok);
-      if (ok) asked.emplace_back(info.name, value);
+      setFromXmlRpc(next.get(), info.name, v);
+      asked.push_back(info.name);
       return;
     }
     ROS_ERROR("%s: reconfigure: no parameter %s", class_name_.c_str(), name.c_str());
@@ -862,21 +773,21 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
   for (const auto& p : req.config.ints) add(p.name, XmlRpc::XmlRpcValue(p.value));
   for (const auto& p : req.config.bools) add(p.name, XmlRpc::XmlRpcValue(static_cast<bool>(p.value)));
   for (const auto& p : req.config.strs) add(p.name, XmlRpc::XmlRpcValue(p.value));
-  // Merged into what is applied; unchanged values are no change.
-  auto merged = applied_;
-  bool changed = false;
-  for (const auto& a : asked) {
-    auto it = std::find_if(merged.begin(), merged.end(), [&](const auto& m) { return m.first == a.first; });
-    const std::string before = it != merged.end() ? it->second : std::string();
-    if (it != merged.end()) {
-      it->second = a.second;
-    } else {
-      merged.push_back(a);
-    }
-    changed |= before != a.second;
+  const size_t before = nbv_param_set_resolve(applied_.get());
+  const size_t problems = nbv_param_set_resolve(next.get());
+  std::string refused;
+  for (size_t i = 0; i < problems; ++i) {
+    const char* name = nullptr;
+    const char* reason = nullptr;
+    nbv_param_set_problem(next.get(), i, &name, &reason);
+    const bool requested = std::find(asked.begin(), asked.end(), name) != asked.end();
+    if (requested || problems > before) refused += std::string(refused.empty() ? "" : "; ") + name + ": " + reason;
   }
-  if (changed) {
-    std::shared_ptr<NbvPlannerHandle> fresh(nbv_planner_new(kind_, toml(merged).c_str()), nbv_planner_free);
+  const bool changed = std::strcmp(nbv_param_set_toml(next.get()), nbv_param_set_toml(applied_.get())) != 0;
+  if (!refused.empty()) {
+    ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), refused.c_str());
+  } else if (changed) {
+    std::shared_ptr<NbvPlannerHandle> fresh(nbv_planner_new_from_set(kind_, next.get()), nbv_planner_free);
     if (!fresh) {
       ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), lastError());
     } else {
@@ -890,7 +801,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
           nbv_planner_set_map(fresh.get(), m.id.c_str(), m.resolution, m.binary, m.data.data(), m.data.size(), m.stamp,
                               nullptr);
         }
-        NbvPlannerHandle* service = nbv_planner_new(kind_, toml(merged).c_str());
+        NbvPlannerHandle* service = nbv_planner_new_from_set(kind_, next.get());
         if (service) {
           nbv_planner_set_grid(service, grid_);
           nbv_planner_free(service_handle_);
@@ -899,13 +810,11 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
         }
       }
       std::atomic_store(&handle_, fresh);
-      applied_ = merged;
-      for (const auto& a : applied_) {
-        if (a.first == "time_budget_ms") time_budget_ms_ = std::stod(a.second);
-      }
+      applied_ = std::move(next);
+      updateBudget();
       last_stage_ = -1;
       std_msgs::String p;
-      p.data = toml(applied_);
+      p.data = nbv_param_set_toml(applied_.get());
       params_pub_.publish(p);
       ROS_INFO("%s: reconfigured; the next call starts a fresh Stage 1", class_name_.c_str());
     }

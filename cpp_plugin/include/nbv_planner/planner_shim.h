@@ -83,18 +83,18 @@ class PlannerShim {
 
   // A failure repeated within this time is not logged again.
   static constexpr double kErrorRepeatS = 5.0;
-  // The time budget of a call in move_base when none is configured (ms):
-  // move_base holds its costmap lock while the planner runs.
-  static constexpr double kDefaultBudgetMs = 100.0;
+  using ParamSetPtr = std::unique_ptr<NbvParamSet, decltype(&nbv_param_set_free)>;
+  // time_budget_ms_ from the applied parameters.
+  void updateBudget();
 
   const NbvPlannerKind kind_;
   const std::string class_name_;
   // Swapped whole by a reconfiguration (std::atomic_load/store): a call in
   // progress keeps the handle it started with.
   std::shared_ptr<NbvPlannerHandle> handle_;
-  // The parameters applied (name, TOML value), as the parameter server and
-  // reconfigurations set them, and the grid settings.
-  std::vector<std::pair<std::string, std::string>> applied_;
+  // The parameters applied, as the parameter server and reconfigurations
+  // set them (resolved by the core), and the grid settings.
+  ParamSetPtr applied_{nullptr, nbv_param_set_free};
   NbvGridSettings grid_{};
   std::mutex reconfigure_mutex_;
   ros::ServiceServer reconfigure_srv_;
@@ -102,7 +102,7 @@ class PlannerShim {
   std::atomic<bool> initialized_{false};
   bool cancellable_ = false;  // set once by initialize()
   // Written by a reconfiguration (a spinner thread), read by plan().
-  std::atomic<double> time_budget_ms_{kDefaultBudgetMs};
+  std::atomic<double> time_budget_ms_{0.0};
   std::string base_frame_ = "base_link";
   // Repeated-failure logging: plan() may run on MBF's planner thread and
   // move_base's at once (one plugin instance each, but a test may share).

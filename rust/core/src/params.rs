@@ -617,11 +617,44 @@ impl Params {
         out
     }
 
+    /// The value of field `name` (dotted, as [`Params::fields`] spells it);
+    /// the seed as an integer, or as decimal digits beyond `i64`.
+    pub fn value(&self, name: &str) -> Option<ParamValue> {
+        if name == "seed" {
+            return Some(i64::try_from(self.seed).map_or_else(
+                |_| ParamValue::String(self.seed.to_string()),
+                ParamValue::Integer,
+            ));
+        }
+        let table = toml::Table::try_from(Params {
+            seed: 0,
+            ..self.clone()
+        })
+        .ok()?;
+        let v = match name.split_once('.') {
+            Some((t, k)) => table.get(t)?.as_table()?.get(k)?.clone(),
+            None => table.get(name)?.clone(),
+        };
+        match v {
+            toml::Value::Float(x) => Some(ParamValue::Number(x)),
+            toml::Value::Integer(i) => Some(ParamValue::Integer(i)),
+            toml::Value::Boolean(b) => Some(ParamValue::Boolean(b)),
+            toml::Value::String(t) => Some(ParamValue::String(t)),
+            _ => None,
+        }
+    }
+
     /// Heading tolerance at the NBV pose (rad).
     pub fn nbv_yaw_tolerance_rad(&self) -> f64 {
         self.nbv_yaw_tolerance_deg * PI / 180.0
     }
 }
+
+/// The time budget (ms) the ROS plugins give a call when `time_budget_ms`
+/// is not set: move_base and Move Base Flex hold the costmap lock while a
+/// planner runs, so a call there must end quickly. The core's own default
+/// is no budget, so that the paper's experiments are reproducible.
+pub const PLUGIN_TIME_BUDGET_MS: f64 = 100.0;
 
 /// A parameter's value as a caller holds it (the ROS parameter server's
 /// types).
@@ -893,6 +926,11 @@ mod tests {
         assert!(s.set("alpha", Number(f64::NAN)).is_err());
         assert!(s.set("seed", Integer(-1)).is_err());
         assert_eq!(s.names().count(), 0);
+        // Values read back by name, the seed whole.
+        assert_eq!(p.value("camera.range_m"), Some(Number(7.0)));
+        assert_eq!(p.value("seed"), Some(String(u64::MAX.to_string())));
+        assert_eq!(p.value("variant"), Some(String("paper".into())));
+        assert_eq!(p.value("nope"), None);
     }
 
     #[test]

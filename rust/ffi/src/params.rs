@@ -105,6 +105,10 @@ pub struct NbvParamSet {
     /// it produced, as C strings for the caller.
     problems: Vec<(CString, CString)>,
     toml: CString,
+    /// Every parameter's resolved value, in nbv_param_info()'s order, and
+    /// as text.
+    values: Vec<(NbvParamKind, ParamValue)>,
+    texts: Vec<CString>,
 }
 
 /// A new, empty set (the paper's parameters). Free with nbv_param_set_free().
@@ -242,6 +246,25 @@ impl NbvParamSet {
             .map(|e| (c(&e.field.replace('.', "/")), c(&e.reason)))
             .collect();
         self.toml = c(&params.to_toml());
+        self.values = param_list()
+            .iter()
+            .map(|(name, kind, ..)| {
+                let name = name.to_string_lossy().replace('/', ".");
+                (*kind, params.value(&name).unwrap_or(ParamValue::Integer(0)))
+            })
+            .collect();
+        self.texts = self
+            .values
+            .iter()
+            .map(|(_, v)| {
+                c(&match v {
+                    ParamValue::Number(x) => format!("{x}"),
+                    ParamValue::Integer(i) => format!("{i}"),
+                    ParamValue::Boolean(b) => format!("{b}"),
+                    ParamValue::String(t) => t.clone(),
+                })
+            })
+            .collect();
         params
     }
 }
@@ -316,6 +339,72 @@ pub unsafe extern "C" fn nbv_param_set_problem(
 pub unsafe extern "C" fn nbv_param_set_toml(s: *const NbvParamSet) -> *const c_char {
     // SAFETY: forwarded from the caller.
     unsafe { s.as_ref() }.map_or(c"".as_ptr(), |s| s.toml.as_ptr())
+}
+
+/// A parameter's value read back (nbv_param_set_value()): `kind` says
+/// which field holds it; `text` is the value as text for every kind
+/// (decimal digits for the seed, which may exceed an int64).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct NbvParamValue {
+    pub kind: NbvParamKind,
+    pub number: f64,
+    pub integer: i64,
+    pub boolean: bool,
+    pub text: *const c_char,
+}
+
+/// The value parameter `index` (of nbv_param_info()) has after the last
+/// nbv_param_set_resolve(): the set's, or the default. `text` stays valid
+/// until the set is resolved again or freed.
+///
+/// # Safety
+/// `s` a live set, `out` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_param_set_value(
+    s: *const NbvParamSet,
+    index: usize,
+    out: *mut NbvParamValue,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let s = match unsafe { handle_ref(s, "parameter set") } {
+            Ok(s) => s,
+            Err(st) => return st,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(out) = (unsafe { out.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        let Some(((kind, value), text)) = s.values.get(index).zip(s.texts.get(index)) else {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("parameter index {index} out of range, or the set not resolved"),
+            );
+        };
+        *out = NbvParamValue {
+            kind: *kind,
+            number: match value {
+                ParamValue::Number(v) => *v,
+                ParamValue::Integer(i) => *i as f64,
+                _ => 0.0,
+            },
+            integer: match value {
+                ParamValue::Integer(i) => *i,
+                _ => 0,
+            },
+            boolean: matches!(value, ParamValue::Boolean(true)),
+            text: text.as_ptr(),
+        };
+        NbvStatus::Ok
+    })
+}
+
+/// The time budget (ms) the plugins give a call when `time_budget_ms` is
+/// not set.
+#[no_mangle]
+pub extern "C" fn nbv_plugin_time_budget_ms() -> f64 {
+    nbv_core::params::PLUGIN_TIME_BUDGET_MS
 }
 
 /// The resolved parameters of `s` (resolving it first).
