@@ -406,11 +406,23 @@ TEST(Plugin, CountsTheCostmapsLethalCellsWhenAskedTo) {
 }
 #endif
 
+namespace {
+void ignoreMessage(const topic_tools::ShapeShifter::ConstPtr&) {}
+}  // namespace
+
 TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   ros::NodeHandle nh;
   ros::Publisher map_pub = octomapMessage(nbv_planner_test::wallSceneData(), false).advertise(nh, "octomap_full", 1, true);
   map_pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
   auto nbv = make("nbv_planner/NBVPlanner", "NBVPlanner2");
+  // rviz, listening before the planner plans: the topics only a viewer
+  // needs are built only while someone listens.
+  const std::string ns = ros::this_node::getName() + "/NBVPlanner2/";
+  std::vector<ros::Subscriber> viewer;
+  for (const char* topic : {"hypothesis_1", "hypothesis_2", "nbv_segment", "candidates", "rrt", "cells"}) {
+    viewer.push_back(nh.subscribe(ns + topic, 1, ignoreMessage));
+  }
+  ros::Duration(0.5).sleep();
   std::vector<geometry_msgs::PoseStamped> plan;
   ASSERT_TRUE(planWhenReady(*nbv, pose(0, 0, 0), pose(5, 0, 0), plan));
   ASSERT_GT(plan.size(), 2u);
@@ -423,7 +435,6 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   }
   EXPECT_NEAR(plan.front().pose.position.x, 0.0, 1e-6);
   // Every rviz topic carries data.
-  const std::string ns = ros::this_node::getName() + "/NBVPlanner2/";
   auto wait = ros::Duration(5.0);
   auto path = ros::topic::waitForMessage<nav_msgs::Path>(ns + "plan", wait);
   ASSERT_TRUE(path);
@@ -450,6 +461,15 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   auto stage = ros::topic::waitForMessage<std_msgs::String>(ns + "stage", wait);
   ASSERT_TRUE(stage);
   EXPECT_EQ(stage->data.rfind("Stage 1: two hypotheses", 0), 0u) << stage->data;
+  // Nobody listening: the plan and the decision are published, the cells
+  // and the trees are not even built.
+  auto unseen = make("nbv_planner/NBVPlanner", "NBVPlanner7");
+  ASSERT_TRUE(planWhenReady(*unseen, pose(0, 0, 0), pose(5, 0, 0), plan));
+  const std::string ns7 = ros::this_node::getName() + "/NBVPlanner7/";
+  EXPECT_TRUE(ros::topic::waitForMessage<nav_msgs::Path>(ns7 + "plan", wait));
+  EXPECT_TRUE(ros::topic::waitForMessage<std_msgs::String>(ns7 + "outcome", wait));
+  EXPECT_FALSE(ros::topic::waitForMessage<visualization_msgs::MarkerArray>(ns7 + "cells", ros::Duration(1.0)));
+  EXPECT_FALSE(ros::topic::waitForMessage<visualization_msgs::Marker>(ns7 + "rrt", ros::Duration(1.0)));
 }
 
 TEST(Plugin, BadInputFailsCleanly) {

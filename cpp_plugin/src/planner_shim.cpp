@@ -254,6 +254,10 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
     ROS_WARN_THROTTLE(10.0, "%s: no pose of %s in %s at the map's time (%s); Stage 2 falls back to the robot's pose at planning time",
                       class_name_.c_str(), base_frame_.c_str(), m.frame_id.c_str(), e.what());
   }
+  // Under service_mutex_, which a reconfiguration holds while it swaps in a
+  // new handle: this map reaches either the old handle before the swap
+  // (and the new one from latest_map_) or the new one.
+  std::lock_guard<std::mutex> lock(service_mutex_);
   NbvStatus s = nbv_planner_set_map(std::atomic_load(&handle_).get(), m.id.c_str(), m.resolution, m.binary, m.data,
                                     m.size, stamp, has_view ? &view : nullptr);
   if (s != NBV_STATUS_OK) {
@@ -261,7 +265,7 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
     // would otherwise flood the log at the map's rate.
     ROS_ERROR_THROTTLE(10.0, "%s: map refused: %s", class_name_.c_str(), lastError());
     {
-      std::lock_guard<std::mutex> lock(frame_mutex_);
+      std::lock_guard<std::mutex> frame_lock(frame_mutex_);
       map_error_ = lastError();
     }
     map_refused_.store(s);
@@ -269,19 +273,14 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
   }
   map_refused_.store(NBV_STATUS_OK);
   {
-    std::lock_guard<std::mutex> lock(frame_mutex_);
+    std::lock_guard<std::mutex> frame_lock(frame_mutex_);
     map_frame_ = m.frame_id;
   }
-  {
-    // A copy for ~make_plan, parsed only if a query comes.
-    std::lock_guard<std::mutex> lock(service_mutex_);
-    pending_map_.id = m.id;
-    pending_map_.resolution = m.resolution;
-    pending_map_.binary = m.binary;
-    pending_map_.data.assign(m.data, m.data + m.size);
-    pending_map_.stamp = stamp;
-    map_pending_ = true;
-  }
+  // The message itself (shared, not copied) for ~make_plan and for a
+  // reconfiguration, decoded only when one of them needs it.
+  latest_map_ = msg;
+  latest_stamp_ = stamp;
+  map_pending_ = true;
   map_count_.store(stamp);
 }
 
@@ -460,6 +459,13 @@ bool PlannerShim::setCostmapObstacles(NbvPlannerHandle* h, const std::string& ma
 #endif
 }
 
+NbvStatus PlannerShim::setLatestMap(NbvPlannerHandle* h) {
+  std::vector<uint8_t> buffer;
+  OctomapFields m;
+  if (!latest_map_ || !decodeOctomap(*latest_map_, buffer, m)) return NBV_STATUS_NO_MAP;
+  return nbv_planner_set_map(h, m.id.c_str(), m.resolution, m.binary, m.data, m.size, latest_stamp_, nullptr);
+}
+
 bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res) {
   // As navfn and global_planner do: the call succeeds, and a plan that
   // cannot be made comes back empty (with the reason logged).
@@ -467,9 +473,7 @@ bool PlannerShim::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan:
   res.plan.poses.clear();
   std::lock_guard<std::mutex> lock(service_mutex_);
   if (map_pending_) {
-    const PendingMap& m = pending_map_;
-    if (nbv_planner_set_map(service_handle_, m.id.c_str(), m.resolution, m.binary, m.data.data(), m.data.size(),
-                            m.stamp, nullptr) != NBV_STATUS_OK) {
+    if (setLatestMap(service_handle_) != NBV_STATUS_OK) {
       ROS_ERROR("%s: make_plan: map refused: %s", class_name_.c_str(), lastError());
       return true;
     }
@@ -519,44 +523,53 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
     for (const auto& q : poses) p.poses.push_back(toMsg(q, frame, stamp));
     return p;
   };
+  // What only a viewer needs is built only when one listens: this runs in
+  // the planner's thread, inside makePlan. (The plan, the NBV pose and the
+  // decision are small and are always published: programs read them.)
+  auto wanted = [](const ros::Publisher& p) { return p.getNumSubscribers() > 0; };
   std::vector<NbvPose> poses(nbv_planner_plan_poses(handle, nullptr, 0));
   nbv_planner_plan_poses(handle, poses.data(), poses.size());
   plan_pub_.publish(path(poses));
   // The common segment to the NBV pose: the first part of the plan in Stage 2.
-  std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle, nullptr, 0));
-  nbv_planner_nbv_segment(handle, segment.data(), segment.size());
-  segment_pub_.publish(path(segment));
+  if (wanted(segment_pub_)) {
+    std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle, nullptr, 0));
+    nbv_planner_nbv_segment(handle, segment.data(), segment.size());
+    segment_pub_.publish(path(segment));
+  }
   // Hypotheses: blue in the paper's figure 1; an empty path clears rviz.
   size_t count = nbv_planner_hypothesis_count(handle);
   for (size_t k = 0; k < 2; ++k) {
+    if (!wanted(hypotheses_pub_[k])) continue;
     std::vector<NbvPose> h(k < count ? nbv_planner_hypothesis(handle, k, nullptr, 0) : 0);
     if (!h.empty()) nbv_planner_hypothesis(handle, k, h.data(), h.size());
     hypotheses_pub_[k].publish(path(h));
   }
   // Candidates coloured by J: purple, brighter for higher J.
-  visualization_msgs::MarkerArray cands;
   visualization_msgs::Marker clear;
   clear.action = visualization_msgs::Marker::DELETEALL;
-  cands.markers.push_back(clear);
-  std::vector<NbvCandidate> c(nbv_planner_candidates(handle, nullptr, 0));
-  nbv_planner_candidates(handle, c.data(), c.size());
-  auto spheres = marker(frame, stamp, "candidates", visualization_msgs::Marker::SPHERE_LIST);
-  spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
-  for (const auto& k : c) {
-    geometry_msgs::Point pt;
-    pt.x = k.pose.x;
-    pt.y = k.pose.y;
-    pt.z = 0.05;
-    spheres.points.push_back(pt);
-    std_msgs::ColorRGBA col;
-    col.r = static_cast<float>(0.35 + 0.6 * k.j);
-    col.g = 0.15f;
-    col.b = static_cast<float>(0.55 + 0.4 * k.j);
-    col.a = 1.0f;
-    spheres.colors.push_back(col);
+  if (wanted(candidates_pub_)) {
+    visualization_msgs::MarkerArray cands;
+    cands.markers.push_back(clear);
+    std::vector<NbvCandidate> c(nbv_planner_candidates(handle, nullptr, 0));
+    nbv_planner_candidates(handle, c.data(), c.size());
+    auto spheres = marker(frame, stamp, "candidates", visualization_msgs::Marker::SPHERE_LIST);
+    spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
+    for (const auto& k : c) {
+      geometry_msgs::Point pt;
+      pt.x = k.pose.x;
+      pt.y = k.pose.y;
+      pt.z = 0.05;
+      spheres.points.push_back(pt);
+      std_msgs::ColorRGBA col;
+      col.r = static_cast<float>(0.35 + 0.6 * k.j);
+      col.g = 0.15f;
+      col.b = static_cast<float>(0.55 + 0.4 * k.j);
+      col.a = 1.0f;
+      spheres.colors.push_back(col);
+    }
+    if (!c.empty()) cands.markers.push_back(spheres);
+    candidates_pub_.publish(cands);
   }
-  if (!c.empty()) cands.markers.push_back(spheres);
-  candidates_pub_.publish(cands);
   // The NBV pose (red in figure 1); an empty frame when there is none.
   NbvPose nbv{};
   double score = 0;
@@ -565,56 +578,60 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
   if (!has_nbv) nbv_msg.header.frame_id.clear();
   nbv_pub_.publish(nbv_msg);
   // The candidate RRT (green) as a line list.
-  auto rrt = marker(frame, stamp, "rrt", visualization_msgs::Marker::LINE_LIST);
-  rrt.scale.x = 0.02;
-  rrt.color.g = 0.7f;
-  rrt.color.r = 0.15f;
-  rrt.color.b = 0.25f;
-  rrt.color.a = 1.0f;
-  std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle, false, nullptr, 0));
-  nbv_planner_rrt_edges(handle, false, e.data(), e.size());
-  for (const auto& k : e) {
-    geometry_msgs::Point a, b;
-    a.x = k.x0;
-    a.y = k.y0;
-    b.x = k.x1;
-    b.y = k.y1;
-    rrt.points.push_back(a);
-    rrt.points.push_back(b);
-  }
-  if (e.empty()) rrt.action = visualization_msgs::Marker::DELETE;
-  rrt_pub_.publish(rrt);
-  // Uncertain (blue) and unknown (pink) cells of the planning grid.
-  visualization_msgs::MarkerArray cells;
-  cells.markers.push_back(clear);
-  const struct {
-    NbvCellClass cls;
-    const char* ns;
-    float r, g, b;
-  } kinds[] = {{NBV_CELL_CLASS_UNCERTAIN, "uncertain", 0.43f, 0.67f, 1.0f},
-               {NBV_CELL_CLASS_UNKNOWN, "unknown", 1.0f, 0.78f, 0.86f}};
-  int id = 0;
-  for (const auto& k : kinds) {
-    double res = 0.25;
-    std::vector<NbvPoint> pts(nbv_planner_cells(handle, k.cls, nullptr, 0, &res));
-    nbv_planner_cells(handle, k.cls, pts.data(), pts.size(), &res);
-    auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
-    m.id = id++;
-    m.scale.x = m.scale.y = res;
-    m.scale.z = 0.02;
-    m.color.r = k.r;
-    m.color.g = k.g;
-    m.color.b = k.b;
-    m.color.a = 0.6f;
-    for (const auto& p : pts) {
-      geometry_msgs::Point q;
-      q.x = p.x;
-      q.y = p.y;
-      m.points.push_back(q);
+  if (wanted(rrt_pub_)) {
+    auto rrt = marker(frame, stamp, "rrt", visualization_msgs::Marker::LINE_LIST);
+    rrt.scale.x = 0.02;
+    rrt.color.g = 0.7f;
+    rrt.color.r = 0.15f;
+    rrt.color.b = 0.25f;
+    rrt.color.a = 1.0f;
+    std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle, false, nullptr, 0));
+    nbv_planner_rrt_edges(handle, false, e.data(), e.size());
+    for (const auto& k : e) {
+      geometry_msgs::Point a, b;
+      a.x = k.x0;
+      a.y = k.y0;
+      b.x = k.x1;
+      b.y = k.y1;
+      rrt.points.push_back(a);
+      rrt.points.push_back(b);
     }
-    if (!pts.empty()) cells.markers.push_back(m);
+    if (e.empty()) rrt.action = visualization_msgs::Marker::DELETE;
+    rrt_pub_.publish(rrt);
   }
-  cells_pub_.publish(cells);
+  // Uncertain (blue) and unknown (pink) cells of the planning grid.
+  if (wanted(cells_pub_)) {
+    visualization_msgs::MarkerArray cells;
+    cells.markers.push_back(clear);
+    const struct {
+      NbvCellClass cls;
+      const char* ns;
+      float r, g, b;
+    } kinds[] = {{NBV_CELL_CLASS_UNCERTAIN, "uncertain", 0.43f, 0.67f, 1.0f},
+                 {NBV_CELL_CLASS_UNKNOWN, "unknown", 1.0f, 0.78f, 0.86f}};
+    int id = 0;
+    for (const auto& k : kinds) {
+      double res = 0.25;
+      std::vector<NbvPoint> pts(nbv_planner_cells(handle, k.cls, nullptr, 0, &res));
+      nbv_planner_cells(handle, k.cls, pts.data(), pts.size(), &res);
+      auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
+      m.id = id++;
+      m.scale.x = m.scale.y = res;
+      m.scale.z = 0.02;
+      m.color.r = k.r;
+      m.color.g = k.g;
+      m.color.b = k.b;
+      m.color.a = 0.6f;
+      for (const auto& p : pts) {
+        geometry_msgs::Point q;
+        q.x = p.x;
+        q.y = p.y;
+        m.points.push_back(q);
+      }
+      if (!pts.empty()) cells.markers.push_back(m);
+    }
+    cells_pub_.publish(cells);
+  }
   std_msgs::String st;
   std::ostringstream os;
   // The core's reason already names the stage ("Stage 2: ...").
@@ -794,22 +811,19 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
       nbv_planner_set_grid(fresh.get(), grid_);
       if (cancellable_) nbv_planner_set_cancellable(fresh.get(), true);
       {
-        // The latest map, so that the next call plans at once.
+        // The latest map, so that the next call plans at once; the swap
+        // under the same lock as onMap, so no map falls between them.
         std::lock_guard<std::mutex> map_lock(service_mutex_);
-        const PendingMap& m = pending_map_;
-        if (m.stamp > 0) {
-          nbv_planner_set_map(fresh.get(), m.id.c_str(), m.resolution, m.binary, m.data.data(), m.data.size(), m.stamp,
-                              nullptr);
-        }
+        if (latest_map_) setLatestMap(fresh.get());
         NbvPlannerHandle* service = nbv_planner_new_from_set(kind_, next.get());
         if (service) {
           nbv_planner_set_grid(service, grid_);
           nbv_planner_free(service_handle_);
           service_handle_ = service;
-          map_pending_ = m.stamp > 0;
+          map_pending_ = static_cast<bool>(latest_map_);
         }
+        std::atomic_store(&handle_, fresh);
       }
-      std::atomic_store(&handle_, fresh);
       applied_ = std::move(next);
       updateBudget();
       last_stage_ = -1;

@@ -122,18 +122,17 @@ class PlannerShim {
   std::string map_error_;  // guarded by frame_mutex_
   std::atomic<uint64_t> map_count_{0};
 
-  // The ~make_plan planner and the latest map message it has not seen yet
-  // (copied by the map callback, read into it when a query comes).
+  // Guards the handle swap of a reconfiguration against onMap, the
+  // ~make_plan planner, and the latest map message (shared with the
+  // subscription, not copied; read into the ~make_plan planner when a
+  // query comes, map_pending_ until then).
   std::mutex service_mutex_;
   NbvPlannerHandle* service_handle_ = nullptr;
-  struct PendingMap {
-    std::string id;
-    double resolution = 0.0;
-    bool binary = false;
-    std::vector<uint8_t> data;
-    uint64_t stamp = 0;
-  } pending_map_;
+  topic_tools::ShapeShifter::ConstPtr latest_map_;
+  uint64_t latest_stamp_ = 0;
   bool map_pending_ = false;
+  // Reads latest_map_ into `h` (service_mutex_ held).
+  NbvStatus setLatestMap(NbvPlannerHandle* h);
   ros::ServiceServer make_plan_srv_;
 
   std::unique_ptr<tf2_ros::Buffer> tf_;
