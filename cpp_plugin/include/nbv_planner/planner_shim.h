@@ -45,6 +45,17 @@ struct PlanResult {
 };
 
 // The plugin proper, for both front-ends.
+//
+// Threads: plan() runs on the navigation's planner thread (move_base's or
+// MBF's); cancel() on MBF's action thread; onMap, onMakePlan and
+// onReconfigure on the node's spinner threads (possibly at once). The
+// planner handle is swapped whole (std::atomic_load/store), so a call in
+// progress keeps the one it started with; service_mutex_ orders the swap
+// with onMap and guards the ~make_plan planner and the latest map;
+// reconfigure_mutex_ serialises reconfigurations and guards applied_;
+// frame_mutex_ the map frame and the last refusal; log_mutex_ the
+// repeated-failure log. Counters and the budget are atomics. The core's
+// handle is itself thread-safe.
 class PlannerShim {
  public:
   PlannerShim(NbvPlannerKind kind, const char* class_name);
