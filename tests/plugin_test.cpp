@@ -320,6 +320,10 @@ TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
   EXPECT_EQ(d->groups[0].parameters.size(), nbv_param_count());
   EXPECT_NEAR(doubleIn(d->dflt, "alpha"), 0.5, 1e-12);
   EXPECT_NEAR(doubleIn(d->dflt, "camera__range_m"), 7.0, 1e-12);
+  // The sliders span the core's ranges.
+  EXPECT_NEAR(doubleIn(d->min, "alpha"), 0.0, 1e-12);
+  EXPECT_NEAR(doubleIn(d->max, "alpha"), 1.0, 1e-12);
+  EXPECT_NEAR(doubleIn(d->max, "p_h"), 1.0, 1e-12);
   ros::Publisher pub = octomapMessage("", false).advertise(nh, "octomap_full", 1, true);
   pub.publish(octomapMessage(nbv_planner_test::wallSceneData(), false));
   std::vector<geometry_msgs::PoseStamped> plan;
@@ -340,6 +344,10 @@ TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
   ASSERT_TRUE(params);
   EXPECT_NE(params->data.find("alpha = 0.3\n"), std::string::npos) << params->data;
   EXPECT_NE(params->data.find("variant = \"opt\"\n"), std::string::npos) << params->data;
+  // And on the parameter server, as dynamic_reconfigure's servers leave it.
+  double alpha_param = 0.0;
+  EXPECT_TRUE(pnh.getParam("NBVPlannerDR/alpha", alpha_param));
+  EXPECT_NEAR(alpha_param, 0.3, 1e-12);
   // The planner goes on planning, with the latest map, at once.
   EXPECT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
   // A value the core refuses changes nothing.

@@ -168,6 +168,7 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
     return;
   }
   ros::NodeHandle pnh("~/" + name);
+  pnh_ = pnh;
   const std::string params = readParams(pnh);
   handle_.reset(nbv_planner_new_from_set(kind_, applied_.get()), nbv_planner_free);
   cancellable_ = cancellable;
@@ -725,8 +726,9 @@ dynamic_reconfigure::Config PlannerShim::currentConfig() const {
 
 void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
   // The description rqt_reconfigure draws: one group of every parameter,
-  // with the core's defaults. The core checks the ranges (a value outside
-  // them is refused and reported), so the bounds here are the types'.
+  // with the core's defaults and the core's ranges as the sliders' ends (a
+  // range set by another parameter spans that one's widest; the core still
+  // checks the value against it and refuses one outside).
   dynamic_reconfigure::ConfigDescription d;
   dynamic_reconfigure::Group group;
   group.name = "Default";
@@ -753,10 +755,29 @@ void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
   d.dflt = currentConfig();
   d.min = d.dflt;
   d.max = d.dflt;
-  for (auto& v : d.min.ints) v.value = 0;
-  for (auto& v : d.max.ints) v.value = std::numeric_limits<int>::max();
-  for (auto& v : d.min.doubles) v.value = -std::numeric_limits<double>::max();
-  for (auto& v : d.max.doubles) v.value = std::numeric_limits<double>::max();
+  auto bound = [](const std::string& name, bool upper) {
+    const size_t n = nbv_param_count();
+    for (size_t i = 0; i < n; ++i) {
+      NbvParamInfo info{};
+      if (nbv_param_info(i, &info) == NBV_STATUS_OK && reconfigureName(info.name) == name) {
+        return upper ? info.max : info.min;
+      }
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  const double int_max = std::numeric_limits<int>::max();
+  for (auto* c : {&d.min, &d.max}) {
+    const bool upper = c == &d.max;
+    for (auto& v : c->ints) {
+      const double b = bound(v.name, upper);
+      // dynamic_reconfigure's integers are 32-bit.
+      v.value = std::isfinite(b) ? static_cast<int>(std::max(-int_max, std::min(b, int_max))) : (upper ? int_max : 0);
+    }
+    for (auto& v : c->doubles) {
+      const double b = bound(v.name, upper);
+      v.value = std::isfinite(b) ? b : (upper ? 1.0 : -1.0) * std::numeric_limits<double>::max();
+    }
+  }
   for (auto& v : d.min.bools) v.value = false;
   for (auto& v : d.max.bools) v.value = true;
   for (auto& v : d.min.strs) v.value = "";
@@ -826,6 +847,28 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
       }
       applied_ = std::move(next);
       updateBudget();
+      // Accepted values go back to the parameter server, as
+      // dynamic_reconfigure's own servers do: a restart keeps them.
+      const size_t count = nbv_param_count();
+      for (size_t i = 0; i < count; ++i) {
+        NbvParamInfo info{};
+        if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
+        if (std::find(asked.begin(), asked.end(), info.name) == asked.end()) continue;
+        const NbvParamValue v = valueOf(applied_.get(), i);
+        switch (info.kind) {
+          case NBV_PARAM_KIND_INTEGER:
+            pnh_.setParam(info.name, static_cast<int>(v.integer));
+            break;
+          case NBV_PARAM_KIND_BOOLEAN:
+            pnh_.setParam(info.name, v.boolean);
+            break;
+          case NBV_PARAM_KIND_STRING:
+            pnh_.setParam(info.name, std::string(v.text));
+            break;
+          default:
+            pnh_.setParam(info.name, v.number);
+        }
+      }
       last_stage_ = -1;
       std_msgs::String p;
       p.data = nbv_param_set_toml(applied_.get());

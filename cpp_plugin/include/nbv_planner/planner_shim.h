@@ -109,6 +109,7 @@ class PlannerShim {
   NbvGridSettings grid_{};
   std::mutex reconfigure_mutex_;
   ros::ServiceServer reconfigure_srv_;
+  ros::NodeHandle pnh_;  // the plugin's private namespace
   ros::Publisher descriptions_pub_, updates_pub_;
   std::atomic<bool> initialized_{false};
   bool cancellable_ = false;  // set once by initialize()

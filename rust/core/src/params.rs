@@ -49,6 +49,10 @@ pub struct Field {
     /// The values it may take (`[0, 1]`, `(0, r_rrt_m]`); None for a
     /// boolean, a string (its values are named in `doc`) or the seed.
     pub range: Option<String>,
+    /// The range's ends as numbers, a bound set by another field replaced
+    /// by that field's own widest bound (n_rel: `[1, 65536]`): what a
+    /// slider may span. The range itself is still checked.
+    pub bounds: Option<(f64, f64)>,
     /// The first sentence of the field's documentation.
     pub doc: String,
 }
@@ -71,6 +75,10 @@ fn collect_fields(table: &toml::Table, prefix: &str, out: &mut Vec<Field>) {
                 .iter()
                 .find(|(f, _)| *f == name)
                 .map(|(_, r)| r.text()),
+            bounds: RANGES
+                .iter()
+                .find(|(f, _)| *f == name)
+                .map(|(_, r)| (r.widest(false), r.widest(true))),
             doc: PARAM_DOCS
                 .iter()
                 .find(|(f, _)| *f == name)
@@ -444,6 +452,18 @@ impl Range {
                 end(self.hi, hi)
             ),
         ))
+    }
+
+    /// The lower (or upper) end with field-set ends replaced by that
+    /// field's own widest end on the same side.
+    fn widest(&self, upper: bool) -> f64 {
+        match if upper { self.hi } else { self.lo } {
+            End::At(v) => v,
+            End::Field(f) => RANGES
+                .iter()
+                .find(|(name, _)| *name == f)
+                .map_or(f64::NAN, |(_, r)| r.widest(upper)),
+        }
     }
 
     /// The other field a bound of this range is set by, if any.
@@ -971,6 +991,9 @@ mod tests {
         assert!(fields.iter().all(|f| !f.doc.is_empty()), "{fields:?}");
         assert_eq!(get("p_l").range.as_deref(), Some("[0, 1]"));
         assert_eq!(get("n_rel").range.as_deref(), Some("[1, num_candidates]"));
+        assert_eq!(get("n_rel").bounds, Some((1.0, MAX_TREE_NODES as f64)));
+        assert_eq!(get("alpha").bounds, Some((0.0, 1.0)));
+        assert_eq!(get("variant").bounds, None);
         assert_eq!(
             get("relink_tolerance_m").range.as_deref(),
             Some("(0, r_rrt_m]")

@@ -25,10 +25,14 @@ pub struct NbvParamInfo {
     pub default_toml: *const c_char,
     pub range: *const c_char,
     pub doc: *const c_char,
+    /// The numbers a slider may span (NaN for booleans, strings and the
+    /// seed): the range with field-set ends widened to that field's own.
+    pub min: f64,
+    pub max: f64,
 }
 
-/// One entry of the list: name, kind, default, range, doc.
-type ParamEntry = (CString, NbvParamKind, CString, CString, CString);
+/// One entry of the list: name, kind, default, range, doc, slider bounds.
+type ParamEntry = (CString, NbvParamKind, CString, CString, CString, (f64, f64));
 
 /// The core's parameter list (`Params::fields`) as C strings, made once.
 fn param_list() -> &'static [ParamEntry] {
@@ -49,6 +53,7 @@ fn param_list() -> &'static [ParamEntry] {
                     CString::new(f.default).ok()?,
                     CString::new(f.range.unwrap_or_default()).ok()?,
                     CString::new(f.doc).ok()?,
+                    f.bounds.unwrap_or((f64::NAN, f64::NAN)),
                 ))
             })
             .collect()
@@ -75,7 +80,7 @@ pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -
             return fail(NbvStatus::InvalidArgument, "null output pointer");
         };
         let list = param_list();
-        let Some((name, kind, default, range, doc)) = list.get(index) else {
+        let Some((name, kind, default, range, doc, (min, max))) = list.get(index) else {
             return fail(
                 NbvStatus::InvalidArgument,
                 format!("parameter index {index} out of range (0..{})", list.len()),
@@ -87,6 +92,8 @@ pub unsafe extern "C" fn nbv_param_info(index: usize, info: *mut NbvParamInfo) -
             default_toml: default.as_ptr(),
             range: range.as_ptr(),
             doc: doc.as_ptr(),
+            min: *min,
+            max: *max,
         };
         NbvStatus::Ok
     })

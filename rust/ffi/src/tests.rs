@@ -35,6 +35,8 @@ fn bad_arguments_are_statuses_not_crashes() {
             default_toml: std::ptr::null(),
             range: std::ptr::null(),
             doc: std::ptr::null(),
+            min: 0.0,
+            max: 0.0,
         };
         let names: Vec<String> = (0..n)
             .map(|i| {
@@ -48,6 +50,7 @@ fn bad_arguments_are_statuses_not_crashes() {
         let k = names.iter().position(|n| n == "alpha").unwrap();
         assert_eq!(nbv_param_info(k, &mut info), NbvStatus::Ok);
         assert_eq!(CStr::from_ptr(info.range).to_str().unwrap(), "[0, 1]");
+        assert_eq!((info.min, info.max), (0.0, 1.0));
         assert!(CStr::from_ptr(info.doc)
             .to_bytes()
             .starts_with(b"\xce\xb1 in the paper"));
