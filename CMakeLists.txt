@@ -116,7 +116,7 @@ add_dependencies(nbv_sim_ffi nbv_rust)
 add_library(nbv_planner_ffi_header INTERFACE IMPORTED GLOBAL)
 set_target_properties(nbv_planner_ffi_header PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${NBV_HEADER_DIR})
 
-add_library(nbv_planner_plugins cpp_plugin/src/planner_shim.cpp)
+add_library(nbv_planner_plugins cpp_plugin/src/planner_shim.cpp cpp_plugin/src/shim_parameters.cpp cpp_plugin/src/shim_rviz.cpp)
 target_include_directories(nbv_planner_plugins PRIVATE cpp_plugin/include)
 target_include_directories(nbv_planner_plugins SYSTEM PRIVATE ${NAV_CORE_INCLUDE} ${catkin_INCLUDE_DIRS})
 target_compile_options(nbv_planner_plugins PRIVATE -Wall -Wextra)

@@ -1,0 +1,182 @@
+// See planner_shim.h: what a planning call decided, for rviz and for
+// programs (the outcome as JSON).
+#include <nbv_planner/planner_shim.h>
+
+#include "shim_common.h"
+
+#include <nav_msgs/Path.h>
+#include <std_msgs/String.h>
+#include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace nbv_planner {
+
+namespace {
+
+// A marker with its header, namespace, type and identity pose set.
+visualization_msgs::Marker marker(const std::string& frame, const ros::Time& stamp, const char* ns, int type) {
+  visualization_msgs::Marker m;
+  m.header.frame_id = frame;
+  m.header.stamp = stamp;
+  m.ns = ns;
+  m.type = type;
+  m.pose.orientation.w = 1.0;
+  return m;
+}
+
+}  // namespace
+
+void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp,
+                          NbvStatus status) {
+  const bool ok = status == NBV_STATUS_OK;
+  auto path = [&](const std::vector<NbvPose>& poses) {
+    nav_msgs::Path p;
+    p.header.frame_id = frame;
+    p.header.stamp = stamp;
+    for (const auto& q : poses) p.poses.push_back(toMsg(q, frame, stamp));
+    return p;
+  };
+  // What only a viewer needs is built only when one listens: this runs in
+  // the planner's thread, inside makePlan. (The plan, the NBV pose and the
+  // decision are small and are always published: programs read them.)
+  auto wanted = [](const ros::Publisher& p) { return p.getNumSubscribers() > 0; };
+  std::vector<NbvPose> poses(nbv_planner_plan_poses(handle, nullptr, 0));
+  nbv_planner_plan_poses(handle, poses.data(), poses.size());
+  plan_pub_.publish(path(poses));
+  // The common segment to the NBV pose: the first part of the plan in Stage 2.
+  if (wanted(segment_pub_)) {
+    std::vector<NbvPose> segment(nbv_planner_nbv_segment(handle, nullptr, 0));
+    nbv_planner_nbv_segment(handle, segment.data(), segment.size());
+    segment_pub_.publish(path(segment));
+  }
+  // Hypotheses: blue in the paper's figure 1; an empty path clears rviz.
+  size_t count = nbv_planner_hypothesis_count(handle);
+  for (size_t k = 0; k < 2; ++k) {
+    if (!wanted(hypotheses_pub_[k])) continue;
+    std::vector<NbvPose> h(k < count ? nbv_planner_hypothesis(handle, k, nullptr, 0) : 0);
+    if (!h.empty()) nbv_planner_hypothesis(handle, k, h.data(), h.size());
+    hypotheses_pub_[k].publish(path(h));
+  }
+  // Candidates coloured by J: purple, brighter for higher J.
+  visualization_msgs::Marker clear;
+  clear.action = visualization_msgs::Marker::DELETEALL;
+  if (wanted(candidates_pub_)) {
+    visualization_msgs::MarkerArray cands;
+    cands.markers.push_back(clear);
+    std::vector<NbvCandidate> c(nbv_planner_candidates(handle, nullptr, 0));
+    nbv_planner_candidates(handle, c.data(), c.size());
+    auto spheres = marker(frame, stamp, "candidates", visualization_msgs::Marker::SPHERE_LIST);
+    spheres.scale.x = spheres.scale.y = spheres.scale.z = 0.12;
+    for (const auto& k : c) {
+      geometry_msgs::Point pt;
+      pt.x = k.pose.x;
+      pt.y = k.pose.y;
+      pt.z = 0.05;
+      spheres.points.push_back(pt);
+      std_msgs::ColorRGBA col;
+      col.r = static_cast<float>(0.35 + 0.6 * k.j);
+      col.g = 0.15f;
+      col.b = static_cast<float>(0.55 + 0.4 * k.j);
+      col.a = 1.0f;
+      spheres.colors.push_back(col);
+    }
+    if (!c.empty()) cands.markers.push_back(spheres);
+    candidates_pub_.publish(cands);
+  }
+  // The NBV pose (red in figure 1); an empty frame when there is none.
+  NbvPose nbv{};
+  double score = 0;
+  bool has_nbv = nbv_planner_nbv(handle, &nbv, &score);
+  geometry_msgs::PoseStamped nbv_msg = toMsg(nbv, frame, stamp);
+  if (!has_nbv) nbv_msg.header.frame_id.clear();
+  nbv_pub_.publish(nbv_msg);
+  // The candidate RRT (green) as a line list.
+  if (wanted(rrt_pub_)) {
+    auto rrt = marker(frame, stamp, "rrt", visualization_msgs::Marker::LINE_LIST);
+    rrt.scale.x = 0.02;
+    rrt.color.g = 0.7f;
+    rrt.color.r = 0.15f;
+    rrt.color.b = 0.25f;
+    rrt.color.a = 1.0f;
+    std::vector<NbvEdge> e(nbv_planner_rrt_edges(handle, false, nullptr, 0));
+    nbv_planner_rrt_edges(handle, false, e.data(), e.size());
+    for (const auto& k : e) {
+      geometry_msgs::Point a, b;
+      a.x = k.x0;
+      a.y = k.y0;
+      b.x = k.x1;
+      b.y = k.y1;
+      rrt.points.push_back(a);
+      rrt.points.push_back(b);
+    }
+    if (e.empty()) rrt.action = visualization_msgs::Marker::DELETE;
+    rrt_pub_.publish(rrt);
+  }
+  // Uncertain (blue) and unknown (pink) cells of the planning grid.
+  if (wanted(cells_pub_)) {
+    visualization_msgs::MarkerArray cells;
+    cells.markers.push_back(clear);
+    const struct {
+      NbvCellClass cls;
+      const char* ns;
+      float r, g, b;
+    } kinds[] = {{NBV_CELL_CLASS_UNCERTAIN, "uncertain", 0.43f, 0.67f, 1.0f},
+                 {NBV_CELL_CLASS_UNKNOWN, "unknown", 1.0f, 0.78f, 0.86f}};
+    int id = 0;
+    for (const auto& k : kinds) {
+      double res = 0.25;
+      std::vector<NbvPoint> pts(nbv_planner_cells(handle, k.cls, nullptr, 0, &res));
+      nbv_planner_cells(handle, k.cls, pts.data(), pts.size(), &res);
+      auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
+      m.id = id++;
+      m.scale.x = m.scale.y = res;
+      m.scale.z = 0.02;
+      m.color.r = k.r;
+      m.color.g = k.g;
+      m.color.b = k.b;
+      m.color.a = 0.6f;
+      for (const auto& p : pts) {
+        geometry_msgs::Point q;
+        q.x = p.x;
+        q.y = p.y;
+        m.points.push_back(q);
+      }
+      if (!pts.empty()) cells.markers.push_back(m);
+    }
+    cells_pub_.publish(cells);
+  }
+  std_msgs::String st;
+  std::ostringstream os;
+  // The core's reason already names the stage ("Stage 2: ...").
+  os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle);
+  st.data = os.str();
+  stage_pub_.publish(st);
+  // The same decision as fields (JSON), for programs: the reason is for people.
+  std_msgs::String outcome;
+  const std::string name = nbv_planner_outcome_name(handle);
+  const std::string trigger_name = nbv_planner_trigger_name(handle);
+  const std::string trigger = trigger_name.empty() ? "null" : "\"" + trigger_name + "\"";
+  std::ostringstream js;
+  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
+     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << nbv_status_name(status)
+     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << "}";
+  outcome.data = js.str();
+  outcome_pub_.publish(outcome);
+  // The same line as text above the robot, for rviz.
+  auto text = marker(frame, stamp, "stage", visualization_msgs::Marker::TEXT_VIEW_FACING);
+  if (!poses.empty()) {
+    text.pose.position.x = poses.front().x;
+    text.pose.position.y = poses.front().y - 0.8;
+  }
+  text.pose.position.z = 1.0;
+  text.scale.z = 0.3;
+  text.color.a = 1.0f;
+  text.text = st.data;
+  stage_marker_pub_.publish(text);
+}
+
+}  // namespace nbv_planner
