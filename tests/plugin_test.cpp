@@ -306,6 +306,11 @@ double doubleIn(const dynamic_reconfigure::Config& c, const std::string& name) {
     if (p.name == name) return p.value;
   return std::nan("");
 }
+std::string strIn(const dynamic_reconfigure::Config& c, const std::string& name) {
+  for (const auto& p : c.strs)
+    if (p.name == name) return p.value;
+  return "<none>";
+}
 }  // namespace
 
 TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
@@ -348,6 +353,18 @@ TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
   double alpha_param = 0.0;
   EXPECT_TRUE(pnh.getParam("NBVPlannerDR/alpha", alpha_param));
   EXPECT_NEAR(alpha_param, 0.3, 1e-12);
+  // The seed, a 64-bit value, travels whole as text.
+  EXPECT_EQ(strIn(d->dflt, "seed"), "1");
+  dynamic_reconfigure::Reconfigure seed_srv;
+  dynamic_reconfigure::StrParameter seed;
+  seed.name = "seed";
+  seed.value = "18446744073709551615";
+  seed_srv.request.config.strs.push_back(seed);
+  ASSERT_TRUE(ros::service::call(ns + "/set_parameters", seed_srv));
+  EXPECT_EQ(strIn(seed_srv.response.config, "seed"), "18446744073709551615");
+  std::string seed_param;
+  EXPECT_TRUE(pnh.getParam("NBVPlannerDR/seed", seed_param));
+  EXPECT_EQ(seed_param, "18446744073709551615");
   // The planner goes on planning, with the latest map, at once.
   EXPECT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
   // A value the core refuses changes nothing.

@@ -106,6 +106,18 @@ std::string reconfigureName(const std::string& name) {
 
 }  // namespace
 
+namespace {
+
+// How a parameter travels through dynamic_reconfigure and back to the
+// parameter server: as its own kind, except an integer without a range
+// (the seed, any 64-bit value), which goes as decimal text because
+// dynamic_reconfigure's and XmlRpc's integers are 32-bit.
+NbvParamKind reconfigureKind(const NbvParamInfo& info) {
+  return info.kind == NBV_PARAM_KIND_INTEGER && !std::isfinite(info.max) ? NBV_PARAM_KIND_STRING : info.kind;
+}
+
+}  // namespace
+
 dynamic_reconfigure::Config PlannerShim::currentConfig() const {
   dynamic_reconfigure::Config c;
   const size_t count = nbv_param_count();
@@ -114,7 +126,7 @@ dynamic_reconfigure::Config PlannerShim::currentConfig() const {
     if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
     const NbvParamValue v = valueOf(applied_.get(), i);
     const std::string name = reconfigureName(info.name);
-    switch (info.kind) {
+    switch (reconfigureKind(info)) {
       case NBV_PARAM_KIND_INTEGER: {
         dynamic_reconfigure::IntParameter p;
         p.name = name;
@@ -170,10 +182,11 @@ void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
     if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
     dynamic_reconfigure::ParamDescription p;
     p.name = reconfigureName(info.name);
-    p.type = info.kind == NBV_PARAM_KIND_INTEGER   ? "int"
-             : info.kind == NBV_PARAM_KIND_BOOLEAN ? "bool"
-             : info.kind == NBV_PARAM_KIND_STRING  ? "str"
-                                                   : "double";
+    const NbvParamKind kind = reconfigureKind(info);
+    p.type = kind == NBV_PARAM_KIND_INTEGER   ? "int"
+             : kind == NBV_PARAM_KIND_BOOLEAN ? "bool"
+             : kind == NBV_PARAM_KIND_STRING  ? "str"
+                                              : "double";
     p.level = 0;
     p.description = std::string(info.doc) + " Default " + info.default_toml +
                     (info.range[0] != '\0' ? std::string(", range ") + info.range : std::string()) + ".";
@@ -284,7 +297,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
         if (nbv_param_info(i, &info) != NBV_STATUS_OK) continue;
         if (std::find(asked.begin(), asked.end(), info.name) == asked.end()) continue;
         const NbvParamValue v = valueOf(applied_.get(), i);
-        switch (info.kind) {
+        switch (reconfigureKind(info)) {
           case NBV_PARAM_KIND_INTEGER:
             pnh_.setParam(info.name, static_cast<int>(v.integer));
             break;
