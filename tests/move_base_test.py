@@ -48,6 +48,7 @@ PLANNER_GOAL_REGION_M = 0.3 + 1e-6
 # Plans published this soon after a goal was sent may still be answers to
 # the previous goal (move_base's planner thread was mid-call).
 PLAN_GRACE_S = 1.5
+# How close the robot passes the NBV pose (m); ~nbv_pass_m per test.
 NBV_PASS_M = 0.3
 
 
@@ -241,11 +242,15 @@ class MoveBaseTest(unittest.TestCase):
         self.assertTrue(decided, "no Stage-2 decision: %s" % [s[1] for s in stages[-5:]])
         reasons = [s[1] for s in stages if s[1].startswith("Stage 2 (")]
         rospy.loginfo("move_base_test: NBV pose passed at %.2f m; %s", closest, reasons[:1])
-        self.assertLessEqual(closest, NBV_PASS_M, "the robot passed %.2f m from the NBV pose" % closest)
+        bound = rospy.get_param("~nbv_pass_m", NBV_PASS_M)
+        self.assertLessEqual(closest, bound, "the robot passed %.2f m from the NBV pose" % closest)
         # Stage 2 decided on the view taken there, or (the paper's other
         # Stage-2 rule) earlier, when a map update showed the rest of the
         # segment blocked.
-        self.assertIn(decided[0]["trigger"], ("view", "segment_collides"), reasons[:1])
+        # With ~nbv_pass_m beyond the NBV tolerance (0.35 m), also once the
+        # robot has passed the pose without a map update taken within it.
+        triggers = ("view", "segment_collides") + (("passed",) if bound > 0.35 else ())
+        self.assertIn(decided[0]["trigger"], triggers, reasons[:1])
 
 
 class NbvOpen(MoveBaseTest):

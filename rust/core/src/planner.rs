@@ -566,6 +566,10 @@ impl NbvPlanner {
             Commitment::Safe { route, .. }
             | Commitment::Kept { route, .. }
             | Commitment::NewPath { route } => route,
+            // Out of time is not proof of anything: say which it was.
+            Commitment::Unreachable {
+                failure: SearchFailure::OutOfTime,
+            } => return Err(PlanError::TimeBudget(reason)),
             Commitment::Unreachable { .. } => return Err(PlanError::Unreachable(reason)),
         };
         report.hypotheses = vec![HypothesisReport::from(&route)];

@@ -901,3 +901,62 @@ fn a_caller_tolerance_widens_the_goal_region_of_an_obstructed_goal() {
     let e = planner().plan(&m.grid, &bad).unwrap_err();
     assert!(matches!(e, PlanError::InvalidInput(_)), "{e}");
 }
+
+#[test]
+fn every_hypothesis_blocked_with_an_uncertain_goal_region_takes_the_new_way() {
+    // GAPS after the look: both gaps closed, a third way open on the far
+    // left, and the goal region seen only as uncertain (~ beside G: every
+    // pose in the region holds more than C_N of them, the poses around it
+    // no more).
+    // Stage 2's reachability check heads for the region with its uncertain
+    // cells tolerated, as Stage 3 does, rather than calling the goal
+    // unreachable.
+    let after = ascii(
+        "
+        ################################
+        #..............................#
+        #..............................#
+        #..........~...................#
+        #.........~G~..................#
+        #..........~...................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #....###########################
+        #....###########################
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..........S...................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        #..............................#
+        ################################
+        ",
+    );
+    let (_, decided) = reveal(&after);
+    let out = decided.unwrap();
+    assert_eq!(out.stage, Stage::Replanning);
+    assert!(
+        out.plan.iter().any(|q| q.x < 1.5),
+        "through the left way: {:?}",
+        out.plan
+    );
+}
