@@ -37,11 +37,12 @@ check() {
 }
 
 # Nothing installed may reach back into the sources or the build. (The
-# underlay's path, which catkin's setup files name, may lie in target/ here.)
+# underlays' paths, which catkin's setup files name, may lie in target/ here:
+# the navigation stack's and Move Base Flex's workspaces.)
 no_source_paths() {
   local hits
   hits=$(grep -rIo -e "$ROOT[^\"' :;]*" -e "$WS/src[^\"' :;]*" -e "$WS/build[^\"' :;]*" "$WS/install" |
-    grep -v -e ":$ROOT/target/navigation-ws" || true)
+    grep -v -e ":$ROOT/target/navigation-ws" -e ":$ROOT/target/mbf-ws" || true)
   [ -z "$hits" ] || { echo "installed files that name the source tree or the build:"; echo "$hits"; return 1; }
 }
 check install-no-source-paths no_source_paths
