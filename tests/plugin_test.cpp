@@ -1,11 +1,14 @@
 // rostest of the move_base plugins, loaded the way move_base loads them:
 // through pluginlib, by name, as nav_core::BaseGlobalPlanner.
+#include <algorithm>
+
 #include <dynamic_reconfigure/ConfigDescription.h>
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <nav_core/base_global_planner.h>
 #include <nav_msgs/GetPlan.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <nbv_planner/nbv_planner_ffi.h>
 #include <nbv_planner/octomap_message.h>
@@ -480,9 +483,22 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   auto rrt = ros::topic::waitForMessage<visualization_msgs::Marker>(ns + "rrt", wait);
   ASSERT_TRUE(rrt);
   EXPECT_GT(rrt->points.size(), 10u);
-  auto cells = ros::topic::waitForMessage<visualization_msgs::MarkerArray>(ns + "cells", wait);
+  // The classified grid, cell for cell where the scene has it: free at the
+  // start, the wall an obstacle, unknown space behind it.
+  auto cells = ros::topic::waitForMessage<nav_msgs::OccupancyGrid>(ns + "cells", wait);
   ASSERT_TRUE(cells);
-  EXPECT_GE(cells->markers.size(), 2u);
+  ASSERT_EQ(cells->data.size(), static_cast<size_t>(cells->info.width) * cells->info.height);
+  EXPECT_EQ(cells->header.frame_id, "map");
+  auto cell = [&](double x, double y) {
+    const auto& i = cells->info;
+    int ix = static_cast<int>(std::floor((x - i.origin.position.x) / i.resolution));
+    int iy = static_cast<int>(std::floor((y - i.origin.position.y) / i.resolution));
+    EXPECT_TRUE(ix >= 0 && iy >= 0 && ix < static_cast<int>(i.width) && iy < static_cast<int>(i.height)) << x << ", " << y;
+    return static_cast<int>(cells->data[iy * i.width + ix]);
+  };
+  EXPECT_EQ(cell(0.0, 0.0), 0);
+  EXPECT_EQ(cell(3.1, 0.0), 100);
+  EXPECT_NE(std::find(cells->data.begin(), cells->data.end(), -1), cells->data.end());
   auto stage = ros::topic::waitForMessage<std_msgs::String>(ns + "stage", wait);
   ASSERT_TRUE(stage);
   EXPECT_EQ(stage->data.rfind("Stage 1: two hypotheses", 0), 0u) << stage->data;
@@ -493,7 +509,7 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   const std::string ns7 = ros::this_node::getName() + "/NBVPlanner7/";
   EXPECT_TRUE(ros::topic::waitForMessage<nav_msgs::Path>(ns7 + "plan", wait));
   EXPECT_TRUE(ros::topic::waitForMessage<std_msgs::String>(ns7 + "outcome", wait));
-  EXPECT_FALSE(ros::topic::waitForMessage<visualization_msgs::MarkerArray>(ns7 + "cells", ros::Duration(1.0)));
+  EXPECT_FALSE(ros::topic::waitForMessage<nav_msgs::OccupancyGrid>(ns7 + "cells", ros::Duration(1.0)));
   EXPECT_FALSE(ros::topic::waitForMessage<visualization_msgs::Marker>(ns7 + "rrt", ros::Duration(1.0)));
 }
 

@@ -7,6 +7,7 @@
 #include "shim_common.h"
 
 #include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <std_msgs/String.h>
@@ -120,7 +121,7 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
   candidates_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("candidates", 1, true);
   nbv_pub_ = pnh.advertise<geometry_msgs::PoseStamped>("nbv_pose", 1, true);
   rrt_pub_ = pnh.advertise<visualization_msgs::Marker>("rrt", 1, true);
-  cells_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("cells", 1, true);
+  cells_pub_ = pnh.advertise<nav_msgs::OccupancyGrid>("cells", 1, true);
   stage_pub_ = pnh.advertise<std_msgs::String>("stage", 1, true);
   outcome_pub_ = pnh.advertise<std_msgs::String>("outcome", 10, true);
   stage_marker_pub_ = pnh.advertise<visualization_msgs::Marker>("stage_marker", 1, true);

@@ -4,6 +4,7 @@
 
 #include "shim_common.h"
 
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <std_msgs/String.h>
 #include <visualization_msgs/Marker.h>
@@ -116,38 +117,33 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
     if (e.empty()) rrt.action = visualization_msgs::Marker::DELETE;
     rrt_pub_.publish(rrt);
   }
-  // Uncertain (blue) and unknown (pink) cells of the planning grid.
+  // The classified planning grid as an occupancy grid, which rviz's Map
+  // display draws as one texture: a marker per cell was hundreds of
+  // thousands of cubes a call on a large map. The values keep the message's
+  // meaning for programs: free 0, obstacle 100, uncertain 50 (occupancy
+  // neither believed nor ruled out), unknown -1.
   if (wanted(cells_pub_)) {
-    visualization_msgs::MarkerArray cells;
-    cells.markers.push_back(clear);
-    const struct {
-      NbvCellClass cls;
-      const char* ns;
-      float r, g, b;
-    } kinds[] = {{NBV_CELL_CLASS_UNCERTAIN, "uncertain", 0.43f, 0.67f, 1.0f},
-                 {NBV_CELL_CLASS_UNKNOWN, "unknown", 1.0f, 0.78f, 0.86f}};
-    int id = 0;
-    for (const auto& k : kinds) {
-      double res = 0.25;
-      std::vector<NbvPoint> pts(nbv_planner_cells(handle, k.cls, nullptr, 0, &res));
-      nbv_planner_cells(handle, k.cls, pts.data(), pts.size(), &res);
-      auto m = marker(frame, stamp, k.ns, visualization_msgs::Marker::CUBE_LIST);
-      m.id = id++;
-      m.scale.x = m.scale.y = res;
-      m.scale.z = 0.02;
-      m.color.r = k.r;
-      m.color.g = k.g;
-      m.color.b = k.b;
-      m.color.a = 0.6f;
-      for (const auto& p : pts) {
-        geometry_msgs::Point q;
-        q.x = p.x;
-        q.y = p.y;
-        m.points.push_back(q);
-      }
-      if (!pts.empty()) cells.markers.push_back(m);
-    }
-    cells_pub_.publish(cells);
+    NbvGridInfo info{};
+    std::vector<NbvCellClass> codes(nbv_planner_class_grid(handle, nullptr, 0, &info));
+    nbv_planner_class_grid(handle, codes.data(), codes.size(), nullptr);
+    nav_msgs::OccupancyGrid grid;
+    grid.header.frame_id = frame;
+    grid.header.stamp = stamp;
+    grid.info.map_load_time = stamp;
+    grid.info.resolution = static_cast<float>(info.resolution);
+    grid.info.width = static_cast<uint32_t>(info.width);
+    grid.info.height = static_cast<uint32_t>(info.height);
+    grid.info.origin.position.x = info.origin_x;
+    grid.info.origin.position.y = info.origin_y;
+    grid.info.origin.orientation.w = 1.0;
+    int8_t value[4] = {};
+    value[NBV_CELL_CLASS_UNKNOWN] = -1;
+    value[NBV_CELL_CLASS_OBSTACLE] = 100;
+    value[NBV_CELL_CLASS_FREE] = 0;
+    value[NBV_CELL_CLASS_UNCERTAIN] = 50;
+    grid.data.resize(codes.size());
+    for (size_t k = 0; k < codes.size(); ++k) grid.data[k] = value[codes[k] & 3];
+    cells_pub_.publish(grid);
   }
   std_msgs::String st;
   std::ostringstream os;

@@ -116,8 +116,9 @@ pub enum NbvPlannerKind {
     Threshold = 1,
 }
 
-/// The class of a grid cell, for nbv_planner_cells().
-#[repr(C)]
+/// The class of a grid cell, as nbv_planner_class_grid() writes it (one
+/// byte each).
+#[repr(u8)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NbvCellClass {
     Unknown = 0,
@@ -153,6 +154,29 @@ pub struct NbvEdge {
     pub y0: f64,
     pub x1: f64,
     pub y1: f64,
+}
+
+impl From<CellClass> for NbvCellClass {
+    fn from(c: CellClass) -> Self {
+        match c {
+            CellClass::Unknown => NbvCellClass::Unknown,
+            CellClass::Obstacle => NbvCellClass::Obstacle,
+            CellClass::Free => NbvCellClass::Free,
+            CellClass::Uncertain => NbvCellClass::Uncertain,
+        }
+    }
+}
+
+/// Where the planning grid lies: the lower-left corner of its first cell
+/// (map frame, m), the cell side (m) and its size in cells.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NbvGridInfo {
+    pub origin_x: f64,
+    pub origin_y: f64,
+    pub resolution: f64,
+    pub width: usize,
+    pub height: usize,
 }
 
 /// A point in the map frame.

@@ -866,44 +866,47 @@ pub unsafe extern "C" fn nbv_planner_rrt_edges(
     })
 }
 
-/// Centres of the planning grid's cells of one class, and the grid's
-/// resolution in `resolution` (if not NULL). Returns their count.
+/// The grid the last call planned on: its geometry in `info` (if not
+/// NULL; zeros before the first call) and, in `out`, one `NbvCellClass`
+/// code per cell (a byte), row by row from the lower-left corner with x running
+/// fastest (the layout of a `nav_msgs/OccupancyGrid`). Returns the number
+/// of cells; copies at most `capacity`. The grid is shared with the
+/// planner's last report, so asking costs one copy of the codes.
 ///
 /// # Safety
-/// `h` a live handle; `out` NULL or `capacity` writable points;
-/// `resolution` NULL or writable.
+/// `h` a live handle; `out` NULL or `capacity` writable codes; `info` NULL
+/// or writable.
 #[no_mangle]
-pub unsafe extern "C" fn nbv_planner_cells(
+pub unsafe extern "C" fn nbv_planner_class_grid(
     h: *const NbvPlannerHandle,
-    class: NbvCellClass,
-    out: *mut NbvPoint,
+    out: *mut NbvCellClass,
     capacity: usize,
-    resolution: *mut f64,
+    info: *mut NbvGridInfo,
 ) -> usize {
     read(h, |i| {
-        let Some(cells) = i.report.as_ref().and_then(|r| r.cells.as_ref()) else {
+        let cells = i.report.as_ref().and_then(|r| r.cells.as_ref());
+        let geometry = cells.map(|c| NbvGridInfo {
+            origin_x: c.geometry.origin_x,
+            origin_y: c.geometry.origin_y,
+            resolution: c.geometry.resolution,
+            width: c.geometry.width,
+            height: c.geometry.height,
+        });
+        // SAFETY: the caller passes a writable pointer or NULL.
+        if let Some(g) = unsafe { info.as_mut() } {
+            *g = geometry.unwrap_or_default();
+        }
+        let Some(cells) = cells else {
             return 0;
         };
-        let want = match class {
-            NbvCellClass::Unknown => CellClass::Unknown,
-            NbvCellClass::Obstacle => CellClass::Obstacle,
-            NbvCellClass::Free => CellClass::Free,
-            NbvCellClass::Uncertain => CellClass::Uncertain,
-        };
-        // SAFETY: the caller passes a writable pointer or NULL.
-        if let Some(r) = unsafe { resolution.as_mut() } {
-            *r = cells.geometry.resolution;
+        if !out.is_null() {
+            let n = cells.classes.len().min(capacity);
+            // SAFETY: the caller provides `capacity` writable codes.
+            let dst = unsafe { std::slice::from_raw_parts_mut(out, n) };
+            for (d, c) in dst.iter_mut().zip(cells.classes.iter()) {
+                *d = NbvCellClass::from(*c);
+            }
         }
-        let pts: Vec<NbvPoint> = cells
-            .classes
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| **c == want)
-            .map(|(k, _)| {
-                let (x, y) = cells.geometry.center_of_index(k);
-                NbvPoint { x, y }
-            })
-            .collect();
-        copy_out(&pts, out, capacity)
+        cells.classes.len()
     })
 }

@@ -266,15 +266,23 @@ fn plans_on_a_full_octomap_message() {
             nbv_planner_set_obstacles(h, std::ptr::null(), 0),
             NbvStatus::Ok
         );
-        assert!(
-            nbv_planner_cells(
-                h,
-                NbvCellClass::Free,
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut()
-            ) > 10
+        let mut info = NbvGridInfo::default();
+        let n = nbv_planner_class_grid(h, std::ptr::null_mut(), 0, &mut info);
+        assert_eq!(n, info.width * info.height);
+        assert!(info.resolution > 0.0 && n > 10);
+        let mut codes = vec![NbvCellClass::Unknown; n];
+        assert_eq!(
+            nbv_planner_class_grid(h, codes.as_mut_ptr(), n, std::ptr::null_mut()),
+            n
         );
+        // The extra wall's cells are obstacle cells, at its place in the grid.
+        let at = |x: f64, y: f64| {
+            let ix = ((x - info.origin_x) / info.resolution).floor() as usize;
+            let iy = ((y - info.origin_y) / info.resolution).floor() as usize;
+            codes[iy * info.width + ix]
+        };
+        assert_eq!(at(1.5, 0.0), NbvCellClass::Obstacle);
+        assert_eq!(at(0.0, 0.0), NbvCellClass::Free);
         nbv_planner_free(h);
     }
 }
