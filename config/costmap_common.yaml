@@ -5,12 +5,7 @@
 
 # A Jackal: 0.51 m x 0.43 m; circumscribed radius 0.334 m.
 footprint: [[-0.255, -0.215], [-0.255, 0.215], [0.255, 0.215], [0.255, -0.215]]
-# 4 cm round the body for the error of the robot's pose and of the map's
-# wall positions: trajectories that graze a corner by less are refused.
-# (With 1 cm, TrajectoryPlannerROS wedged the robot's side against the
-# Open world's pocket corner, where the simulator's 0.25 m body stops it.)
-# The padded body is 0.51 m wide; a 1.0 m doorway leaves it 0.49 m.
-footprint_padding: 0.04
+footprint_padding: 0.01
 
 # The depth camera's cloud marks and clears obstacles between 0.15 m and 1 m
 # above the ground (the ground itself and the far "wall of points" at the

@@ -29,16 +29,16 @@ TrajectoryPlannerROS:
   # The three weights of the trajectory score; only their ratios matter.
   # TrajectoryPlannerROS passes its parameters through dynamic_reconfigure,
   # which clamps them to its ranges at start-up: path_distance_bias and
-  # goal_distance_bias are capped at 5 there (32 and 24 were silently 5
-  # and 5). With meter_scoring both are per metre (x 0.05 per cell here).
-  # Following the plan weighs most, heading for the goal less: a goal
-  # weight near the path's pulls the robot across convex corners (the
-  # Open world's pocket) until it is wedged against them.
+  # goal_distance_bias are capped at 5 there (the 32 and 24 written here
+  # before were read as 5 and 5; these are the values in use). With
+  # meter_scoring both are per metre (x 0.05 per cell here).
   path_distance_bias: 5.0
-  goal_distance_bias: 3.0
+  goal_distance_bias: 5.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
-  # footprint. Between the door jambs of a 1.0 m doorway that cost is near
-  # 253 (the inscribed band), so a weight much above ~0.02 turns the robot
-  # away in front of every door (0.1 did: docs/DESIGN.md §29); below it the
-  # costmap's padding, not this weight, keeps the robot off walls.
-  occdist_scale: 0.012
+  # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
+  # robot clear of walls and convex corners. It also keeps
+  # TrajectoryPlannerROS out of 1.0 m doorways, and the lighter weights
+  # that let it through wedge it against convex corners instead
+  # (docs/DESIGN.md §29): for buildings with doors use DWAPlannerROS
+  # (local_planner:=dwa_local_planner/DWAPlannerROS).
+  occdist_scale: 0.1

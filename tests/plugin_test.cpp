@@ -316,6 +316,10 @@ std::string strIn(const dynamic_reconfigure::Config& c, const std::string& name)
 }
 }  // namespace
 
+namespace {
+void ignoreMessage(const topic_tools::ShapeShifter::ConstPtr&) {}
+}  // namespace
+
 TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
   ros::NodeHandle nh, pnh("~");
   auto planner = make("nbv_planner/NBVPlanner", "NBVPlannerDR");
@@ -325,7 +329,7 @@ TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
                                                                                ros::Duration(5.0));
   ASSERT_TRUE(d);
   ASSERT_EQ(d->groups.size(), 1u);
-  EXPECT_EQ(d->groups[0].parameters.size(), nbv_param_count());
+  EXPECT_EQ(d->groups[0].parameters.size(), nbv_param_count() + nbv_grid_setting_count());
   EXPECT_NEAR(doubleIn(d->dflt, "alpha"), 0.5, 1e-12);
   EXPECT_NEAR(doubleIn(d->dflt, "camera__range_m"), 7.0, 1e-12);
   // The sliders span the core's ranges.
@@ -376,6 +380,33 @@ TEST(Plugin, ReconfiguresItsParametersWhileMoveBaseRuns) {
   ASSERT_TRUE(ros::service::call(ns + "/set_parameters", srv));
   EXPECT_NEAR(doubleIn(srv.response.config, "alpha"), 0.3, 1e-12);
   EXPECT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
+  // The grid settings too, with the core's defaults and bounds: a planning
+  // window whose margin leaves out the goal's surroundings is taken, and
+  // the next plan is made in it; an impossible band is refused.
+  EXPECT_NEAR(doubleIn(d->dflt, "window_margin_m"), nbv_grid_defaults().window_margin_m, 1e-12);
+  EXPECT_NEAR(doubleIn(d->min, "window_margin_m"), 0.0, 1e-12);
+  dynamic_reconfigure::Reconfigure grid_srv;
+  dynamic_reconfigure::DoubleParameter margin;
+  margin.name = "window_margin_m";
+  margin.value = 1.5;
+  grid_srv.request.config.doubles.push_back(margin);
+  ASSERT_TRUE(ros::service::call(ns + "/set_parameters", grid_srv));
+  EXPECT_NEAR(doubleIn(grid_srv.response.config, "window_margin_m"), 1.5, 1e-12);
+  double margin_param = 0.0;
+  EXPECT_TRUE(pnh.getParam("NBVPlannerDR/window_margin_m", margin_param));
+  EXPECT_NEAR(margin_param, 1.5, 1e-12);
+  auto cells_sub = nh.subscribe(ns + "/cells", 1, ignoreMessage);
+  ros::Duration(0.3).sleep();
+  ASSERT_TRUE(planner->makePlan(pose(0, 0, 0), pose(2, 0.5, 0.7), plan));
+  auto window = ros::topic::waitForMessage<nav_msgs::OccupancyGrid>(ns + "/cells", ros::Duration(5.0));
+  ASSERT_TRUE(window);
+  // Start and goal 2 m apart along x, 1.5 m of margin: a window ~5 m wide.
+  EXPECT_LT(window->info.width * window->info.resolution, 6.0);
+  grid_srv.request.config.doubles[0].name = "band_min_z_m";
+  grid_srv.request.config.doubles[0].value = 5.0;
+  ASSERT_TRUE(ros::service::call(ns + "/set_parameters", grid_srv));
+  EXPECT_NEAR(doubleIn(grid_srv.response.config, "band_min_z_m"), nbv_grid_defaults().band_min_z_m, 1e-12);
+  EXPECT_NEAR(doubleIn(grid_srv.response.config, "window_margin_m"), 1.5, 1e-12);
 }
 
 #ifdef NBV_HAVE_COSTMAP_2D
@@ -433,10 +464,6 @@ TEST(Plugin, CountsTheCostmapsLethalCellsWhenAskedTo) {
   EXPECT_GT(top, 1.0) << "the plan goes round the costmap's wall";
 }
 #endif
-
-namespace {
-void ignoreMessage(const topic_tools::ShapeShifter::ConstPtr&) {}
-}  // namespace
 
 TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   ros::NodeHandle nh;

@@ -75,17 +75,8 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
   handle_.reset(nbv_planner_new_from_set(kind_, applied_.get()), nbv_planner_free);
   cancellable_ = cancellable;
   if (cancellable) nbv_planner_set_cancellable(handle_.get(), true);
-  // Defaults from the core, so they are written once.
-  NbvGridSettings grid = nbv_grid_defaults();
-  pnh.param("ground_z_m", grid.ground_z_m, grid.ground_z_m);
-  pnh.param("band_min_z_m", grid.band_min_z_m, grid.band_min_z_m);
-  pnh.param("band_max_z_m", grid.band_max_z_m, grid.band_max_z_m);
-  pnh.param("window_margin_m", grid.window_margin_m, grid.window_margin_m);
-  pnh.param("max_window_m", grid.max_window_m, grid.max_window_m);
-  if (nbv_planner_set_grid(handle_.get(), grid) != NBV_STATUS_OK) {
-    ROS_ERROR("%s: grid parameters rejected (%s); using the defaults", class_name_.c_str(), lastError());
-    grid = nbv_grid_defaults();
-  }
+  const NbvGridSettings grid = readGrid(pnh);
+  nbv_planner_set_grid(handle_.get(), grid);
   grid_ = grid;
   // The ~make_plan planner: the same parameters and grid settings.
   service_handle_ = nbv_planner_new_from_set(kind_, applied_.get());

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <sstream>
 
 namespace nbv_planner {
 
@@ -81,6 +82,36 @@ std::string PlannerShim::readParams(const ros::NodeHandle& nh) {
   updateBudget();
   return nbv_param_set_toml(applied_.get());
 }
+
+NbvGridSettings PlannerShim::readGrid(const ros::NodeHandle& nh) const {
+  NbvGridSettings grid = nbv_grid_defaults();
+  const size_t count = nbv_grid_setting_count();
+  for (size_t i = 0; i < count; ++i) {
+    NbvGridSettingInfo info{};
+    double v = 0.0;
+    if (nbv_grid_setting_info(i, &info) == NBV_STATUS_OK && nh.getParam(info.name, v)) {
+      nbv_grid_settings_set(&grid, info.name, v);
+    }
+  }
+  if (nbv_grid_check(grid) != NBV_STATUS_OK) {
+    ROS_ERROR("%s: grid parameters refused (%s); using the defaults", class_name_.c_str(), lastError());
+    grid = nbv_grid_defaults();
+  }
+  return grid;
+}
+
+namespace {
+
+// The grid setting called `name`, if there is one.
+bool gridSetting(const std::string& name, NbvGridSettingInfo* info) {
+  const size_t count = nbv_grid_setting_count();
+  for (size_t i = 0; i < count; ++i) {
+    if (nbv_grid_setting_info(i, info) == NBV_STATUS_OK && name == info->name) return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 void PlannerShim::updateBudget() {
   const size_t count = nbv_param_count();
@@ -156,6 +187,16 @@ dynamic_reconfigure::Config PlannerShim::currentConfig() const {
       }
     }
   }
+  // The grid settings, after the planner's parameters (all numbers).
+  const size_t grid_count = nbv_grid_setting_count();
+  for (size_t i = 0; i < grid_count; ++i) {
+    NbvGridSettingInfo info{};
+    if (nbv_grid_setting_info(i, &info) != NBV_STATUS_OK) continue;
+    dynamic_reconfigure::DoubleParameter p;
+    p.name = info.name;
+    p.value = nbv_grid_settings_get(&grid_, info.name);
+    c.doubles.push_back(p);
+  }
   dynamic_reconfigure::GroupState g;
   g.name = "Default";
   g.state = true;
@@ -193,11 +234,27 @@ void PlannerShim::advertiseReconfigure(ros::NodeHandle& pnh) {
     p.edit_method = "";
     group.parameters.push_back(p);
   }
+  const size_t grid_count = nbv_grid_setting_count();
+  for (size_t i = 0; i < grid_count; ++i) {
+    NbvGridSettingInfo info{};
+    if (nbv_grid_setting_info(i, &info) != NBV_STATUS_OK) continue;
+    dynamic_reconfigure::ParamDescription p;
+    p.name = info.name;
+    p.type = "double";
+    p.level = 0;
+    std::ostringstream doc;
+    doc << info.doc << " Grid setting; default " << info.default_value << ".";
+    p.description = doc.str();
+    p.edit_method = "";
+    group.parameters.push_back(p);
+  }
   d.groups.push_back(group);
   d.dflt = currentConfig();
   d.min = d.dflt;
   d.max = d.dflt;
   auto bound = [](const std::string& name, bool upper) {
+    NbvGridSettingInfo grid{};
+    if (gridSetting(name, &grid)) return upper ? grid.max : grid.min;
     const size_t n = nbv_param_count();
     for (size_t i = 0; i < n; ++i) {
       NbvParamInfo info{};
@@ -237,8 +294,19 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
   // The request on top of what is applied, checked as a whole like the
   // ROS parameters; a change that the core refuses changes nothing.
   ParamSetPtr next(nbv_param_set_clone(applied_.get()), nbv_param_set_free);
-  std::vector<std::string> asked;
+  NbvGridSettings next_grid = grid_;
+  std::vector<std::string> asked, asked_grid;
   auto add = [&](const std::string& name, const XmlRpc::XmlRpcValue& v) {
+    NbvGridSettingInfo grid{};
+    if (gridSetting(name, &grid)) {
+      auto& value = const_cast<XmlRpc::XmlRpcValue&>(v);
+      const double x = v.getType() == XmlRpc::XmlRpcValue::TypeDouble ? static_cast<double>(value)
+                       : v.getType() == XmlRpc::XmlRpcValue::TypeInt  ? static_cast<int>(value)
+                                                                       : std::numeric_limits<double>::quiet_NaN();
+      nbv_grid_settings_set(&next_grid, grid.name, x);
+      asked_grid.push_back(grid.name);
+      return;
+    }
     const size_t count = nbv_param_count();
     for (size_t i = 0; i < count; ++i) {
       NbvParamInfo info{};
@@ -263,7 +331,11 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
     const bool requested = std::find(asked.begin(), asked.end(), name) != asked.end();
     if (requested || problems > before) refused += std::string(refused.empty() ? "" : "; ") + name + ": " + reason;
   }
-  const bool changed = std::strcmp(nbv_param_set_toml(next.get()), nbv_param_set_toml(applied_.get())) != 0;
+  if (nbv_grid_check(next_grid) != NBV_STATUS_OK) {
+    refused += std::string(refused.empty() ? "" : "; ") + lastError();
+  }
+  const bool changed = std::strcmp(nbv_param_set_toml(next.get()), nbv_param_set_toml(applied_.get())) != 0 ||
+                       std::memcmp(&next_grid, &grid_, sizeof grid_) != 0;
   if (!refused.empty()) {
     ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), refused.c_str());
   } else if (changed) {
@@ -271,7 +343,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
     if (!fresh) {
       ROS_ERROR("%s: reconfigure refused (%s); the parameters stay as they were", class_name_.c_str(), lastError());
     } else {
-      nbv_planner_set_grid(fresh.get(), grid_);
+      nbv_planner_set_grid(fresh.get(), next_grid);
       if (cancellable_) nbv_planner_set_cancellable(fresh.get(), true);
       {
         // The latest map, so that the next call plans at once; the swap
@@ -280,7 +352,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
         if (latest_map_) setLatestMap(fresh.get());
         NbvPlannerHandle* service = nbv_planner_new_from_set(kind_, next.get());
         if (service) {
-          nbv_planner_set_grid(service, grid_);
+          nbv_planner_set_grid(service, next_grid);
           nbv_planner_free(service_handle_);
           service_handle_ = service;
           map_pending_ = static_cast<bool>(latest_map_);
@@ -288,6 +360,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
         std::atomic_store(&handle_, fresh);
       }
       applied_ = std::move(next);
+      grid_ = next_grid;
       updateBudget();
       // Accepted values go back to the parameter server, as
       // dynamic_reconfigure's own servers do: a restart keeps them.
@@ -311,6 +384,7 @@ bool PlannerShim::onReconfigure(dynamic_reconfigure::Reconfigure::Request& req,
             pnh_.setParam(info.name, v.number);
         }
       }
+      for (const auto& name : asked_grid) pnh_.setParam(name, nbv_grid_settings_get(&grid_, name.c_str()));
       last_stage_ = -1;
       std_msgs::String p;
       p.data = nbv_param_set_toml(applied_.get());

@@ -97,6 +97,10 @@ class PlannerShim {
   using ParamSetPtr = std::unique_ptr<NbvParamSet, decltype(&nbv_param_set_free)>;
   // time_budget_ms_ from the applied parameters.
   void updateBudget();
+  // The grid settings from the parameter server over the core's defaults
+  // (every one of the core's list, by name); the defaults if the core
+  // refuses them.
+  NbvGridSettings readGrid(const ros::NodeHandle& nh) const;
 
   const NbvPlannerKind kind_;
   const std::string class_name_;
@@ -104,7 +108,8 @@ class PlannerShim {
   // progress keeps the handle it started with.
   std::shared_ptr<NbvPlannerHandle> handle_;
   // The parameters applied, as the parameter server and reconfigurations
-  // set them (resolved by the core), and the grid settings.
+  // set them (resolved by the core), and the grid settings; written by
+  // initialize() and onReconfigure() under reconfigure_mutex_.
   ParamSetPtr applied_{nullptr, nbv_param_set_free};
   NbvGridSettings grid_{};
   std::mutex reconfigure_mutex_;

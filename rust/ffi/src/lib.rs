@@ -34,7 +34,7 @@ use nbv_core::{
     Report, ThresholdPlanner, Trigger,
 };
 use nbv_octomap::grid::extract;
-use nbv_octomap::{GridExtraction, OcTree, OctomapError};
+use nbv_octomap::{GridExtraction, OcTree, OctomapError, GRID_SETTINGS};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -176,6 +176,145 @@ impl From<GridExtraction> for NbvGridSettings {
     }
 }
 
+impl From<NbvGridSettings> for GridExtraction {
+    fn from(g: NbvGridSettings) -> Self {
+        Self {
+            ground_z_m: g.ground_z_m,
+            band_min_z_m: g.band_min_z_m,
+            band_max_z_m: g.band_max_z_m,
+            window_margin_m: g.window_margin_m,
+            max_window_m: g.max_window_m,
+        }
+    }
+}
+
+/// One grid setting: its name (the ROS parameter's), what it is, its
+/// default, and the range the planner accepts (infinite ends where open).
+/// The strings are static.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct NbvGridSettingInfo {
+    pub name: *const c_char,
+    pub doc: *const c_char,
+    pub default_value: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The grid settings' names and docs as C strings, made once.
+fn grid_setting_strings() -> &'static [(CString, CString)] {
+    static LIST: std::sync::OnceLock<Vec<(CString, CString)>> = std::sync::OnceLock::new();
+    LIST.get_or_init(|| {
+        GRID_SETTINGS
+            .iter()
+            .filter_map(|s| Some((CString::new(s.name).ok()?, CString::new(s.doc).ok()?)))
+            .collect()
+    })
+}
+
+/// Number of grid settings (see nbv_grid_setting_info()).
+#[no_mangle]
+pub extern "C" fn nbv_grid_setting_count() -> usize {
+    catch_unwind(|| grid_setting_strings().len()).unwrap_or(0)
+}
+
+/// Grid setting `index` (0 ≤ index < nbv_grid_setting_count()).
+///
+/// # Safety
+/// `info` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_grid_setting_info(
+    index: usize,
+    info: *mut NbvGridSettingInfo,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(info) = (unsafe { info.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        let (Some((name, doc)), Some(s)) =
+            (grid_setting_strings().get(index), GRID_SETTINGS.get(index))
+        else {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!(
+                    "grid setting index {index} out of range (0..{})",
+                    GRID_SETTINGS.len()
+                ),
+            );
+        };
+        *info = NbvGridSettingInfo {
+            name: name.as_ptr(),
+            doc: doc.as_ptr(),
+            default_value: GridExtraction::default().get(s.name).unwrap_or(f64::NAN),
+            min: s.min,
+            max: s.max,
+        };
+        NbvStatus::Ok
+    })
+}
+
+/// Sets the grid setting `name` in `settings` (unchecked: nbv_grid_check()
+/// and nbv_planner_set_grid() check the whole). InvalidArgument for a name
+/// that is no grid setting.
+///
+/// # Safety
+/// `settings` writable; `name` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_grid_settings_set(
+    settings: *mut NbvGridSettings,
+    name: *const c_char,
+    value: f64,
+) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: the caller passes a writable pointer or NULL, and a C string.
+        let (Some(out), Ok(Some(name))) = (unsafe { settings.as_mut() }, unsafe { opt_str(name) })
+        else {
+            return fail(NbvStatus::InvalidArgument, "null settings or name");
+        };
+        let mut g = GridExtraction::from(*out);
+        if !g.set(name, value) {
+            return fail(
+                NbvStatus::InvalidArgument,
+                format!("no grid setting {name}"),
+            );
+        }
+        *out = g.into();
+        NbvStatus::Ok
+    })
+}
+
+/// The value of grid setting `name` in `settings`, or NaN when there is no
+/// such setting.
+///
+/// # Safety
+/// `settings` readable; `name` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_grid_settings_get(
+    settings: *const NbvGridSettings,
+    name: *const c_char,
+) -> f64 {
+    catch_unwind(|| {
+        // SAFETY: the caller passes a readable pointer or NULL, and a C string.
+        let (Some(g), Ok(Some(name))) = (unsafe { settings.as_ref() }, unsafe { opt_str(name) })
+        else {
+            return f64::NAN;
+        };
+        GridExtraction::from(*g).get(name).unwrap_or(f64::NAN)
+    })
+    .unwrap_or(f64::NAN)
+}
+
+/// Checks grid settings as a whole: Ok, or InvalidArgument with the
+/// offending setting and its rule in nbv_last_error().
+#[no_mangle]
+pub extern "C" fn nbv_grid_check(settings: NbvGridSettings) -> NbvStatus {
+    guarded(|| match GridExtraction::from(settings).validate() {
+        Ok(()) => NbvStatus::Ok,
+        Err(e) => fail(NbvStatus::InvalidArgument, e.to_string()),
+    })
+}
+
 /// The default grid settings: callers read their overrides on top of these,
 /// so the defaults live in one place.
 #[no_mangle]
@@ -199,13 +338,7 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
             Ok(h) => h,
             Err(s) => return s,
         };
-        let cfg = GridExtraction {
-            ground_z_m: settings.ground_z_m,
-            band_min_z_m: settings.band_min_z_m,
-            band_max_z_m: settings.band_max_z_m,
-            window_margin_m: settings.window_margin_m,
-            max_window_m: settings.max_window_m,
-        };
+        let cfg = GridExtraction::from(settings);
         if let Err(e) = cfg.validate() {
             return fail(NbvStatus::InvalidArgument, e.to_string());
         }

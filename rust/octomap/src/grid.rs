@@ -45,7 +45,84 @@ impl Default for GridExtraction {
     }
 }
 
+/// One grid setting as the plugin and the tools name it: what it is and
+/// the range [`GridExtraction::validate`] accepts (open ends infinite;
+/// `band_min_z_m` must also lie below `band_max_z_m`, and `max_window_m`
+/// above zero).
+#[derive(Debug, Clone, Copy)]
+pub struct GridSetting {
+    pub name: &'static str,
+    pub doc: &'static str,
+    pub min: f64,
+    pub max: f64,
+    get: fn(&GridExtraction) -> f64,
+    set: fn(&mut GridExtraction, f64),
+}
+
+/// Every grid setting, in the order of [`GridExtraction`]'s fields.
+pub const GRID_SETTINGS: [GridSetting; 5] = [
+    GridSetting {
+        name: "ground_z_m",
+        doc: "Height of the ground (m, map frame).",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
+        get: |g| g.ground_z_m,
+        set: |g, v| g.ground_z_m = v,
+    },
+    GridSetting {
+        name: "band_min_z_m",
+        doc: "Lowest voxel centre of the obstacle band, above the ground (m).",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
+        get: |g| g.band_min_z_m,
+        set: |g, v| g.band_min_z_m = v,
+    },
+    GridSetting {
+        name: "band_max_z_m",
+        doc: "Highest voxel centre of the obstacle band, above the ground (m); inf for no limit.",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
+        get: |g| g.band_max_z_m,
+        set: |g, v| g.band_max_z_m = v,
+    },
+    GridSetting {
+        name: "window_margin_m",
+        doc: "Margin of the planning window around robot and goal (m).",
+        min: 0.0,
+        max: f64::INFINITY,
+        get: |g| g.window_margin_m,
+        set: |g, v| g.window_margin_m = v,
+    },
+    GridSetting {
+        name: "max_window_m",
+        doc: "Largest side of the planning window (m), a bound on the planner's work.",
+        min: 0.0,
+        max: f64::INFINITY,
+        get: |g| g.max_window_m,
+        set: |g, v| g.max_window_m = v,
+    },
+];
+
 impl GridExtraction {
+    /// The value of the setting `name`, if there is one.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        GRID_SETTINGS
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| (s.get)(self))
+    }
+
+    /// Sets the setting `name` (unchecked: see [`Self::validate`]); false
+    /// when there is no such setting.
+    pub fn set(&mut self, name: &str, value: f64) -> bool {
+        match GRID_SETTINGS.iter().find(|s| s.name == name) {
+            Some(s) => {
+                (s.set)(self, value);
+                true
+            }
+            None => false,
+        }
+    }
     /// Checks the settings; the error names the field, its value and what
     /// it must be.
     pub fn validate(&self) -> Result<()> {

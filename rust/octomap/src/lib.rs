@@ -22,6 +22,6 @@ mod scan;
 pub mod tree;
 
 pub use error::{OctomapError, Result};
-pub use grid::{GridExtraction, PlanningGrid};
+pub use grid::{GridExtraction, GridSetting, PlanningGrid, GRID_SETTINGS};
 pub use mapping::{InsertStats, RangeAwareMapper};
 pub use tree::{Key, Leaf, OcTree, SensorModel};
