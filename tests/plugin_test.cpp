@@ -535,7 +535,12 @@ TEST(Plugin, PlansOnAFullOctomapAndPublishesForRviz) {
   ASSERT_TRUE(planWhenReady(*unseen, pose(0, 0, 0), pose(5, 0, 0), plan));
   const std::string ns7 = ros::this_node::getName() + "/NBVPlanner7/";
   EXPECT_TRUE(ros::topic::waitForMessage<nav_msgs::Path>(ns7 + "plan", wait));
-  EXPECT_TRUE(ros::topic::waitForMessage<std_msgs::String>(ns7 + "outcome", wait));
+  auto outcome = ros::topic::waitForMessage<std_msgs::String>(ns7 + "outcome", wait);
+  ASSERT_TRUE(outcome);
+  // What the call cost, for programs that watch the planner's load.
+  for (const char* key : {"\"core_ms\": ", "\"publish_ms\": ", "\"call_ms\": "}) {
+    EXPECT_NE(outcome->data.find(key), std::string::npos) << key << " in " << outcome->data;
+  }
   EXPECT_FALSE(ros::topic::waitForMessage<nav_msgs::OccupancyGrid>(ns7 + "cells", ros::Duration(1.0)));
   EXPECT_FALSE(ros::topic::waitForMessage<visualization_msgs::Marker>(ns7 + "rrt", ros::Duration(1.0)));
 }

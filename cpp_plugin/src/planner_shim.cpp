@@ -207,6 +207,7 @@ bool PlannerShim::cancel() {
 
 PlanResult PlannerShim::plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
                              double tolerance, std::vector<geometry_msgs::PoseStamped>& plan) {
+  const auto started = std::chrono::steady_clock::now();
   plan.clear();
   PlanResult result;
   auto fail = [&](PlanProblem problem, NbvStatus status, const std::string& message) {
@@ -315,7 +316,7 @@ PlanResult PlannerShim::plan(const geometry_msgs::PoseStamped& start, const geom
   // A stage change (and what decided it) is worth a line in the log.
   const int stage = nbv_planner_stage(handle);
   if (ok && stage != last_stage_.exchange(stage)) ROS_INFO("%s: %s", class_name_.c_str(), reason.c_str());
-  publish(handle, s.header.frame_id, start.header.stamp, st);
+  publish(handle, s.header.frame_id, start.header.stamp, st, started, ms);
   return result;
 }
 

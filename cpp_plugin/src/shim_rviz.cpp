@@ -10,6 +10,7 @@
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <chrono>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,7 +33,8 @@ visualization_msgs::Marker marker(const std::string& frame, const ros::Time& sta
 }  // namespace
 
 void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp,
-                          NbvStatus status) {
+                          NbvStatus status, std::chrono::steady_clock::time_point started, double core_ms) {
+  const auto t0 = std::chrono::steady_clock::now();
   const bool ok = status == NBV_STATUS_OK;
   auto path = [&](const std::vector<NbvPose>& poses) {
     nav_msgs::Path p;
@@ -151,17 +153,6 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
   os << (ok ? "" : "FAILED: ") << nbv_planner_reason(handle);
   st.data = os.str();
   stage_pub_.publish(st);
-  // The same decision as fields (JSON), for programs: the reason is for people.
-  std_msgs::String outcome;
-  const std::string name = nbv_planner_outcome_name(handle);
-  const std::string trigger_name = nbv_planner_trigger_name(handle);
-  const std::string trigger = trigger_name.empty() ? "null" : "\"" + trigger_name + "\"";
-  std::ostringstream js;
-  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
-     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << nbv_status_name(status)
-     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << "}";
-  outcome.data = js.str();
-  outcome_pub_.publish(outcome);
   // The same line as text above the robot, for rviz.
   auto text = marker(frame, stamp, "stage", visualization_msgs::Marker::TEXT_VIEW_FACING);
   if (!poses.empty()) {
@@ -173,6 +164,24 @@ void PlannerShim::publish(NbvPlannerHandle* handle, const std::string& frame, co
   text.color.a = 1.0f;
   text.text = st.data;
   stage_marker_pub_.publish(text);
+  // Last, with what this call cost: the core's call, building and
+  // publishing everything above (for the topics someone listens to), and
+  // the whole call so far.
+  const auto now = std::chrono::steady_clock::now();
+  const double publish_ms = std::chrono::duration<double, std::milli>(now - t0).count();
+  const double call_ms = std::chrono::duration<double, std::milli>(now - started).count();
+  // The same decision as fields (JSON), for programs: the reason is for people.
+  std_msgs::String outcome;
+  const std::string name = nbv_planner_outcome_name(handle);
+  const std::string trigger_name = nbv_planner_trigger_name(handle);
+  const std::string trigger = trigger_name.empty() ? "null" : "\"" + trigger_name + "\"";
+  std::ostringstream js;
+  js << "{\"stage\": " << static_cast<int>(nbv_planner_stage(handle)) << ", \"outcome\": \""
+     << name << "\", \"trigger\": " << trigger << ", \"status\": \"" << nbv_status_name(status)
+     << "\", \"budget_hit\": " << (nbv_planner_budget_hit(handle) ? "true" : "false") << ", \"core_ms\": " << core_ms
+     << ", \"publish_ms\": " << publish_ms << ", \"call_ms\": " << call_ms << "}";
+  outcome.data = js.str();
+  outcome_pub_.publish(outcome);
 }
 
 }  // namespace nbv_planner

@@ -19,6 +19,7 @@
 #include <topic_tools/shape_shifter.h>
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -76,7 +77,10 @@ class PlannerShim {
   void onMap(const topic_tools::ShapeShifter::ConstPtr& msg);
   std::string readParams(const ros::NodeHandle& nh);
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out) const;
-  void publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp, NbvStatus status);
+  // `started`: when plan() was entered; `core_ms`: how long the core's call
+  // took (both for the outcome message).
+  void publish(NbvPlannerHandle* handle, const std::string& frame, const ros::Time& stamp, NbvStatus status,
+               std::chrono::steady_clock::time_point started, double core_ms);
   // With use_costmap_obstacles: hands the costmap's lethal cells to planner `h`.
   bool setCostmapObstacles(NbvPlannerHandle* h, const std::string& map_frame);
   // ~make_plan (nav_msgs/GetPlan), as navfn and global_planner offer: a

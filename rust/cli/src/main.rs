@@ -59,6 +59,11 @@ enum Command {
     /// Map noise-free camera views of a world (built in or TOML) into a full OctoMap
     /// and save it (.ot, or .bt with --binary).
     Map(maps::MapArgs),
+    /// Write a large synthetic full OctoMap (.ot): SIDE × SIDE cells at 0.05 m
+    /// from the origin, 16 voxel layers, random 5 × 5-cell obstacle columns on
+    /// 2 % of the cells, a free floor (or, with --mixed, the grid-extraction
+    /// benchmark's mixed free space); the same arguments give the same map.
+    FineMap(maps::FineMapArgs),
 }
 
 /// What a `--params` TOML file holds.
@@ -197,6 +202,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => maps::inspect(&a).map(|()| ExitCode::SUCCESS),
         Command::Plan(a) => maps::plan(&a),
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
+        Command::FineMap(a) => maps::fine_map(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
         Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
         Command::Sensitivity(a) => sim::sensitivity(&a).map(|()| ExitCode::SUCCESS),

@@ -126,6 +126,23 @@ pub struct MapArgs {
     out: PathBuf,
 }
 
+#[derive(Args, Debug)]
+pub struct FineMapArgs {
+    /// Cells along each side (1000: a 50 m × 50 m map).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(6..=4000))]
+    side: u32,
+    /// Where the obstacles fall.
+    #[arg(long, default_value_t = 42)]
+    seed: u64,
+    /// Free space at four log-odds levels in 4-voxel cubes, mostly
+    /// uncertain once projected (the grid-extraction benchmark's map);
+    /// without it, a free floor with one block in a hundred uncertain.
+    #[arg(long)]
+    mixed: bool,
+    #[arg(long)]
+    out: PathBuf,
+}
+
 fn numbers(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')
         .map(|v| {
@@ -353,6 +370,26 @@ pub fn map(a: &MapArgs) -> Result<()> {
         tree.size(),
         a.views.len(),
         world.name
+    );
+    Ok(())
+}
+
+pub fn fine_map(a: &FineMapArgs) -> Result<()> {
+    use nbv_sim::fine_map::{fine_map, FreeSpace};
+    let free = if a.mixed {
+        FreeSpace::Mixed
+    } else {
+        FreeSpace::Floor
+    };
+    let mut tree = fine_map(a.side as usize, a.seed, free)?;
+    tree.write_file(&a.out, false)?;
+    eprintln!(
+        "nbv: wrote {} ({} × {} cells at {} m, {} nodes)",
+        a.out.display(),
+        a.side,
+        a.side,
+        nbv_sim::fine_map::RESOLUTION_M,
+        tree.size()
     );
     Ok(())
 }

@@ -130,62 +130,9 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-/// The fine map of `extract1000`.
-fn fine_map() -> nbv_octomap::OcTree {
-    const SIDE: usize = 1000;
-    const RES: f64 = 0.05;
-    let mut state = 42u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
-    let mut blocked = vec![false; SIDE * SIDE];
-    let mut count = 0;
-    while count < SIDE * SIDE / 50 {
-        let x0 = (next() % (SIDE as u64 - 5)) as usize;
-        let y0 = (next() % (SIDE as u64 - 5)) as usize;
-        for y in y0..y0 + 5 {
-            for x in x0..x0 + 5 {
-                count += usize::from(!blocked[y * SIDE + x]);
-                blocked[y * SIDE + x] = true;
-            }
-        }
-    }
-    let mut tree = nbv_octomap::OcTree::new(RES).unwrap();
-    let (mut keys, mut values) = (Vec::new(), Vec::new());
-    for iy in 0..SIDE {
-        // Free voxels share their log-odds within blocks: 4 voxels wide, or
-        // 2 in every other band of four rows.
-        let bx = if (iy / 4) % 2 == 0 { 2 } else { 4 };
-        for ix in 0..SIDE {
-            for iz in 0..16 {
-                let at = |i: usize| (i as f64 + 0.5) * RES;
-                keys.push(tree.key([at(ix), at(iy), at(iz)]).unwrap());
-                let block = ((ix / bx) * 7919 + (iy / 4) * 104_729 + (iz / 4) * 31) as u64;
-                let h = block ^ 0x9e37;
-                values.push(if iz >= 1 && blocked[iy * SIDE + ix] {
-                    3.5
-                } else if h.is_multiple_of(4) {
-                    -2.0
-                } else {
-                    -0.4 - (h % 3) as f32 * 0.5
-                });
-            }
-        }
-        if keys.len() > 4_000_000 {
-            tree.set_keys(&keys, &values).unwrap();
-            keys.clear();
-            values.clear();
-        }
-    }
-    tree.set_keys(&keys, &values).unwrap();
-    tree
-}
-
 fn bench_fine(c: &mut Criterion) {
-    let mut tree = fine_map();
+    let mut tree =
+        nbv_sim::fine_map::fine_map(1000, 42, nbv_sim::fine_map::FreeSpace::Mixed).unwrap();
     let bytes = tree.ot_bytes().unwrap();
     let t = std::time::Instant::now();
     let tree = nbv_octomap::OcTree::from_ot_bytes(&bytes, None).unwrap();

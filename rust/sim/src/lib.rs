@@ -8,6 +8,7 @@ pub mod canny;
 pub mod draw;
 pub mod episode;
 pub mod experiment;
+pub mod fine_map;
 pub mod noise;
 pub mod robot;
 pub mod sensitivity;
