@@ -177,7 +177,7 @@ install(TARGETS nbv_mapper nbv_planner_plugins nbv_sim_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-catkin_install_python(PROGRAMS scripts/nbv_send_goal.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/nbv_send_goal.py scripts/measure_publish_cost.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nbv_planner_plugins.xml nbv_planner_mbf_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The nbv tool is cargo's output, a byproduct of nbv_rust (catkin_lint sees
 # no rule that makes it, hence the pragma).
@@ -199,6 +199,15 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(nbv_plugin_test ${costmap_2d_LIBRARIES})
   endif()
   add_dependencies(nbv_plugin_test nbv_planner_plugins)
+  # -DNBV_SANITIZE=thread (scripts/tsan-test.sh): the plugins and their
+  # test built with ThreadSanitizer, to check the shim's threading model.
+  set(NBV_SANITIZE "" CACHE STRING "A sanitizer for the plugins and their test (thread), or empty")
+  if(NBV_SANITIZE)
+    foreach(target nbv_planner_plugins nbv_plugin_test)
+      target_compile_options(${target} PRIVATE -fsanitize=${NBV_SANITIZE} -g -fno-omit-frame-pointer)
+      target_link_options(${target} PRIVATE -fsanitize=${NBV_SANITIZE})
+    endforeach()
+  endif()
 
   # rviz with config/nbv.rviz under Xvfb, fed by a stand-in for move_base
   # (a test node: not installed, and named so for catkin_lint).

@@ -5,7 +5,7 @@
 # own call time, for both planners. Needs a sourced workspace holding
 # nbv_planner and move_base, and the `nbv` CLI (cargo build --release).
 #
-#   scripts/measure-publish-cost.sh [CALLS]
+#   bash scripts/measure-publish-cost.sh [CALLS]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 calls="${1:-20}"

@@ -46,6 +46,16 @@ count_catkin() {
   failed=$((failed + ${counts#* }))
 }
 
+# The ThreadSanitizer run: one test (the plugin test's gtest cases as one),
+# passed only with no report.
+count_tsan() {
+  if grep -q '^tsan-test: 0 ThreadSanitizer report(s), 0 failed' "$1"; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+  fi
+}
+
 # Runs a command with its output in a log, then counts the log.
 logged() {
   local log=$1 counter=$2; shift 2
@@ -106,6 +116,8 @@ stage "cargo test" logged cargo-test.log count_cargo cargo test --workspace --al
 stage "doc tests" logged cargo-doctest.log count_cargo cargo test --workspace --doc
 stage "navigation stack and Move Base Flex (upstream)" navigation
 stage "catkin_make (CMake 3.16, cargo offline) and rostests" logged catkin.log count_catkin scripts/catkin-test.sh
+stage "ThreadSanitizer: the plugin test with the shim instrumented" \
+  logged tsan-test.log count_tsan bash scripts/tsan-test.sh
 stage "catkin build --install and a rostest from the install space" \
   logged install-test.log count_checks bash scripts/install-test.sh
 

@@ -1,6 +1,8 @@
 // rostest of the move_base plugins, loaded the way move_base loads them:
 // through pluginlib, by name, as nav_core::BaseGlobalPlanner.
 #include <algorithm>
+#include <atomic>
+#include <thread>
 
 #include <dynamic_reconfigure/ConfigDescription.h>
 #include <dynamic_reconfigure/Reconfigure.h>
@@ -568,6 +570,88 @@ TEST(Plugin, BadInputFailsCleanly) {
   EXPECT_FALSE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0, "odom"), plan));
   // Still alive and planning.
   EXPECT_TRUE(base->makePlan(pose(0, 0, 0), pose(2, 0, 0), plan));
+}
+
+// Everything that touches the plugin from another thread, at once, for a
+// while: move_base's planner thread planning, a reconfiguration client,
+// ~make_plan queries and new maps on the spinner threads. Run by `make
+// test` as built, and again built with ThreadSanitizer (its own stage),
+// which must report nothing. Then the order that matters: a map received
+// after a reconfiguration is the one the next plan is made on.
+TEST(Plugin, PlansReconfiguresServesAndTakesMapsAtOnce) {
+  ros::NodeHandle nh, pnh("~");
+  const std::string wall = nbv_planner_test::wallSceneData();
+  const std::string open = nbv_planner_test::openSceneData();
+  ros::Publisher pub = octomapMessage(wall, false).advertise(nh, "octomap_full", 1, true);
+  pub.publish(octomapMessage(wall, false));
+  auto planner = make("nbv_planner/NBVPlanner", "NBVPlannerStress");
+  const std::string ns = pnh.getNamespace() + "/NBVPlannerStress";
+  std::vector<geometry_msgs::PoseStamped> plan;
+  ASSERT_TRUE(planWhenReady(*planner, pose(0, 0, 0), pose(5, 0, 0), plan));
+  std::atomic<bool> stop{false};
+  std::atomic<int> plans{0}, queries{0}, reconfigures{0}, maps{0};
+  std::thread planning([&] {
+    std::vector<geometry_msgs::PoseStamped> p;
+    for (int k = 0; !stop; ++k) plans += planner->makePlan(pose(0, 0, 0), pose(5, 0.25 * (k % 3), 0), p);
+  });
+  std::thread reconfiguring([&] {
+    for (int k = 0; !stop; ++k) {
+      dynamic_reconfigure::Reconfigure srv;
+      dynamic_reconfigure::DoubleParameter alpha;
+      alpha.name = "alpha";
+      alpha.value = k % 2 ? 0.4 : 0.6;
+      srv.request.config.doubles.push_back(alpha);
+      reconfigures += ros::service::call(ns + "/set_parameters", srv);
+      ros::Duration(0.05).sleep();
+    }
+  });
+  std::thread querying([&] {
+    while (!stop) {
+      nav_msgs::GetPlan srv;
+      srv.request.start = pose(0, 0, 0);
+      srv.request.goal = pose(4, -0.5, 0);
+      queries += ros::service::call(ns + "/make_plan", srv) && !srv.response.plan.poses.empty();
+    }
+  });
+  std::thread mapping([&] {
+    for (int k = 0; !stop; ++k) {
+      pub.publish(octomapMessage(k % 2 ? open : wall, false));
+      ++maps;
+      ros::Duration(0.05).sleep();
+    }
+  });
+  ros::WallDuration(6.0).sleep();
+  stop = true;
+  for (auto* t : {&planning, &reconfiguring, &querying, &mapping}) t->join();
+  EXPECT_GT(plans.load(), 10);
+  EXPECT_GT(queries.load(), 10);
+  EXPECT_GT(reconfigures.load(), 10);
+  EXPECT_GT(maps.load(), 10);
+  // A reconfiguration, then a map: the next plan is made on that map. The
+  // wall scene's plan goes round the wall (|y| > 1 m somewhere); the open
+  // scene's runs straight.
+  auto widest = [&](const std::vector<geometry_msgs::PoseStamped>& p) {
+    double w = 0.0;
+    for (const auto& q : p) w = std::max(w, std::fabs(q.pose.position.y));
+    return w;
+  };
+  for (int round = 0; round < 4; ++round) {
+    const bool walled = round % 2 == 0;
+    dynamic_reconfigure::Reconfigure srv;
+    dynamic_reconfigure::DoubleParameter alpha;
+    alpha.name = "alpha";
+    alpha.value = walled ? 0.45 : 0.55;
+    srv.request.config.doubles.push_back(alpha);
+    ASSERT_TRUE(ros::service::call(ns + "/set_parameters", srv));
+    pub.publish(octomapMessage(walled ? wall : open, false));
+    ros::Duration(0.5).sleep();
+    ASSERT_TRUE(planner->makePlan(pose(0, 0, 0), pose(5, 0, 0), plan));
+    if (walled) {
+      EXPECT_GT(widest(plan), 1.0) << "round " << round << ": the plan should go round the wall";
+    } else {
+      EXPECT_LT(widest(plan), 0.5) << "round " << round << ": the plan should run straight";
+    }
+  }
 }
 
 int main(int argc, char** argv) {

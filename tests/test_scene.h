@@ -33,6 +33,25 @@ inline std::string wallSceneData() {
   return os.str();
 }
 
+// The same view with the wall gone: free ground out to 6.5 m.
+inline std::string openSceneData() {
+  octomap::OcTree tree(0.25);
+  tree.setProbHit(0.7);
+  tree.setProbMiss(0.2);
+  tree.setClampingThresMax(0.85);
+  octomap::Pointcloud cloud;
+  for (double a = -0.9; a <= 0.9; a += 0.01) {
+    for (double z = 0.25; z <= 0.75; z += 0.1) {
+      cloud.push_back(static_cast<float>(6.5 * std::cos(a)), static_cast<float>(6.5 * std::sin(a)),
+                      static_cast<float>(z));
+    }
+  }
+  for (int k = 0; k < 3; ++k) tree.insertPointCloud(cloud, octomap::point3d(0, 0, 0.4));
+  std::ostringstream os;
+  tree.writeData(os);
+  return os.str();
+}
+
 }  // namespace nbv_planner_test
 
 #endif  // NBV_PLANNER_TESTS_TEST_SCENE_H

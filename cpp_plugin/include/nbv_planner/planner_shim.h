@@ -56,7 +56,8 @@ struct PlanResult {
 // reconfigure_mutex_ serialises reconfigurations and guards applied_;
 // frame_mutex_ the map frame and the last refusal; log_mutex_ the
 // repeated-failure log. Counters and the budget are atomics. The core's
-// handle is itself thread-safe.
+// handle is itself thread-safe. scripts/tsan-test.sh checks this model
+// under ThreadSanitizer (tests/plugin_test.cpp drives every entry at once).
 class PlannerShim {
  public:
   PlannerShim(NbvPlannerKind kind, const char* class_name);
