@@ -465,6 +465,30 @@ class MbfOutcomes(unittest.TestCase):
         self.assertOutcome(self.get_path(nan, 2.0), mbf_msgs.GetPathResult.INVALID_GOAL)
         self.assertOutcome(self.get_path(0.0, 2.0, tolerance=-1.0), mbf_msgs.GetPathResult.INVALID_GOAL, "tolerance")
 
+    def test_the_standard_reconfigure_client_sets_checks_and_writes_back(self):
+        # dynamic_reconfigure's own client (what rqt_reconfigure uses) checks
+        # names and types against the planner's description before sending.
+        from dynamic_reconfigure.client import Client
+
+        ns = "/move_base_flex/NBVPlanner"
+        client = Client(ns, timeout=30)
+        description = {p["name"]: p for p in client.get_parameter_descriptions()}
+        self.assertIn("window_margin_m", description)
+        self.assertEqual(description["alpha"]["min"], 0.0)
+        self.assertEqual(description["alpha"]["max"], 1.0)
+        try:
+            config = client.update_configuration({"alpha": 0.4, "window_margin_m": 5.0})
+            self.assertAlmostEqual(config["alpha"], 0.4)
+            self.assertAlmostEqual(config["window_margin_m"], 5.0)
+            self.assertAlmostEqual(rospy.get_param(ns + "/window_margin_m"), 5.0)
+            self.assertOutcome(self.get_path(0.0, 2.0), mbf_msgs.GetPathResult.SUCCESS)
+            # An obstacle band above its own top: refused, nothing changes.
+            config = client.update_configuration({"band_min_z_m": 5.0, "alpha": 0.3})
+            self.assertAlmostEqual(config["band_min_z_m"], 0.2)
+            self.assertAlmostEqual(config["alpha"], 0.4)
+        finally:
+            client.update_configuration({"alpha": 0.5, "window_margin_m": 6.0})
+
     def test_the_time_budget_is_patience_exceeded(self):
         self.assertOutcome(self.get_path(0.0, 2.0, planner="TightNBV"), mbf_msgs.GetPathResult.PAT_EXCEEDED,
                            "time budget")
