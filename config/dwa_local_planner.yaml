@@ -27,9 +27,10 @@ DWAPlannerROS:
   xy_goal_tolerance: 0.2
   yaw_goal_tolerance: 0.3
   # The scoring is per metre (unlike TrajectoryPlannerROS without
-  # meter_scoring): path and goal distance as the TrajectoryPlannerROS
-  # section weighs them, and the obstacle cost (0-254 under the footprint)
-  # at the DWA default scale.
+  # meter_scoring). DWAPlannerROS's dynamic_reconfigure ranges have no upper
+  # end, so these are read as written (TrajectoryPlannerROS's cap both
+  # biases at 5). The obstacle cost (0-254 under the footprint) at 0.02:
+  # light enough for 1.0 m doorways (docs/DESIGN.md §29).
   path_distance_bias: 32.0
   goal_distance_bias: 24.0
   occdist_scale: 0.02
