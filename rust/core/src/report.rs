@@ -141,8 +141,7 @@ pub struct Timings {
 
 /// What a planning call decided, as a code: what programs and tests read
 /// (the reason says the same in words, with the numbers, for people).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Outcome {
     /// The call failed (the error says why).
     #[default]
@@ -190,8 +189,7 @@ impl Outcome {
 }
 
 /// What made Stage 2 decide.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Trigger {
     /// A map update taken within the NBV tolerances is in the map.
     View = 1,
@@ -293,4 +291,18 @@ impl Report {
 
 pub(crate) fn edges(e: &[(Pose2, Pose2)]) -> Vec<[f64; 4]> {
     e.iter().map(|(a, b)| [a.x, a.y, b.x, b.y]).collect()
+}
+
+// Outcomes and triggers serialise as their names: one table of names (the
+// `name` methods) for the JSON reports, the C ABI and the plugin's topics.
+impl serde::Serialize for Outcome {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl serde::Serialize for Trigger {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
 }
