@@ -127,6 +127,12 @@ pub fn decode_planner(bytes: &[u8]) -> Option<PlannerInput> {
         // Bounded calls keep the fuzzer fast; the budget is part of what
         // is tested.
         time_budget_ms: 20.0,
+        // Half the inputs keep a clearance; up to the parameter's ceiling.
+        plan_clearance_m: if h[0] & 0x80 != 0 {
+            unit(h[21]) * 2.0
+        } else {
+            0.0
+        },
         ..Params::default()
     };
     Some(PlannerInput {

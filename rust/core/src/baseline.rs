@@ -7,6 +7,7 @@ use crate::astar::AStar;
 use crate::astar::GoalRegion;
 use crate::budget::{elapsed_ms, CancelToken, Deadline};
 use crate::cells::Thresholds;
+use crate::clearance::keep_clearance;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
 use crate::planner::{
@@ -123,8 +124,15 @@ impl ThresholdPlanner {
                     self.params.baseline_threshold, h.length_m
                 );
                 report.hypotheses = vec![HypothesisReport::from(&h)];
+                let plan = end_on_goal(&snap, h.poses, &req.goal, region.radius_m);
                 Ok(Planned {
-                    plan: end_on_goal(&snap, h.poses, &req.goal, region.radius_m),
+                    plan: keep_clearance(
+                        &snap,
+                        plan,
+                        &[],
+                        self.params.plan_clearance_m,
+                        &deadline.until(1.0),
+                    ),
                     stage: Stage::Replanning,
                 })
             }

@@ -24,6 +24,7 @@
 //! | the state machine move_base drives | [`planner`] |
 //! | nbv-opt: what a view is worth, shortcut segments (not in the paper) | [`worth`] |
 //! | the traditional planner (Sec. V-C) | [`baseline`] |
+//! | clearance where the map has room (not in the paper) | [`clearance`] |
 //! | the time budget of a call (move_base holds its costmap lock) | [`budget`] |
 //!
 //! ```
@@ -45,6 +46,7 @@ pub mod baseline;
 pub mod bitgrid;
 pub mod budget;
 pub mod cells;
+pub mod clearance;
 pub mod footprint;
 pub mod geometry;
 pub mod hypotheses;

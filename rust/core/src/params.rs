@@ -285,6 +285,13 @@ pub struct Params {
     /// `makePlan`, so the plugin sets one; results are reproducible only
     /// while the budget does not bite.
     pub time_budget_ms: f64,
+    /// Room (m) the plan handed out keeps between the footprint and
+    /// obstacle cells wherever the map has that room (docs/DESIGN.md §31);
+    /// in a narrower passage it runs down the middle. The planner's
+    /// decisions and the lengths it compares are those of shortest paths
+    /// either way. 0, the paper's shortest paths, by default; the plugin's
+    /// configuration sets it. Not in the paper.
+    pub plan_clearance_m: f64,
 }
 
 impl Default for Params {
@@ -317,6 +324,7 @@ impl Default for Params {
             variant: Variant::Paper,
             opt_resolve_range_m: 3.5,
             time_budget_ms: 0.0,
+            plan_clearance_m: 0.0,
         }
     }
 }
@@ -339,6 +347,10 @@ const MAX_TRIES_PER_NODE: u32 = 1000;
 const MAX_BETA: f64 = 64.0;
 /// Largest image side (pixels); only the aspect ratio is used.
 const MAX_PIXELS: u32 = 1 << 16;
+/// Largest clearance (m): the elastic band reads the obstacle cells within
+/// footprint plus twice this of every pose, and beyond two metres what a
+/// plan keeps from walls is the route's business, not its clearance's.
+const MAX_CLEARANCE_M: f64 = 2.0;
 /// Largest time budget (ms): one hour. A call that may take longer is
 /// not bounded in any useful sense (0 means no budget).
 const MAX_BUDGET_MS: f64 = 3_600_000.0;
@@ -532,6 +544,7 @@ const RANGES: &[(&str, Range)] = &[
     ("baseline_threshold", closed(0.0, 1.0)),
     ("opt_resolve_range_m", above(0.0, End::At(MAX_LENGTH_M))),
     ("time_budget_ms", closed(0.0, MAX_BUDGET_MS)),
+    ("plan_clearance_m", closed(0.0, MAX_CLEARANCE_M)),
 ];
 
 /// The dotted key (`camera.width_px`) of the `key = value` line holding

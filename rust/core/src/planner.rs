@@ -33,6 +33,7 @@
 use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::budget::{elapsed_ms, CancelToken, Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
+use crate::clearance::keep_clearance;
 use crate::geometry::Pose2;
 use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
@@ -740,9 +741,24 @@ impl NbvPlanner {
             }
         }
         self.report = Some(report);
-        let planned = result.map(|plan| Planned {
-            plan: end_on_goal(&snap, plan, &req.goal, req.goal_radius_m(&self.params)),
-            stage: self.stage(),
+        // The NBV pose is where the view was scored from: the plan passes
+        // it exactly, whatever clearance it keeps elsewhere.
+        let fixed: Vec<Pose2> = match &self.state {
+            State::ToNbv(approach) => vec![approach.choice.pose],
+            _ => Vec::new(),
+        };
+        let planned = result.map(|plan| {
+            let plan = end_on_goal(&snap, plan, &req.goal, req.goal_radius_m(&self.params));
+            Planned {
+                plan: keep_clearance(
+                    &snap,
+                    plan,
+                    &fixed,
+                    self.params.plan_clearance_m,
+                    &deadline.until(1.0),
+                ),
+                stage: self.stage(),
+            }
         });
         self.buffers.recycle(snap);
         planned

@@ -960,3 +960,66 @@ fn every_hypothesis_blocked_with_an_uncertain_goal_region_takes_the_new_way() {
         out.plan
     );
 }
+
+/// Distance from `(x, y)` to the centre of the nearest obstacle cell of `m`.
+fn obstacle_distance(m: &nbv_core::map::AsciiMap, x: f64, y: f64) -> f64 {
+    let g = m.grid.geometry();
+    (0..g.len())
+        .filter(|&i| {
+            let (ix, iy) = g.coords(i);
+            m.grid.occupancy(ix, iy).is_some_and(|p| p >= 0.75)
+        })
+        .map(|i| {
+            let (cx, cy) = g.center_of_index(i);
+            (cx - x).hypot(cy - y)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn a_clearance_moves_the_plan_off_the_walls_but_not_the_decisions_or_the_nbv_pose() {
+    let m = ascii(GAPS);
+    let req = request(&m, 0);
+    let mut shortest = planner();
+    let plain = shortest.plan(&m.grid, &req).unwrap();
+    let mut roomy = NbvPlanner::new(Params {
+        plan_clearance_m: 0.5,
+        ..Params::default()
+    })
+    .unwrap();
+    let kept = roomy.plan(&m.grid, &req).unwrap();
+    assert_eq!(kept.stage, Stage::NavigateToNbv);
+    // The same hypotheses, candidates and NBV pose: the clearance is no
+    // input of any decision.
+    let (a, b) = (
+        shortest.last_report().unwrap(),
+        roomy.last_report().unwrap(),
+    );
+    assert_eq!(a.hypotheses, b.hypotheses);
+    assert_eq!(a.candidates, b.candidates);
+    let nbv = b.nbv.as_ref().unwrap().pose;
+    assert_eq!(a.nbv.as_ref().unwrap().pose, nbv);
+    // The plan still passes the NBV pose with its heading, starts at the
+    // robot, ends on the goal and touches no obstacle.
+    assert!(kept.plan.contains(&nbv), "{nbv:?} not in the plan");
+    assert_eq!(kept.plan[0], plain.plan[0]);
+    assert_eq!(kept.plan.last(), plain.plan.last());
+    assert!(collision_free(&m.grid, &kept.plan));
+    // No pose ends nearer a wall than it was (short of the wanted
+    // distance: radius + clearance + half a cell, centre to cell centre),
+    // and poses that were nearer than that are pushed off.
+    let wanted = Params::default().footprint_radius_m + 0.5 + 0.5 * RES;
+    let mut pushed = 0;
+    for (p, k) in plain.plan.iter().zip(&kept.plan) {
+        let (before, after) = (
+            obstacle_distance(&m, p.x, p.y),
+            obstacle_distance(&m, k.x, k.y),
+        );
+        assert!(
+            after >= before.min(wanted) - 1e-9,
+            "{p:?} {before} -> {k:?} {after}"
+        );
+        pushed += usize::from(before < wanted && after > before + 0.05);
+    }
+    assert!(pushed > 0, "nothing pushed off a wall");
+}

@@ -1,0 +1,469 @@
+//! Clearance: a plan that keeps off obstacles where the map leaves room
+//! (docs/DESIGN.md §31). Not in the paper, whose plans are shortest paths;
+//! off unless `plan_clearance_m` is set.
+//!
+//! A shortest path touches every convex corner it turns round at the
+//! footprint's radius, and a string-pulled one runs straight from corner to
+//! corner. A local planner that scores the cost under the robot's true
+//! shape cannot tell such a corner from a door jamb: both lie in the
+//! costmap's inscribed band. Pushing the plan away from obstacle cells, up
+//! to `plan_clearance_m` beyond the footprint where that room exists,
+//! separates the two: past a wall or a corner the plan keeps its distance,
+//! and in a doorway narrower than that the pushes from both jambs cancel and
+//! the plan runs down the middle.
+//!
+//! The push is an elastic band on the plan's poses: each movable pose is
+//! pushed away from the obstacle cells nearer than the wanted distance
+//! (their weighted mean direction, by half the largest shortfall) and
+//! pulled towards the midpoint of its neighbours, for a fixed number of
+//! rounds. A move is taken only if it leaves the pose no nearer an
+//! obstacle than it was (short of the wanted distance) and the pose stays
+//! as valid as it was (no
+//! obstacle cell under the footprint, no more uncertain cells than C_N or
+//! than before, and no unknown cell where there was none: a segment that
+//! had to keep to known space still does). No pose moves farther than
+//! `plan_clearance_m` from where it was, and the moves fade out towards the
+//! poses that must stay (the robot's position, the goal, the NBV pose), so
+//! the plan still starts, looks and ends where the planner decided. Only the
+//! plan handed to the local planner changes: every length the planner
+//! compares (hypotheses, the objective, nbv-opt's worth) is that of the
+//! shortest path.
+
+use crate::budget::Until;
+use crate::cells::CellClass;
+use crate::footprint::FootprintCounts;
+use crate::geometry::Pose2;
+use crate::snapshot::Snapshot;
+
+/// Rounds of the elastic band. Each moves a pose by at most half its
+/// shortfall, so after 16 rounds a pose that can reach its distance has
+/// closed all but 2^-16 of the gap (a few cells' worth in the first six).
+const ROUNDS: usize = 16;
+
+/// How strongly a pose is pulled towards the midpoint of its neighbours
+/// each round: enough to keep a pushed stretch smooth, weaker than the push,
+/// so that corners are still rounded away from the obstacle.
+const SMOOTHING: f64 = 0.25;
+
+/// A move shorter than this (m) is not a move: no validity check, and the
+/// pose keeps its heading.
+const NO_MOVE_M: f64 = 1e-6;
+
+/// The plan `plan`, pushed away from obstacle cells to keep `clearance_m`
+/// beyond the footprint where the map has the room (see the module text).
+/// The first and last poses and those at `fixed` stay where they are. Past
+/// `until` the rounds stop; every intermediate plan is valid, so the
+/// result is too.
+pub fn keep_clearance(
+    snap: &Snapshot,
+    plan: Vec<Pose2>,
+    fixed: &[Pose2],
+    clearance_m: f64,
+    until: &Until,
+) -> Vec<Pose2> {
+    // A NaN clearance is refused by validation; `<= 0` keeps it inert anyway.
+    if clearance_m.is_nan() || clearance_m <= 0.0 || plan.len() < 3 || until.reached() {
+        return plan;
+    }
+    let g = snap.geometry();
+    let res = g.resolution;
+    // Centre to the centre of an obstacle cell: the footprint touches a
+    // cell whose nearest point is within its radius, so half a cell more.
+    let wanted = snap.footprint.radius_m() + clearance_m + 0.5 * res;
+    let near = obstacles_near(snap, &plan, wanted + clearance_m + res);
+    let weight = fade(&plan, fixed, wanted);
+    let before: Vec<FootprintCounts> = plan
+        .iter()
+        .zip(&weight)
+        .map(|(p, &w)| {
+            if w > 0.0 {
+                snap.footprint.counts_at(&snap.classes, p.x, p.y)
+            } else {
+                FootprintCounts::default()
+            }
+        })
+        .collect();
+    let origin: Vec<(f64, f64)> = plan.iter().map(|p| (p.x, p.y)).collect();
+    // Smoothing pulls a pose at a bend towards the corner inside it; no
+    // pose may end nearer an obstacle than it was, short of the wanted
+    // distance.
+    let floor: Vec<f64> = origin
+        .iter()
+        .zip(&near)
+        .map(|(&o, cells)| nearest(cells, o).min(wanted))
+        .collect();
+    let mut at = origin.clone();
+    let mut next = at.clone();
+    for _ in 0..ROUNDS {
+        if until.reached() {
+            break;
+        }
+        for i in 1..at.len() - 1 {
+            next[i] = at[i];
+            if weight[i] <= 0.0 {
+                continue;
+            }
+            let (x, y) = at[i];
+            let (px, py) = push(&near[i], (x, y), wanted);
+            let (mx, my) = (
+                0.5 * (at[i - 1].0 + at[i + 1].0),
+                0.5 * (at[i - 1].1 + at[i + 1].1),
+            );
+            let (mut nx, mut ny) = (x + px + SMOOTHING * (mx - x), y + py + SMOOTHING * (my - y));
+            // No farther from where the planner put it than the clearance,
+            // less near a pose that stays.
+            let (ox, oy) = origin[i];
+            let (off, most) = ((nx - ox).hypot(ny - oy), weight[i] * clearance_m);
+            if off > most {
+                nx = ox + (nx - ox) * most / off;
+                ny = oy + (ny - oy) * most / off;
+            }
+            if (nx - x).hypot(ny - y) > NO_MOVE_M
+                && nearest(&near[i], (nx, ny)) >= floor[i]
+                && still_valid(snap, &before[i], nx, ny)
+            {
+                next[i] = (nx, ny);
+            }
+        }
+        std::mem::swap(&mut at, &mut next);
+    }
+    let mut out = Vec::with_capacity(plan.len());
+    for (i, p) in plan.iter().enumerate() {
+        let (x, y) = at[i];
+        let moved = (x - origin[i].0).hypot(y - origin[i].1) > NO_MOVE_M;
+        let yaw = if moved {
+            let (a, b) = if i + 1 < at.len() {
+                (at[i], at[i + 1])
+            } else {
+                (at[i - 1], at[i])
+            };
+            (b.1 - a.1).atan2(b.0 - a.0)
+        } else {
+            p.yaw
+        };
+        out.push(Pose2::new(x, y, yaw));
+    }
+    out
+}
+
+/// The push on a pose at `(x, y)` away from the obstacle cell centres
+/// `cells` nearer than `wanted`: their mean direction weighted by each
+/// cell's shortfall, times half the largest shortfall. Between two jambs
+/// the directions cancel, so the push centres the pose instead of
+/// bouncing it from one to the other.
+fn push(cells: &[(f64, f64)], (x, y): (f64, f64), wanted: f64) -> (f64, f64) {
+    let (mut vx, mut vy, mut total, mut worst) = (0.0, 0.0, 0.0, 0.0f64);
+    for &(cx, cy) in cells {
+        let d = (x - cx).hypot(y - cy);
+        if d >= wanted || d < 1e-9 {
+            continue;
+        }
+        let short = wanted - d;
+        vx += short * (x - cx) / d;
+        vy += short * (y - cy) / d;
+        total += short;
+        worst = worst.max(short);
+    }
+    if total <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let scale = 0.5 * worst / total;
+    (vx * scale, vy * scale)
+}
+
+/// Distance from `(x, y)` to the nearest of the cell centres `cells`.
+fn nearest(cells: &[(f64, f64)], (x, y): (f64, f64)) -> f64 {
+    cells
+        .iter()
+        .map(|&(cx, cy)| (x - cx).hypot(y - cy))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether a pose moved to `(x, y)` is as valid as it was with the
+/// footprint counts `before`: no obstacle cell, no more uncertain cells
+/// than C_N (or than before, in an uncertain goal region), and no unknown
+/// cell if there was none.
+fn still_valid(snap: &Snapshot, before: &FootprintCounts, x: f64, y: f64) -> bool {
+    let now = snap.footprint.counts_at(&snap.classes, x, y);
+    now.obstacle == 0
+        && now.uncertain <= snap.c_n.max(before.uncertain)
+        && (before.unknown > 0 || now.unknown == 0)
+}
+
+/// For each pose, the centres of the obstacle cells within `radius_m` of
+/// it. Read once: a pose never moves farther than the clearance, and the
+/// radius covers that.
+fn obstacles_near(snap: &Snapshot, plan: &[Pose2], radius_m: f64) -> Vec<Vec<(f64, f64)>> {
+    let g = snap.geometry();
+    let reach = (radius_m / g.resolution).ceil() as i64;
+    plan.iter()
+        .map(|p| {
+            let (cx, cy) = g.cell_of_signed(p.x, p.y);
+            let mut cells = Vec::new();
+            for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
+                for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
+                    let (ix, iy) = (ix as usize, iy as usize);
+                    if snap.classes.class(g.index(ix, iy)) != CellClass::Obstacle {
+                        continue;
+                    }
+                    let (ox, oy) = g.center(ix, iy);
+                    if (ox - p.x).hypot(oy - p.y) <= radius_m {
+                        cells.push((ox, oy));
+                    }
+                }
+            }
+            cells
+        })
+        .collect()
+}
+
+/// How far each pose may move, as a fraction of the clearance: 0 at the
+/// first and last poses and at the poses standing on one of `fixed`,
+/// rising linearly with the distance along the plan to the nearest of
+/// them, 1 from `span_m` on. A pose next
+/// to a fixed one barely moves, so the plan still leaves the start, passes
+/// the NBV pose and arrives at the goal with the planner's own headings.
+fn fade(plan: &[Pose2], fixed: &[Pose2], span_m: f64) -> Vec<f64> {
+    let n = plan.len();
+    let pinned = |i: usize| {
+        i == 0
+            || i + 1 == n
+            || fixed
+                .iter()
+                .any(|f| f.distance_to(plan[i].x, plan[i].y) < NO_MOVE_M)
+    };
+    let mut along = vec![f64::INFINITY; n];
+    let mut s = f64::INFINITY;
+    for i in 0..n {
+        if pinned(i) {
+            s = 0.0;
+        } else {
+            s += plan[i].distance(&plan[i - 1]);
+        }
+        along[i] = s;
+    }
+    s = f64::INFINITY;
+    for i in (0..n).rev() {
+        if pinned(i) {
+            s = 0.0;
+        } else {
+            s += plan[i].distance(&plan[i + 1]);
+        }
+        along[i] = along[i].min(s);
+    }
+    along.iter().map(|&a| (a / span_m).min(1.0)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::budget::Deadline;
+    use crate::cells::Thresholds;
+    use crate::geometry::path_length;
+    use crate::hypotheses::with_headings;
+    use crate::map::DenseGrid;
+    use crate::params::Params;
+    use crate::snapshot::Snapshot;
+    use std::collections::BTreeMap;
+
+    /// A snapshot of an ASCII map (0.1 m cells) with the paper's classes
+    /// and C_N, footprint radius `radius_m`.
+    fn snap(art: &str, radius_m: f64) -> (Snapshot, BTreeMap<char, (f64, f64)>) {
+        let map = DenseGrid::from_ascii(art, 0.1).unwrap();
+        let p = Params::default();
+        let thresholds = Thresholds::Uncertainty {
+            p_l: p.p_l,
+            p_h: p.p_h,
+        };
+        let s = Snapshot::new(
+            &map.grid,
+            thresholds,
+            radius_m,
+            p.c_n,
+            None,
+            &Deadline::none(),
+        );
+        (s.unwrap(), map.marks)
+    }
+
+    /// Poses every 0.05 m on the straight line from `a` to `b`.
+    fn line(a: (f64, f64), b: (f64, f64)) -> Vec<Pose2> {
+        let n = ((b.0 - a.0).hypot(b.1 - a.1) / 0.05).ceil() as usize;
+        let pts: Vec<(f64, f64)> = (0..=n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+            })
+            .collect();
+        with_headings(&pts, 0.0, None)
+    }
+
+    /// Distance from `(x, y)` to the nearest obstacle cell centre.
+    fn nearest(snap: &Snapshot, x: f64, y: f64) -> f64 {
+        let g = snap.geometry();
+        (0..g.len())
+            .filter(|&i| snap.classes.class(i) == CellClass::Obstacle)
+            .map(|i| {
+                let (cx, cy) = g.center_of_index(i);
+                (cx - x).hypot(cy - y)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    // A wall along the top, a plan 0.3 m below it (just clear of a 0.2 m
+    // footprint). Four metres long, so the middle is far from both ends.
+    const WALL: &str = "
+        ##########################################
+        ..........................................
+        ..........................................
+        A........................................B
+        ..........................................
+        ..........................................
+        ..........................................
+        ..........................................
+        ..........................................";
+
+    #[test]
+    fn a_plan_along_a_wall_keeps_its_distance_in_the_middle_and_its_ends() {
+        let (s, m) = snap(WALL, 0.2);
+        let plan = line(m[&'A'], m[&'B']);
+        let kept = keep_clearance(&s, plan.clone(), &[], 0.15, &Until::never());
+        assert_eq!(kept.len(), plan.len());
+        assert_eq!(kept[0], plan[0]);
+        assert_eq!(kept.last(), plan.last());
+        let mid = kept.len() / 2;
+        let before = nearest(&s, plan[mid].x, plan[mid].y);
+        let after = nearest(&s, kept[mid].x, kept[mid].y);
+        // Wanted: 0.2 + 0.15 + 0.05 centre to cell centre; reached to
+        // within a few millimetres, and never beyond the clearance.
+        assert!((before - 0.3).abs() < 0.01, "{before}");
+        assert!((after - 0.4).abs() < 0.01, "{after}");
+        for (k, p) in kept.iter().zip(&plan) {
+            assert!(k.distance(p) <= 0.15 + 1e-9);
+            assert!(s.footprint.counts_at(&s.classes, k.x, k.y).obstacle == 0);
+        }
+        // Away from the wall, so still heading along it in the middle.
+        assert!(kept[mid].yaw.abs() < 0.05, "{}", kept[mid].yaw);
+    }
+
+    #[test]
+    fn nothing_moves_without_a_clearance_or_without_an_obstacle_near() {
+        let (s, m) = snap(WALL, 0.2);
+        let plan = line(m[&'A'], m[&'B']);
+        assert_eq!(
+            keep_clearance(&s, plan.clone(), &[], 0.0, &Until::never()),
+            plan
+        );
+        // 0.05 m clearance: wanted 0.3, and the plan is 0.3 away already.
+        assert_eq!(
+            keep_clearance(&s, plan.clone(), &[], 0.05, &Until::never()),
+            plan
+        );
+    }
+
+    // A door two cells wider than a 0.25 m footprint's diameter, and a plan
+    // through it off the centre line.
+    const DOOR: &str = "
+        ..........A..........
+        .....................
+        .....................
+        .....................
+        .....................
+        .....................
+        .....................
+        #########...#########
+        #########...#########
+        .....................
+        .....................
+        .....................
+        .....................
+        .....................
+        .....................
+        ..........B..........";
+
+    #[test]
+    fn a_plan_through_a_door_narrower_than_the_clearance_runs_down_its_middle() {
+        let (s, m) = snap(DOOR, 0.1);
+        let (a, b) = (m[&'A'], m[&'B']);
+        // Off the door's centre line by 0.04 m, as a grid path may be.
+        let plan = line((a.0 - 0.04, a.1), (b.0 - 0.04, b.1));
+        let kept = keep_clearance(&s, plan.clone(), &[], 0.3, &Until::never());
+        let in_door = kept
+            .iter()
+            .filter(|p| (p.y - 0.8).abs() < 0.1)
+            .collect::<Vec<_>>();
+        assert!(!in_door.is_empty());
+        for p in in_door {
+            assert!((p.x - a.0).abs() < 0.02, "{p:?} vs centre {}", a.0);
+        }
+        assert!(path_length(&kept) < path_length(&plan) + 0.1);
+    }
+
+    // A convex corner the plan turns round at the footprint's radius.
+    const CORNER: &str = "
+        ..................
+        ..................
+        ..................
+        ..................
+        ..................
+        ..........########
+        ..........########
+        ..........########
+        ..........########
+        ..........########";
+
+    #[test]
+    fn a_plan_round_a_corner_keeps_off_it_and_pinned_poses_stay() {
+        let (s, _) = snap(CORNER, 0.2);
+        // From below-left of the corner up past it and right along its top,
+        // through the point diagonally off the corner cell at 0.25 m.
+        let corner = s.geometry().center(10, 4);
+        let bend = (corner.0 - 0.05 - 0.18, corner.1 + 0.05 + 0.18);
+        let mut plan = line((bend.0, 0.05), bend);
+        plan.extend(line(bend, (1.75, bend.1)).into_iter().skip(1));
+        let close = nearest(&s, bend.0, bend.1);
+        let at = plan
+            .iter()
+            .position(|p| p.distance_to(bend.0, bend.1) < 1e-9)
+            .unwrap();
+        let kept = keep_clearance(&s, plan.clone(), &[], 0.15, &Until::never());
+        let clear = kept[at];
+        // Wanted: 0.2 + 0.15 + 0.05 from the corner cell's centre.
+        let after = nearest(&s, clear.x, clear.y);
+        assert!(close < 0.33 && after > 0.39, "{close} -> {after}");
+        // Pinned at the bend: it stays, and so nearly do its neighbours.
+        let pinned = keep_clearance(&s, plan.clone(), &[plan[at]], 0.15, &Until::never());
+        assert_eq!(pinned[at], plan[at]);
+        assert!(pinned[at + 1].distance(&plan[at + 1]) < 0.02);
+    }
+
+    #[test]
+    fn a_plan_through_unknown_space_is_not_pushed_into_it_from_known_space() {
+        // The plan runs in known free space 0.3 m under a wall, unknown
+        // space 0.3 m below it. Its footprints held no unknown cell, so
+        // they may not come to hold one.
+        let art = "
+            ##########################################
+            ..........................................
+            ..........................................
+            A........................................B
+            ..........................................
+            ..........................................
+            ??????????????????????????????????????????
+            ??????????????????????????????????????????";
+        let (s, m) = snap(art, 0.2);
+        let plan = line(m[&'A'], m[&'B']);
+        let kept = keep_clearance(&s, plan.clone(), &[], 0.15, &Until::never());
+        let unknown = |p: &Pose2| s.footprint.counts_at(&s.classes, p.x, p.y).unknown;
+        let mut moved = 0;
+        for (k, p) in kept.iter().zip(&plan) {
+            // At the ends the footprint reaches off the map (unknown).
+            if unknown(p) == 0 {
+                assert_eq!(unknown(k), 0, "{p:?} -> {k:?}");
+            }
+            moved += usize::from(k.distance(p) > 0.01);
+        }
+        // It did move, away from the wall, as far as the unknown allows.
+        assert!(moved > plan.len() / 2, "{moved} of {}", plan.len());
+    }
+}
