@@ -1,5 +1,5 @@
 # The two set-up commands of the README, and their parts.
-.PHONY: demo test deps build vendor bench bench-navfn protocol sensitivity fuzz
+.PHONY: demo test deps build vendor bench bench-navfn protocol sensitivity fuzz soak
 
 deps:
 	bash scripts/install-deps.sh
@@ -52,3 +52,11 @@ FUZZ_SECONDS ?= 60
 FUZZ_TARGETS ?= ot_reader octomap_message c_abi planner
 fuzz: build
 	bash scripts/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+# The endurance run: random goals to the real move_base on the simulator
+# node in both worlds with each planner, SOAK_SECONDS in all (an hour by
+# default); prints the table of docs/RESULTS.md and fails if a goal is
+# lost, memory grows or call times drift. Needs the navigation stack.
+SOAK_SECONDS ?= 3600
+soak:
+	bash scripts/soak.sh $(SOAK_SECONDS)

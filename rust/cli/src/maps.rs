@@ -276,6 +276,7 @@ pub fn decision_json(result: &Result<Planned, PlanError>, report: Option<&Report
             "objective": r.timings.objective_ms,
             "relink": r.timings.relink_ms,
             "astar": r.timings.astar_ms,
+            "clearance": r.timings.clearance_ms,
             "total": r.timings.total_ms,
         })),
     })

@@ -471,6 +471,27 @@ fn bench_baseline1000(c: &mut Criterion) {
         plan.plan.len()
     );
     print_stats("baseline1000/repeated", stats);
+    // The same calls keeping the plugin's clearance: what the elastic band
+    // adds to a call, beside the call without it, in one run.
+    let mut roomy = nbv_core::ThresholdPlanner::new(Params {
+        plan_clearance_m: 0.25,
+        ..Params::default()
+    })
+    .unwrap();
+    let kept = roomy.plan(&map, &req).expect("the same way, with room");
+    let mut bands = Vec::new();
+    let with = call_stats(50, || {
+        black_box(roomy.plan(&map, &req).is_ok());
+        bands.push(roomy.last_report().unwrap().timings.clearance_ms);
+    });
+    bands.sort_by(f64::total_cmp);
+    println!(
+        "baseline1000: plan_clearance_m 0.25: a plan of {} poses, median {:.2} ms of elastic band \
+         per call",
+        kept.plan.len(),
+        bands[bands.len() / 2]
+    );
+    print_stats("baseline1000/repeated_with_clearance", with);
     print_stats(
         "baseline1000/first_call",
         call_stats(20, || {

@@ -116,6 +116,7 @@ impl ThresholdPlanner {
         let astar_ms = elapsed_ms(t);
         let mut report = Report::new(Stage::Replanning, "");
         report.cells = Some(cells_report(&snap));
+        let mut clearance_ms = 0.0;
         let result = match path {
             Ok(h) => {
                 report.outcome = Outcome::Replanned;
@@ -125,14 +126,17 @@ impl ThresholdPlanner {
                 );
                 report.hypotheses = vec![HypothesisReport::from(&h)];
                 let plan = end_on_goal(&snap, h.poses, &req.goal, region.radius_m);
+                let t = Instant::now();
+                let plan = keep_clearance(
+                    &snap,
+                    plan,
+                    &[],
+                    self.params.plan_clearance_m,
+                    &deadline.until(1.0),
+                );
+                clearance_ms = elapsed_ms(t);
                 Ok(Planned {
-                    plan: keep_clearance(
-                        &snap,
-                        plan,
-                        &[],
-                        self.params.plan_clearance_m,
-                        &deadline.until(1.0),
-                    ),
+                    plan,
                     stage: Stage::Replanning,
                 })
             }
@@ -146,6 +150,7 @@ impl ThresholdPlanner {
             }
         };
         report.timings = timings(snapshot_ms, astar_ms, elapsed_ms(t0));
+        report.timings.clearance_ms = clearance_ms;
         self.report = Some(report);
         self.buffers.recycle(snap);
         result

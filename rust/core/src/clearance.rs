@@ -70,13 +70,19 @@ pub fn keep_clearance(
     // Centre to the centre of an obstacle cell: the footprint touches a
     // cell whose nearest point is within its radius, so half a cell more.
     let wanted = snap.footprint.radius_m() + clearance_m + 0.5 * res;
-    let near = obstacles_near(snap, &plan, wanted + clearance_m + res);
+    // A position farther than this from every uncertain or unknown cell
+    // centre (or the grid's edge) has none in its footprint: with no
+    // obstacle cell in it either, nothing to count. (A cell's square
+    // reaches half a diagonal beyond its centre.)
+    let untouched = snap.footprint.radius_m() + 0.5 * std::f64::consts::SQRT_2 * res + 1e-6;
+    let around = surroundings(snap, &plan, wanted + clearance_m);
     let weight = fade(&plan, fixed, wanted);
     let before: Vec<FootprintCounts> = plan
         .iter()
         .zip(&weight)
-        .map(|(p, &w)| {
-            if w > 0.0 {
+        .zip(&around)
+        .map(|((p, &w), a)| {
+            if w > 0.0 && a.unsure_m <= untouched {
                 snap.footprint.counts_at(&snap.classes, p.x, p.y)
             } else {
                 FootprintCounts::default()
@@ -89,22 +95,28 @@ pub fn keep_clearance(
     // distance.
     let floor: Vec<f64> = origin
         .iter()
-        .zip(&near)
-        .map(|(&o, cells)| nearest(cells, o).min(wanted))
+        .zip(&around)
+        .map(|(&o, a)| nearest(&a.obstacles, o).min(wanted))
         .collect();
     let mut at = origin.clone();
     let mut next = at.clone();
+    // Only a pose that moved, or whose neighbour moved, can move again.
+    let mut moved = vec![true; at.len()];
+    let mut moves = vec![false; at.len()];
     for _ in 0..ROUNDS {
         if until.reached() {
             break;
         }
+        let mut any = false;
         for i in 1..at.len() - 1 {
             next[i] = at[i];
-            if weight[i] <= 0.0 {
+            moves[i] = false;
+            if weight[i] <= 0.0 || !(moved[i - 1] || moved[i] || moved[i + 1]) {
                 continue;
             }
             let (x, y) = at[i];
-            let (px, py) = push(&near[i], (x, y), wanted);
+            let obstacles = &around[i].obstacles;
+            let (px, py) = push(obstacles, (x, y), wanted);
             let (mx, my) = (
                 0.5 * (at[i - 1].0 + at[i + 1].0),
                 0.5 * (at[i - 1].1 + at[i + 1].1),
@@ -118,20 +130,33 @@ pub fn keep_clearance(
                 nx = ox + (nx - ox) * most / off;
                 ny = oy + (ny - oy) * most / off;
             }
+            // Obstacle cells from the list; uncertain and unknown ones
+            // need counting only where some lie near.
+            let counted = || {
+                !obstacles.iter().any(|&c| touched(snap, c, (nx, ny)))
+                    && (around[i].unsure_m - (nx - ox).hypot(ny - oy) > untouched
+                        || still_valid(snap, &before[i], nx, ny))
+            };
             if (nx - x).hypot(ny - y) > NO_MOVE_M
-                && nearest(&near[i], (nx, ny)) >= floor[i]
-                && still_valid(snap, &before[i], nx, ny)
+                && nearest(obstacles, (nx, ny)) >= floor[i]
+                && counted()
             {
                 next[i] = (nx, ny);
+                moves[i] = true;
+                any = true;
             }
         }
         std::mem::swap(&mut at, &mut next);
+        std::mem::swap(&mut moved, &mut moves);
+        if !any {
+            break;
+        }
     }
     let mut out = Vec::with_capacity(plan.len());
     for (i, p) in plan.iter().enumerate() {
         let (x, y) = at[i];
-        let moved = (x - origin[i].0).hypot(y - origin[i].1) > NO_MOVE_M;
-        let yaw = if moved {
+        let shifted = (x - origin[i].0).hypot(y - origin[i].1) > NO_MOVE_M;
+        let yaw = if shifted {
             let (a, b) = if i + 1 < at.len() {
                 (at[i], at[i + 1])
             } else {
@@ -153,11 +178,14 @@ pub fn keep_clearance(
 /// bouncing it from one to the other.
 fn push(cells: &[(f64, f64)], (x, y): (f64, f64), wanted: f64) -> (f64, f64) {
     let (mut vx, mut vy, mut total, mut worst) = (0.0, 0.0, 0.0, 0.0f64);
+    let wanted2 = wanted * wanted;
     for &(cx, cy) in cells {
-        let d = (x - cx).hypot(y - cy);
-        if d >= wanted || d < 1e-9 {
+        // Squared first: most cells of the list are farther than wanted.
+        let d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+        if d2 >= wanted2 || d2 < 1e-18 {
             continue;
         }
+        let d = d2.sqrt();
         let short = wanted - d;
         vx += short * (x - cx) / d;
         vy += short * (y - cy) / d;
@@ -171,12 +199,25 @@ fn push(cells: &[(f64, f64)], (x, y): (f64, f64), wanted: f64) -> (f64, f64) {
     (vx * scale, vy * scale)
 }
 
+/// Whether the footprint at `(x, y)` touches the square of the cell
+/// centred at `c`: the rule of [`crate::footprint::Footprint::for_each_at`].
+fn touched(snap: &Snapshot, (cx, cy): (f64, f64), (x, y): (f64, f64)) -> bool {
+    let half = 0.5 * snap.geometry().resolution;
+    let r = snap.footprint.radius_m();
+    let (gx, gy) = (
+        ((cx - x).abs() - half).max(0.0),
+        ((cy - y).abs() - half).max(0.0),
+    );
+    gx * gx + gy * gy <= r * r + 1e-9
+}
+
 /// Distance from `(x, y)` to the nearest of the cell centres `cells`.
 fn nearest(cells: &[(f64, f64)], (x, y): (f64, f64)) -> f64 {
     cells
         .iter()
-        .map(|&(cx, cy)| (x - cx).hypot(y - cy))
+        .map(|&(cx, cy)| (x - cx) * (x - cx) + (y - cy) * (y - cy))
         .fold(f64::INFINITY, f64::min)
+        .sqrt()
 }
 
 /// Whether a pose moved to `(x, y)` is as valid as it was with the
@@ -190,31 +231,78 @@ fn still_valid(snap: &Snapshot, before: &FootprintCounts, x: f64, y: f64) -> boo
         && (before.unknown > 0 || now.unknown == 0)
 }
 
-/// For each pose, the centres of the obstacle cells within `radius_m` of
-/// it. Read once: a pose never moves farther than the clearance, and the
-/// radius covers that.
-fn obstacles_near(snap: &Snapshot, plan: &[Pose2], radius_m: f64) -> Vec<Vec<(f64, f64)>> {
+/// What lies round one pose of the plan.
+struct Surroundings {
+    /// Centres of the obstacle cells within the radius asked for.
+    obstacles: Vec<(f64, f64)>,
+    /// Distance to the nearest centre of an uncertain or unknown cell, or
+    /// of a cell off the grid (unknown), up to the radius asked for.
+    unsure_m: f64,
+}
+
+/// Poses that share one read of the grid: at most four half-cell steps
+/// apart, so the read is a little wider than one pose's and four times
+/// fewer.
+const SHARED: usize = 4;
+
+/// For each pose, what lies within `radius_m` of it. Read once, for
+/// [`SHARED`] consecutive poses at a time: a pose never moves farther than
+/// the clearance, and the radius covers that.
+fn surroundings(snap: &Snapshot, plan: &[Pose2], radius_m: f64) -> Vec<Surroundings> {
     let g = snap.geometry();
-    let reach = (radius_m / g.resolution).ceil() as i64;
-    plan.iter()
-        .map(|p| {
-            let (cx, cy) = g.cell_of_signed(p.x, p.y);
-            let mut cells = Vec::new();
-            for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
-                for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
-                    let (ix, iy) = (ix as usize, iy as usize);
-                    if snap.classes.class(g.index(ix, iy)) != CellClass::Obstacle {
-                        continue;
-                    }
-                    let (ox, oy) = g.center(ix, iy);
-                    if (ox - p.x).hypot(oy - p.y) <= radius_m {
-                        cells.push((ox, oy));
+    let classes = snap.classes.classes();
+    let [x0, y0, x1, y1] = g.bounds();
+    let r2 = radius_m * radius_m;
+    let mut out = Vec::with_capacity(plan.len());
+    for group in plan.chunks(SHARED) {
+        let (lo_x, hi_x, lo_y, hi_y) = group.iter().fold(
+            (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(a, b, c, d), p| (a.min(p.x), b.max(p.x), c.min(p.y), d.max(p.y)),
+        );
+        let (lx, ly) = g.cell_of_signed(lo_x - radius_m, lo_y - radius_m);
+        let (hx, hy) = g.cell_of_signed(hi_x + radius_m, hi_y + radius_m);
+        let mut here: Vec<Surroundings> = group
+            .iter()
+            .map(|p| {
+                // The cells just off the grid are unknown.
+                let edge =
+                    (p.x - x0).min(x1 - p.x).min(p.y - y0).min(y1 - p.y) + 0.5 * g.resolution;
+                Surroundings {
+                    obstacles: Vec::new(),
+                    unsure_m: edge.min(radius_m),
+                }
+            })
+            .collect();
+        let mut unsure2: Vec<f64> = here.iter().map(|h| h.unsure_m * h.unsure_m).collect();
+        for iy in ly.max(0)..=hy.min(g.height as i64 - 1) {
+            let row = iy as usize * g.width;
+            for ix in lx.max(0)..=hx.min(g.width as i64 - 1) {
+                let class = classes[row + ix as usize];
+                if class == CellClass::Free {
+                    continue;
+                }
+                let (cx, cy) = g.center(ix as usize, iy as usize);
+                for ((p, h), u2) in group.iter().zip(&mut here).zip(&mut unsure2) {
+                    let d2 = (cx - p.x) * (cx - p.x) + (cy - p.y) * (cy - p.y);
+                    if class != CellClass::Obstacle {
+                        *u2 = u2.min(d2);
+                    } else if d2 <= r2 {
+                        h.obstacles.push((cx, cy));
                     }
                 }
             }
-            cells
-        })
-        .collect()
+        }
+        for (h, u2) in here.iter_mut().zip(unsure2) {
+            h.unsure_m = u2.sqrt();
+        }
+        out.extend(here);
+    }
+    out
 }
 
 /// How far each pose may move, as a fraction of the clearance: 0 at the

@@ -740,13 +740,13 @@ impl NbvPlanner {
                 report.cut_short.push(step.clone());
             }
         }
-        self.report = Some(report);
         // The NBV pose is where the view was scored from: the plan passes
         // it exactly, whatever clearance it keeps elsewhere.
         let fixed: Vec<Pose2> = match &self.state {
             State::ToNbv(approach) => vec![approach.choice.pose],
             _ => Vec::new(),
         };
+        let t = Instant::now();
         let planned = result.map(|plan| {
             let plan = end_on_goal(&snap, plan, &req.goal, req.goal_radius_m(&self.params));
             Planned {
@@ -760,6 +760,9 @@ impl NbvPlanner {
                 stage: self.stage(),
             }
         });
+        report.timings.clearance_ms = elapsed_ms(t);
+        report.timings.total_ms = elapsed_ms(t0);
+        self.report = Some(report);
         self.buffers.recycle(snap);
         planned
     }

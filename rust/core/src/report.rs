@@ -135,6 +135,8 @@ pub struct Timings {
     pub decision_ms: f64,
     /// A\* (Stage 3 and the baseline).
     pub astar_ms: f64,
+    /// Keeping clearance (`plan_clearance_m`) on the plan handed out.
+    pub clearance_ms: f64,
     /// The whole call.
     pub total_ms: f64,
 }

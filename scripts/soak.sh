@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The endurance run (`make soak`, SOAK_SECONDS, an hour by default): builds
+# the package in a throw-away catkin workspace, then runs the real move_base
+# on nbv_sim_node with random goals (scripts/nbv_soak.py) in both built-in
+# worlds, high noise, with each planner — a quarter of the time each — and
+# prints the account (scripts/soak_report.py): every goal reached or, when
+# really unreachable, aborted; resident memory after warm-up and at the end;
+# planning-call times per quarter. Fails if a goal is lost, memory grows or
+# call times drift.
+#
+#   bash scripts/soak.sh [SECONDS]
+set -euo pipefail
+seconds="${1:-3600}"
+# shellcheck source=scripts/catkin-env.sh
+source "$(dirname "$0")/catkin-env.sh"
+WS=$(mktemp -d /tmp/nbv_soak_ws.XXXXXX)
+trap 'rm -rf "$WS"' EXIT
+mkdir -p "$WS/src" "$WS/cargo_home"
+ln -s "$ROOT" "$WS/src/nbv_planner"
+cd "$WS"
+CARGO_HOME="$WS/cargo_home" CARGO_NET_OFFLINE=true \
+  catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release -DNBV_CARGO_TARGET_DIR="$ROOT/target" >"$WS/build.log" 2>&1 ||
+  { tail -n 40 "$WS/build.log"; exit 1; }
+set +u
+# shellcheck disable=SC1091
+source "$WS/devel/setup.bash"
+set -u
+export ROS_HOME="$WS/ros_home" ROSCONSOLE_STDOUT_LINE_BUFFERED=1
+out_dir="${NBV_SOAK_DIR:-$ROOT/target/soak}"
+mkdir -p "$out_dir"
+out="$out_dir/soak.jsonl"
+rm -f "$out"
+# world, start, planner: the Open world's right start and the Room's first.
+configs=("open 3,-6,90 NBVPlanner" "open 3,-6,90 ThresholdPlanner"
+         "room 0,-6,90 NBVPlanner" "room 0,-6,90 ThresholdPlanner")
+each=$((seconds / ${#configs[@]}))
+port=$((20000 + RANDOM % 10000))
+for c in "${configs[@]}"; do
+  read -r world start planner <<<"$c"
+  echo "soak: $world, $planner, $each s"
+  t0=$SECONDS
+  log="$out_dir/$world-$planner.log"
+  roslaunch -p "$port" "$ROOT/scripts/soak.launch" world:="$world" start:="$start" planner:="$planner" \
+    >"$log" 2>&1 &
+  launch=$!
+  ROS_MASTER_URI="http://localhost:$port" python3 "$ROOT/scripts/nbv_soak.py" __name:=nbv_soak \
+    _world:="$ROOT/config/worlds/$world.toml" _seconds:="$each" _label:="$world $planner" \
+    _outcome_topic:="/move_base/$planner/outcome" _out:="$out" >>"$log" 2>&1 || true
+  kill -INT "$launch" 2>/dev/null || true
+  wait "$launch" 2>/dev/null || true
+  grep -a "nbv_soak: goal" "$out_dir/$world-$planner.log" | sed 's/.*nbv_soak: /  /' | tail -n 3
+  echo "soak: $world, $planner done in $((SECONDS - t0)) s"
+done
+python3 "$ROOT/scripts/soak_report.py" "$out" | tee "$out_dir/soak.md"

@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""The account of an endurance run (scripts/soak.sh): one Markdown table
+row per configuration from nbv_soak.py's JSON lines, then the verdict.
+Exits 1 if a configuration is missing its line, lost a goal, grew in
+memory after warm-up, or its planning calls drifted.
+
+    python3 scripts/soak_report.py SOAK.jsonl [--expect N]
+"""
+import json
+import sys
+
+# Memory: the end may exceed the level after warm-up by this much (KiB) or
+# this fraction of it, whichever is larger (allocator noise, one more map
+# message held in a queue).
+MEMORY_SLACK_KIB = 8 * 1024
+MEMORY_SLACK_FRACTION = 0.10
+# Call times: the last quarter's median may be at most this many times the
+# second quarter's (the first holds the warm-up, when the map is small).
+DRIFT_RATIO = 2.0
+
+
+def verdicts(r):
+    bad = []
+    if not r["goals"]:
+        bad.append("no goal ended within the run")
+    if r["lost"]:
+        bad.append("%d goal(s) lost: %s" % (r["lost"], r["lost_goals"]))
+    for name, m in sorted(r["memory_kib"].items()):
+        warm, end = m["after_warm_up"], m["end"]
+        if warm is None or end is None:
+            bad.append("%s: no memory samples" % name)
+        elif end - warm > max(MEMORY_SLACK_KIB, MEMORY_SLACK_FRACTION * warm):
+            bad.append("%s grew from %d to %d KiB" % (name, warm, end))
+    q = r["median_call_ms_by_quarter"]
+    if q[1] and q[3] and q[3] > DRIFT_RATIO * max(q[1], 1.0):
+        bad.append("planning calls drifted: median %.1f ms in the second quarter, %.1f in the last" % (q[1], q[3]))
+    return bad
+
+
+def main():
+    path = sys.argv[1]
+    expect = int(sys.argv[sys.argv.index("--expect") + 1]) if "--expect" in sys.argv else 4
+    with open(path) as f:
+        rows = [json.loads(line) for line in f if line.strip()]
+    print("| run | time | goals | reached | aborted (unreachable) | lost | worst call | median call by quarter | memory after warm-up → end |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    failed = []
+    for r in rows:
+        mem = "; ".join("%s %.0f → %.0f MB" % (n.strip("/"), (m["after_warm_up"] or 0) / 1024.0, (m["end"] or 0) / 1024.0)
+                        for n, m in sorted(r["memory_kib"].items()))
+        q = " / ".join("-" if v is None else "%.1f" % v for v in r["median_call_ms_by_quarter"])
+        print("| %s | %.0f s | %d | %d | %d | %d | %.1f ms | %s ms | %s |" % (
+            r["label"], r["seconds"], r["goals"], r["reached"], r["aborted"], r["lost"], r["worst_call_ms"], q, mem))
+        failed += ["%s: %s" % (r["label"], b) for b in verdicts(r)]
+    if len(rows) < expect:
+        failed.append("%d of %d runs reported (see the logs beside %s)" % (len(rows), expect, path))
+    for f in failed:
+        print("soak: FAILED: " + f)
+    if not failed:
+        print("soak: every goal accounted for, memory flat, call times steady")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
