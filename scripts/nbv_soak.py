@@ -15,8 +15,9 @@ call's time from the planner's ~outcome topic (~outcome_topic).
 After ~seconds (and the goal then active) it writes one JSON line to ~out:
 goals reached / aborted / lost, the worst and the median planning call per
 quarter of the run, and the memory of each watched node at the end of
-warm-up (the first quarter) and at the end, so that a caller can check that
-memory stays flat and call times do not drift.
+warm-up (the first half: the map grows until the robot has seen the world)
+and at the end, so that a caller can check that memory stays flat and call
+times do not drift.
 
 Parameters: ~world (world TOML), ~seconds, ~seed, ~label (for the
 report), ~out, and those above.
@@ -42,6 +43,12 @@ from std_msgs.msg import String
 
 # GoalStatus's constants by value: "SUCCEEDED", "ABORTED", ...
 STATE_NAMES = {v: k for k, v in vars(GoalStatus).items() if k.isupper() and isinstance(v, int)}
+
+
+def say(text):
+    """Logs a line, and prints it at once (stdout is a file under soak.sh)."""
+    rospy.loginfo(text)
+    print(text, flush=True)
 
 
 def box_distance(box, x, y):
@@ -197,8 +204,8 @@ def main():
         goals.append({"goal": [round(x, 2), round(y, 2)], "reachable": reachable,
                       "state": STATE_NAMES.get(state, str(state)),
                       "verdict": verdict, "seconds": round(time.time() - started, 1), "off_m": round(off, 2)})
-        rospy.loginfo("nbv_soak: goal %d (%.2f, %.2f)%s: %s after %.1f s, %.2f m from it",
-                      n, x, y, "" if reachable else " (unreachable)", verdict, time.time() - started, off)
+        say("nbv_soak: goal %d (%.2f, %.2f)%s: %s after %.1f s, %.2f m from it"
+            % (n, x, y, "" if reachable else " (unreachable)", verdict, time.time() - started, off))
     t1 = time.time()
     stop.set()
     with soak.lock:
@@ -219,13 +226,15 @@ def main():
         "memory_kib": {},
     }
     for name, samples in memory.items():
+        # Warm-up is the first half: the mapper's map grows until the robot
+        # has seen the world, and memory with it.
         q = quarters(samples, t0, t1)
-        warm = q[0][-1] if q[0] else None
+        warm = q[1][-1] if q[1] else None
         report["memory_kib"][name] = {"after_warm_up": warm, "end": samples[-1][1] if samples else None,
                                       "max": max(v for _, v in samples)}
     with open(rospy.get_param("~out"), "a") as f:
         f.write(json.dumps(report) + "\n")
-    rospy.loginfo("nbv_soak: %s", json.dumps({k: v for k, v in report.items() if k != "lost_goals"}))
+    say("nbv_soak: %s" % json.dumps({k: v for k, v in report.items() if k != "lost_goals"}))
     rospy.signal_shutdown("soak done")
 
 

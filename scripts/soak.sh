@@ -43,12 +43,17 @@ for c in "${configs[@]}"; do
   roslaunch -p "$port" "$ROOT/scripts/soak.launch" world:="$world" start:="$start" planner:="$planner" \
     >"$log" 2>&1 &
   launch=$!
+  # The soak node needs the master (and waits itself for move_base).
+  for _ in $(seq 60); do
+    ROS_MASTER_URI="http://localhost:$port" rosnode list >/dev/null 2>&1 && break
+    sleep 1
+  done
   ROS_MASTER_URI="http://localhost:$port" python3 "$ROOT/scripts/nbv_soak.py" __name:=nbv_soak \
     _world:="$ROOT/config/worlds/$world.toml" _seconds:="$each" _label:="$world $planner" \
-    _outcome_topic:="/move_base/$planner/outcome" _out:="$out" >>"$log" 2>&1 || true
+    _outcome_topic:="/move_base/$planner/outcome" _out:="$out" >"${log%.log}.soak.log" 2>&1 || true
   kill -INT "$launch" 2>/dev/null || true
   wait "$launch" 2>/dev/null || true
-  grep -a "nbv_soak: goal" "$out_dir/$world-$planner.log" | sed 's/.*nbv_soak: /  /' | tail -n 3
+  { grep -a "^nbv_soak: goal" "${log%.log}.soak.log" || true; } | sed 's/^nbv_soak: /  /' | tail -n 3
   echo "soak: $world, $planner done in $((SECONDS - t0)) s"
 done
 python3 "$ROOT/scripts/soak_report.py" "$out" | tee "$out_dir/soak.md"

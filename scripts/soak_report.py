@@ -42,7 +42,7 @@ def main():
     expect = int(sys.argv[sys.argv.index("--expect") + 1]) if "--expect" in sys.argv else 4
     with open(path) as f:
         rows = [json.loads(line) for line in f if line.strip()]
-    print("| run | time | goals | reached | aborted (unreachable) | lost | worst call | median call by quarter | memory after warm-up → end |")
+    print("| run | time | goals | reached | aborted (unreachable) | lost | worst call | median call by quarter | memory at half-time → end |")
     print("|---|---|---|---|---|---|---|---|---|")
     failed = []
     for r in rows:
