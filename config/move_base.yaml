@@ -29,13 +29,16 @@ TrajectoryPlannerROS:
   # The three weights of the trajectory score; only their ratios matter.
   # TrajectoryPlannerROS passes its parameters through dynamic_reconfigure,
   # which clamps them to its ranges at start-up: path_distance_bias and
-  # goal_distance_bias are capped at 5 there, so set the ratios with
-  # values at or below 5. With meter_scoring both are per metre.
+  # goal_distance_bias are capped at 5 there (the 32 and 24 written here
+  # before were read as 5 and 5; these are the values in use). With
+  # meter_scoring both are per metre (x 0.05 per cell here).
   path_distance_bias: 5.0
-  goal_distance_bias: 3.0
+  goal_distance_bias: 5.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
-  # footprint. Between the jambs of a 1.0 m door that cost is ~190-253,
-  # so a heavier weight (0.1) turns the robot away from every door; this
-  # one lets it through, and the planners' plan_clearance_m keeps it off
-  # walls and corners where there is room (docs/DESIGN.md §29, §31).
-  occdist_scale: 0.012
+  # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
+  # robot clear of walls and convex corners. It also keeps
+  # TrajectoryPlannerROS out of 1.0 m doorways, and the lighter weights
+  # that let it through wedge it against convex corners instead
+  # (docs/DESIGN.md §29): for buildings with doors use DWAPlannerROS
+  # (local_planner:=dwa_local_planner/DWAPlannerROS).
+  occdist_scale: 0.1
