@@ -21,24 +21,23 @@ TrajectoryPlannerROS:
   holonomic_robot: false
   # The local planner ends the goal within these of the plan's last pose,
   # which the planners put on the goal itself whenever a pose there is
-  # collision-free.
-  xy_goal_tolerance: 0.2
+  # collision-free. 0.25 m, inside the planners' goal region (0.3 m): with
+  # 0.2 the robot sometimes passed the goal at 0.21-0.23 m and then turned
+  # in place for minutes, its arcs too tight to close the last centimetres.
+  xy_goal_tolerance: 0.25
   yaw_goal_tolerance: 0.3
   # Upstream defect: meter_scoring is never initialised (noetic); set it.
   meter_scoring: true
   # The three weights of the trajectory score; only their ratios matter.
   # TrajectoryPlannerROS passes its parameters through dynamic_reconfigure,
   # which clamps them to its ranges at start-up: path_distance_bias and
-  # goal_distance_bias are capped at 5 there (the 32 and 24 written here
-  # before were read as 5 and 5; these are the values in use). With
-  # meter_scoring both are per metre (x 0.05 per cell here).
+  # goal_distance_bias are capped at 5 there, so set the ratios with
+  # values at or below 5. With meter_scoring both are per metre.
   path_distance_bias: 5.0
-  goal_distance_bias: 5.0
+  goal_distance_bias: 3.0
   # occdist_scale multiplies the highest cell cost (0-254) under the
-  # footprint; with the inflation of costmap_common.yaml, 0.1 keeps the
-  # robot clear of walls and convex corners. It also keeps
-  # TrajectoryPlannerROS out of 1.0 m doorways, and the lighter weights
-  # that let it through wedge it against convex corners instead
-  # (docs/DESIGN.md §29): for buildings with doors use DWAPlannerROS
-  # (local_planner:=dwa_local_planner/DWAPlannerROS).
-  occdist_scale: 0.1
+  # footprint. Between the jambs of a 1.0 m door that cost is ~190-253,
+  # so a heavier weight (0.1) turns the robot away from every door; this
+  # one lets it through, and the planners' plan_clearance_m keeps it off
+  # walls and corners where there is room (docs/DESIGN.md §29, §31).
+  occdist_scale: 0.012

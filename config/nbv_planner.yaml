@@ -54,11 +54,11 @@ opt_resolve_range_m: 3.5
 baseline_threshold: 0.3
 seed: 1
 # Room (m) the plan keeps between the footprint and walls where there is
-# that room; through narrower passages it runs down the middle. 0 (the
-# paper's shortest paths) as shipped: with 0.25 and the TrajectoryPlannerROS
-# weights that take a Jackal through 1.0 m doors (docs/DESIGN.md §29, §31)
-# the Open world's right start still wedges the robot in some runs.
-plan_clearance_m: 0.0
+# that room; through narrower passages it runs down the middle (the core's
+# default, 0, is the paper's shortest paths, which graze every corner).
+# TrajectoryPlannerROS weighs the cost under the robot the same at a
+# grazed corner and at a door jamb; with this room the two differ.
+plan_clearance_m: 0.25
 # The camera the NBV objective assumes (a ZED 2 on a Jackal).
 camera:
   hfov_deg: 107.0

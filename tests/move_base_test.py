@@ -31,16 +31,13 @@ from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry, Path
-from std_msgs.msg import String
+from std_msgs.msg import String, UInt64
 
 try:  # MBF's messages, where MBF is installed (the mbf scenarios)
     import mbf_msgs.msg as mbf_msgs
 except ImportError:
     mbf_msgs = None
 
-# The robot's body never comes closer to a box than this (centre to box
-# edge, m): the Jackal's half width (0.215 m) plus a margin.
-MIN_CLEARANCE_M = 0.25
 
 # The planners' goal region (goal_tolerance_m in config/nbv_planner.yaml).
 PLANNER_GOAL_REGION_M = 0.3 + 1e-6
@@ -69,6 +66,10 @@ class Navigation:
         self.nbv = []  # (t, x, y)
         self.maps = []  # t
         self.plans = []  # (t, x, y) of each plan's last pose
+        # The simulator's bumper: steps it refused because the Jackal's
+        # rectangle would have touched a box (latched, counted from start).
+        self.contacts = None
+        rospy.Subscriber("contacts", UInt64, self.on_contacts, queue_size=10)
         rospy.Subscriber(node + "/%s/plan" % planner, Path, self.on_plan, queue_size=100)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=100)
         rospy.Subscriber(node + "/%s/stage" % planner, String, self.on_stage, queue_size=100)
@@ -86,6 +87,17 @@ class Navigation:
         yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
         with self.lock:
             self.poses.append((time.time(), p.x, p.y, yaw))
+
+    def on_contacts(self, m):
+        with self.lock:
+            self.contacts = m.data
+
+    def touches_since(self, before):
+        """Contacts since the count `before` (asserts the bumper was heard)."""
+        with self.lock:
+            now = self.contacts
+        assert now is not None and before is not None, "no contacts from the simulator"
+        return now - before
 
     def on_stage(self, m):
         with self.lock:
@@ -185,10 +197,11 @@ class MoveBaseTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.planner = rospy.get_param("~planner", "NBVPlanner")
-        # Where move_base may end a goal: TrajectoryPlannerROS's
-        # xy_goal_tolerance (0.2 m) plus a control step when the plan ends on
-        # the goal; more where the goal lies beside a wall (~goal_tolerance).
-        cls.goal_tolerance = rospy.get_param("~goal_tolerance", 0.25)
+        # Where move_base may end a goal: the planners' goal region (0.3 m),
+        # which holds the local planners' xy_goal_tolerance (0.25 m,
+        # TrajectoryPlannerROS; 0.2 m, DWAPlannerROS) and a control step
+        # (~goal_tolerance, where a test needs another).
+        cls.goal_tolerance = rospy.get_param("~goal_tolerance", PLANNER_GOAL_REGION_M)
         with open(rospy.get_param("~world"), encoding="utf-8") as f:
             cls.boxes = toml.load(f).get("box", [])
         cls.nav = Navigation(
@@ -200,6 +213,7 @@ class MoveBaseTest(unittest.TestCase):
 
     def reach(self, x, y, timeout=150.0):
         """Sends a goal; asserts move_base succeeds with the robot at the goal."""
+        contacts = self.nav.contacts
         t0 = self.nav.send(x, y)
         state = self.nav.wait(timeout)
         poses, stages, nbv = self.nav.since(t0)
@@ -213,10 +227,10 @@ class MoveBaseTest(unittest.TestCase):
         clearance = min(box_distance(b, p[1], p[2]) for b in self.boxes for p in poses)
         rospy.loginfo(
             "move_base_test: (%.2f, %.2f) reached after %.1f s, %.2f m travelled, %.2f m from it, "
-            "closest to a box %.2f m",
+            "centre closest to a box %.2f m",
             x, y, time.time() - t0, travelled, off, clearance,
         )
-        self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed a box")
+        self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
         self.travelled = travelled
         # Every plan move_base got ends in the goal region, so the local
         # planner can only end the goal at the goal.
@@ -347,12 +361,12 @@ class Doorway(MoveBaseTest):
 
 class DoorwayClosed(MoveBaseTest):
     def test_a_closed_doorway_is_gone_round_or_the_goal_aborted(self):
+        contacts = self.nav.contacts
         t0 = self.nav.send(*DOOR_GOAL)
         state = self.nav.wait(300.0)
         poses, stages, _ = self.nav.since(t0)
         self.assertIn(state_name(state), ("SUCCEEDED", "ABORTED"), [s[1] for s in stages[-3:]])
-        clearance = min(box_distance(b, p[1], p[2]) for b in self.boxes for p in poses)
-        self.assertGreaterEqual(clearance, MIN_CLEARANCE_M, "the robot grazed the wall")
+        self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched the wall")
         travelled = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
         _, rx, ry, _ = self.nav.robot()
         rospy.loginfo("move_base_test: closed doorway: %s after %.1f s, %.2f m travelled, at (%.2f, %.2f)",
@@ -382,12 +396,14 @@ time stamp
 string frame_id
 """
     __slots__ = []
+    # What it carries; a subclass changes these to be refused for another reason.
+    BINARY, ID, RESOLUTION, DATA = 1, b"OcTree", 0.25, bytes(64)
 
     def serialize(self, buff):
-        frame, ident, data = b"map", b"OcTree", bytes(64)
+        frame, ident, data = b"map", self.ID, self.DATA
         buff.write(struct.pack("<3I", 0, 0, 0) + struct.pack("<I", len(frame)) + frame)
-        buff.write(struct.pack("<B", 1) + struct.pack("<I", len(ident)) + ident)
-        buff.write(struct.pack("<d", 0.25) + struct.pack("<I", len(data)) + data)
+        buff.write(struct.pack("<B", self.BINARY) + struct.pack("<I", len(ident)) + ident)
+        buff.write(struct.pack("<d", self.RESOLUTION) + struct.pack("<I", len(data)) + data)
 
 
 class MbfOutcomes(unittest.TestCase):

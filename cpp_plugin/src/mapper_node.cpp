@@ -51,6 +51,15 @@ class Mapper {
 
  private:
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
+    const std::string& topic = sub_.getTopic();
+    // Time that runs backwards (a simulation or a bag restarting) would
+    // make every later cloud look too early for the rate below, forever:
+    // start the rate afresh. tf2's listener clears its own buffer then.
+    if (!last_.isZero() && cloud->header.stamp < last_) {
+      ROS_WARN("nbv_mapper: %s: time went back %.1f s; thinning to ~rate starts afresh", topic.c_str(),
+               (last_ - cloud->header.stamp).toSec());
+      last_ = ros::Time();
+    }
     // At most `rate` clouds a second; one up to a quarter period early is
     // taken, so a camera publishing at exactly `rate` (with timer jitter)
     // loses none and a faster one is thinned evenly.
@@ -59,8 +68,8 @@ class Mapper {
     try {
       t = tf_.lookupTransform(frame_, cloud->header.frame_id, cloud->header.stamp, ros::Duration(0.2));
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "nbv_mapper: no transform %s <- %s: %s", frame_.c_str(), cloud->header.frame_id.c_str(),
-                        e.what());
+      ROS_WARN_THROTTLE(5.0, "nbv_mapper: %s: no transform %s <- %s: %s", topic.c_str(), frame_.c_str(),
+                        cloud->header.frame_id.c_str(), e.what());
       return;
     }
     tf2::Transform map_from_sensor;
@@ -77,13 +86,20 @@ class Mapper {
         xyz.push_back(static_cast<float>(p.z()));
       }
     } catch (const std::exception& e) {
-      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: cloud without float x, y, z fields: %s", e.what());
+      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: cloud without float x, y, z fields: %s", topic.c_str(), e.what());
+      return;
+    }
+    // A depth camera always sees something: a cloud with no finite point
+    // carries no information, and inserting it would only republish the map.
+    if (xyz.empty()) {
+      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: a cloud of %u x %u points with none finite; ignored", topic.c_str(),
+                         cloud->width, cloud->height);
       return;
     }
     const tf2::Vector3 o = map_from_sensor.getOrigin();
     const double origin[3] = {o.x(), o.y(), o.z()};
     if (nbv_mapper_insert(map_, origin, xyz.data(), xyz.size() / 3) != NBV_STATUS_OK) {
-      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: cloud refused: %s", nbv_last_error());
+      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: cloud refused: %s", topic.c_str(), nbv_last_error());
       return;
     }
     last_ = cloud->header.stamp;

@@ -157,7 +157,8 @@ void PlannerShim::onMap(const topic_tools::ShapeShifter::ConstPtr& msg) {
   if (s != NBV_STATUS_OK) {
     // One clear message, repeated at most every 10 s: a misconfigured topic
     // would otherwise flood the log at the map's rate.
-    ROS_ERROR_THROTTLE(10.0, "%s: map refused: %s", class_name_.c_str(), lastError());
+    ROS_ERROR_THROTTLE(10.0, "%s: map on %s refused: %s", class_name_.c_str(), map_sub_.getTopic().c_str(),
+                       lastError());
     {
       std::lock_guard<std::mutex> frame_lock(frame_mutex_);
       map_error_ = lastError();

@@ -1,14 +1,22 @@
 // nbv_sim_node: the project's simulator as an ordinary ROS robot, so that
 // move_base, a mapper and the planner run without Gazebo. The robot is a
-// unicycle with a Jackal's limits that stops at the world's boxes; its depth
+// unicycle with a Jackal's limits and its 0.51 m x 0.43 m body, which stops
+// at the world's boxes (a step that would touch one is refused); its depth
 // camera has the paper's noise model (the Rust simulator, nbv_sim_ffi.h).
 //
-// Subscribes: cmd_vel (geometry_msgs/Twist).
+// Subscribes: cmd_vel (geometry_msgs/Twist); ~fault (std_msgs/String), the
+//             faults a real robot's inputs have, for the fault suite:
+//             "cloud_silence S" (no clouds for S seconds), "tf_silence S"
+//             (no odom -> base_link for S seconds), "localisation_jump DX DY
+//             DYAW_DEG" (map -> odom moves by that much, as when a
+//             localisation fix arrives).
 // Publishes:  odom (nav_msgs/Odometry), cloud (sensor_msgs/PointCloud2, in
 //             the camera frame, at ~camera_rate), world (visualization_msgs/
-//             MarkerArray, latched: the goal), tf map -> odom -> base_link ->
-//             camera (map -> odom is the identity: the simulated
-//             localisation is perfect).
+//             MarkerArray, latched: the goal), contacts (std_msgs/UInt64,
+//             latched: the steps refused so far because the body would have
+//             touched a box, a simulated bumper), tf map -> odom -> base_link ->
+//             camera (map -> odom is the identity, the simulated
+//             localisation perfect, until a localisation_jump).
 // Parameters: ~world (open | room | FILE.toml), ~noise (low | high | none),
 //             ~seed (1), ~start ("x,y,yaw_deg"; default the Open world's right
 //             start 3,-6,90), ~camera_rate (4.0 Hz: as fast as the
@@ -24,6 +32,8 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/String.h>
+#include <std_msgs/UInt64.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2_ros/static_transform_broadcaster.h>
@@ -83,7 +93,10 @@ class SimNode {
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("cloud", 2);
     world_pub_ = nh.advertise<visualization_msgs::MarkerArray>("world", 1, true);
+    contacts_pub_ = nh.advertise<std_msgs::UInt64>("contacts", 1, true);
+    publishContacts();
     cmd_sub_ = nh.subscribe("cmd_vel", 10, &SimNode::onCmd, this);
+    fault_sub_ = pnh_.subscribe("fault", 10, &SimNode::onFault, this);
     publishStatic();
     publishWorld();
     last_cmd_ = ros::Time::now();
@@ -107,6 +120,38 @@ class SimNode {
     last_cmd_ = ros::Time::now();
   }
 
+  // Callbacks and timers all run in ros::spin()'s one thread: the fault
+  // state needs no lock.
+  void onFault(const std_msgs::String::ConstPtr& m) {
+    char name[32] = {0};
+    double a = 0, b = 0, c = 0;
+    const int n = std::sscanf(m->data.c_str(), "%31s %lf %lf %lf", name, &a, &b, &c);
+    const std::string what = n >= 1 ? name : "";
+    const ros::Time now = ros::Time::now();
+    if (what == "cloud_silence" && n == 2 && std::isfinite(a) && a >= 0) {
+      cloud_quiet_until_ = now + ros::Duration(a);
+    } else if (what == "tf_silence" && n == 2 && std::isfinite(a) && a >= 0) {
+      tf_quiet_until_ = now + ros::Duration(a);
+    } else if (what == "localisation_jump" && n == 4 && std::isfinite(a) && std::isfinite(b) && std::isfinite(c)) {
+      // The correction is applied in the map frame: map -> odom moves by
+      // (a, b) and turns by c about the robot, which the map then sees there.
+      const double dyaw = c * M_PI / 180.0;
+      const double rx = map_odom_.x + std::cos(map_odom_.yaw) * pose_.x - std::sin(map_odom_.yaw) * pose_.y;
+      const double ry = map_odom_.y + std::sin(map_odom_.yaw) * pose_.x + std::cos(map_odom_.yaw) * pose_.y;
+      const double ox = map_odom_.x - rx, oy = map_odom_.y - ry;
+      map_odom_.x = rx + a + std::cos(dyaw) * ox - std::sin(dyaw) * oy;
+      map_odom_.y = ry + b + std::sin(dyaw) * ox + std::cos(dyaw) * oy;
+      map_odom_.yaw += dyaw;
+      publishStatic();
+    } else {
+      ROS_ERROR("nbv_sim_node: unknown fault \"%s\" on ~fault (cloud_silence S, tf_silence S, "
+                "localisation_jump DX DY DYAW_DEG)",
+                m->data.c_str());
+      return;
+    }
+    ROS_WARN("nbv_sim_node: fault \"%s\"", m->data.c_str());
+  }
+
   void onControl(const ros::TimerEvent&) {
     const ros::Time now = ros::Time::now();
     if ((now - last_cmd_).toSec() > cmd_timeout_) v_cmd_ = w_cmd_ = 0.0;
@@ -122,7 +167,7 @@ class SimNode {
     t.transform.translation.x = pose_.x;
     t.transform.translation.y = pose_.y;
     t.transform.rotation = yawToMsg(pose_.yaw);
-    tf_.sendTransform(t);
+    if (now >= tf_quiet_until_) tf_.sendTransform(t);
     nav_msgs::Odometry o;
     o.header = t.header;
     o.child_frame_id = base_frame_;
@@ -133,10 +178,27 @@ class SimNode {
     o.twist.twist.angular.z = w;
     odom_pub_.publish(o);
     last_stamp_ = now;
+    publishContacts();
+  }
+
+  // Latched, and only when the count changed: a bumper's event, not a stream.
+  void publishContacts() {
+    uint64_t n = 0;
+    if (nbv_sim_contacts(sim_, &n) != NBV_STATUS_OK || (published_contacts_ && n == contacts_)) return;
+    if (n > contacts_) {
+      ROS_WARN_THROTTLE(2.0, "nbv_sim_node: the robot's body touched a box at (%.2f, %.2f, %.0f deg); %lu contacts",
+                        pose_.x, pose_.y, pose_.yaw * 180.0 / M_PI, static_cast<unsigned long>(n));
+    }
+    contacts_ = n;
+    std_msgs::UInt64 m;
+    m.data = n;
+    contacts_pub_.publish(m);
+    published_contacts_ = true;
   }
 
   void onCamera(const ros::TimerEvent&) {
     if (last_stamp_.isZero()) return;  // no tf of the robot yet
+    if (ros::Time::now() < cloud_quiet_until_) return;
     const float* xyz = nullptr;
     size_t n = 0;
     // The frame is taken at the pose last sent on tf, and stamped with it.
@@ -164,7 +226,9 @@ class SimNode {
     map_odom.header.stamp = base_camera.header.stamp = ros::Time::now();
     map_odom.header.frame_id = map_frame_;
     map_odom.child_frame_id = odom_frame_;
-    map_odom.transform.rotation.w = 1.0;
+    map_odom.transform.translation.x = map_odom_.x;
+    map_odom.transform.translation.y = map_odom_.y;
+    map_odom.transform.rotation = yawToMsg(map_odom_.yaw);
     base_camera.header.frame_id = base_frame_;
     base_camera.child_frame_id = camera_frame_;
     base_camera.transform.translation.z = camera_.height_m;
@@ -199,12 +263,15 @@ class SimNode {
   double camera_rate_ = 4.0, control_rate_ = 20.0, cmd_timeout_ = 0.5;
   int cloud_stride_ = 2;
   double v_cmd_ = 0, w_cmd_ = 0;
-  ros::Time last_cmd_, last_stamp_;
+  ros::Time last_cmd_, last_stamp_, cloud_quiet_until_, tf_quiet_until_;
+  NbvPose map_odom_{};
   std::string map_frame_, odom_frame_, base_frame_, camera_frame_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
-  ros::Publisher odom_pub_, cloud_pub_, world_pub_;
-  ros::Subscriber cmd_sub_;
+  ros::Publisher odom_pub_, cloud_pub_, world_pub_, contacts_pub_;
+  uint64_t contacts_ = 0;
+  bool published_contacts_ = false;
+  ros::Subscriber cmd_sub_, fault_sub_;
   ros::Timer control_timer_, camera_timer_;
 };
 

@@ -59,7 +59,9 @@ pub(crate) fn load_world(s: &str, robot_radius: f64) -> Result<World> {
 
 pub fn episode(a: &EpisodeArgs) -> Result<()> {
     let params = crate::load_params(&a.params)?;
-    let radius = nbv_sim::robot::RobotModel::default().radius_m;
+    let radius = nbv_sim::robot::RobotModel::default()
+        .body
+        .inscribed_radius_m();
     let world = load_world(&a.world, radius)?;
     let start = match a.start {
         Some(s) => s,
@@ -154,7 +156,12 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         noise_label, table, table_csv, table_markdown, ExperimentConfig, Results,
     };
     let params = crate::load_params(&a.params)?;
-    let world = load_world(&a.world, nbv_sim::robot::RobotModel::default().radius_m)?;
+    let world = load_world(
+        &a.world,
+        nbv_sim::robot::RobotModel::default()
+            .body
+            .inscribed_radius_m(),
+    )?;
     let noises: Vec<String> = match a.noise.as_str() {
         "both" => vec!["low".into(), "high".into()],
         n if nbv_sim::noise::NoiseModel::preset(n).is_some() => vec![n.to_owned()],
@@ -318,7 +325,12 @@ pub struct WorldArgs {
 }
 
 pub fn world(a: &WorldArgs) -> Result<()> {
-    let world = load_world(&a.world, nbv_sim::robot::RobotModel::default().radius_m)?;
+    let world = load_world(
+        &a.world,
+        nbv_sim::robot::RobotModel::default()
+            .body
+            .inscribed_radius_m(),
+    )?;
     nbv_sim::draw::world_picture(&world)
         .save(&a.png)
         .map_err(anyhow::Error::msg)?;
@@ -375,7 +387,9 @@ pub fn sensitivity(a: &SensitivityArgs) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let radius = nbv_sim::robot::RobotModel::default().radius_m;
+    let radius = nbv_sim::robot::RobotModel::default()
+        .body
+        .inscribed_radius_m();
     let cfg = SensitivityConfig {
         worlds: vec![load_world("open", radius)?, load_world("room", radius)?],
         readings,

@@ -67,8 +67,10 @@ pub unsafe extern "C" fn nbv_sim_new(
                 )
             }
         };
-        let model = RobotModel::default();
-        let world = match World::load(w, model.radius_m) {
+        // The robot move_base's local planners drive: a Jackal's rectangle,
+        // the shape of their footprint.
+        let model = RobotModel::jackal();
+        let world = match World::load(w, model.body.inscribed_radius_m()) {
             Ok(w) => w,
             Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
         };
@@ -79,7 +81,7 @@ pub unsafe extern "C" fn nbv_sim_new(
             );
         };
         let start = Pose2::new(start.x, start.y, start.yaw);
-        if !start.is_finite() || world.collides(start.x, start.y, model.radius_m) {
+        if !start.is_finite() || model.body.touches(&start, &world) {
             return fail(
                 NbvStatus::InvalidArgument,
                 format!("start {start:?} is not finite or collides with the world"),
@@ -237,6 +239,28 @@ pub unsafe extern "C" fn nbv_sim_camera(
     })
 }
 
+/// How many steps were refused so far because the robot's body would have
+/// touched a box or left the world (a simulated bumper).
+///
+/// # Safety
+/// `h` a live handle; `count` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_contacts(h: *mut NbvSimHandle, count: *mut u64) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(count) = (unsafe { count.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        *count = h.robot.contacts;
+        NbvStatus::Ok
+    })
+}
+
 /// The world's goal centre and radius.
 ///
 /// # Safety
@@ -316,8 +340,40 @@ mod tests {
             let (mut g, mut r) = (NbvPoint::default(), 0.0);
             assert_eq!(nbv_sim_goal(h, &mut g, &mut r), NbvStatus::Ok);
             assert_eq!((g.x, g.y), (1.0, 1.0));
+            let mut contacts = u64::MAX;
+            assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
+            assert_eq!(contacts, 0, "the way north is free");
+            assert_eq!(
+                nbv_sim_contacts(h, std::ptr::null_mut()),
+                NbvStatus::InvalidArgument
+            );
             nbv_sim_free(h);
             nbv_sim_free(std::ptr::null_mut());
+        }
+    }
+
+    #[test]
+    fn the_jackals_rectangle_stops_at_the_worlds_edge_and_counts_the_contacts() {
+        unsafe {
+            // Facing the Open world's southern edge (y = -8), 0.5 m from it.
+            let start = NbvPose {
+                x: 3.0,
+                y: -7.5,
+                yaw: -std::f64::consts::FRAC_PI_2,
+            };
+            let h = nbv_sim_new(c"open".as_ptr(), c"none".as_ptr(), 1, start);
+            assert!(!h.is_null());
+            let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
+            for _ in 0..40 {
+                nbv_sim_step(h, 0.5, 0.0, 0.05, &mut p, &mut v, &mut w);
+            }
+            // The front edge (0.255 m ahead) stops short of the edge: a disc
+            // of the inscribed radius would have gone 0.04 m further.
+            assert!(p.y > -8.0 + 0.255 && p.y < -8.0 + 0.255 + 0.05, "{p:?}");
+            let mut contacts = 0;
+            assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
+            assert!(contacts > 10, "{contacts}");
+            nbv_sim_free(h);
         }
     }
 }

@@ -8,13 +8,52 @@ use nbv_core::geometry::{angle_diff, wrap_angle};
 use nbv_core::Pose2;
 use serde::{Deserialize, Serialize};
 
+/// The robot's outline against the true world, centred on its pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Body {
+    /// A disc (m): the experiments' robot, which the planners also see as
+    /// a disc (`footprint_radius_m`).
+    Disc { radius_m: f64 },
+    /// A rectangle, `length_m` along the heading by `width_m` (m): the
+    /// robot that move_base's local planners see through their footprint.
+    /// Its corners reach further than its sides, so turning beside a wall
+    /// can be blocked, as on the real robot.
+    Rectangle { length_m: f64, width_m: f64 },
+}
+
+impl Body {
+    /// A Clearpath Jackal's body.
+    pub const JACKAL: Body = Body::Rectangle {
+        length_m: 0.51,
+        width_m: 0.43,
+    };
+
+    /// The largest disc inside the body (m): the clearance a start needs in
+    /// every heading.
+    pub fn inscribed_radius_m(&self) -> f64 {
+        match *self {
+            Body::Disc { radius_m } => radius_m,
+            Body::Rectangle { length_m, width_m } => 0.5 * length_m.min(width_m),
+        }
+    }
+
+    /// Whether the body at `pose` overlaps a box or leaves the world.
+    pub fn touches(&self, pose: &Pose2, world: &World) -> bool {
+        match *self {
+            Body::Disc { radius_m } => world.collides(pose.x, pose.y, radius_m),
+            Body::Rectangle { length_m, width_m } => {
+                world.rectangle_collides(pose, 0.5 * length_m, 0.5 * width_m)
+            }
+        }
+    }
+}
+
 /// Kinematic limits and size.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotModel {
-    /// Radius of the collision disc against the true world (m): a Jackal's
-    /// body is 0.51 × 0.43 m.
-    pub radius_m: f64,
+    pub body: Body,
     pub max_speed_mps: f64,
     pub max_turn_rps: f64,
     pub max_accel_mps2: f64,
@@ -24,7 +63,7 @@ pub struct RobotModel {
 impl Default for RobotModel {
     fn default() -> Self {
         Self {
-            radius_m: 0.25,
+            body: Body::Disc { radius_m: 0.25 },
             max_speed_mps: 0.8,
             max_turn_rps: 1.5,
             max_accel_mps2: 1.5,
@@ -56,12 +95,27 @@ impl Default for ControllerParams {
     }
 }
 
+impl RobotModel {
+    /// A Jackal: its rectangular body with the default limits (the ROS
+    /// simulator node's robot, driven by move_base's local planners).
+    pub fn jackal() -> Self {
+        Self {
+            body: Body::JACKAL,
+            ..Self::default()
+        }
+    }
+}
+
 /// The robot's state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Robot {
     pub pose: Pose2,
     pub v: f64,
     pub w: f64,
+    /// Steps refused because the body would have touched a box (a
+    /// simulated bumper: a local planner that keeps its footprint clear of
+    /// obstacles never makes one).
+    pub contacts: u64,
 }
 
 impl Robot {
@@ -70,6 +124,7 @@ impl Robot {
             pose,
             v: 0.0,
             w: 0.0,
+            contacts: 0,
         }
     }
 
@@ -140,7 +195,7 @@ impl Robot {
                 p.y + cmd.0 * dt * p.yaw.sin(),
                 p.yaw + cmd.1 * dt,
             );
-            world.collides(p.x, p.y, model.radius_m)
+            model.body.touches(&p, world)
         })
     }
 
@@ -186,7 +241,8 @@ impl Robot {
     }
 
     /// Integrates one step under the limits. A step that would touch a box
-    /// (or leave the world) is not taken; returns whether the robot moved.
+    /// (or leave the world) is not taken and counts as a contact; turning on
+    /// the spot is then tried alone. Returns whether the robot moved.
     pub fn step(&mut self, cmd: (f64, f64), dt: f64, model: &RobotModel, world: &World) -> bool {
         let dv = (cmd.0 - self.v).clamp(-model.max_accel_mps2 * dt, model.max_accel_mps2 * dt);
         let dw = (cmd.1 - self.w).clamp(
@@ -201,10 +257,15 @@ impl Robot {
             self.pose.y + self.v * dt * yaw.sin(),
             wrap_angle(self.pose.yaw + self.w * dt),
         );
-        if world.collides(next.x, next.y, model.radius_m) {
-            // Blocked: turning on the spot is still allowed.
+        if model.body.touches(&next, world) {
+            self.contacts += 1;
             self.v = 0.0;
             let turned = Pose2::new(self.pose.x, self.pose.y, next.yaw);
+            // A disc always turns freely; a rectangle's corners may not.
+            if model.body.touches(&turned, world) {
+                self.w = 0.0;
+                return false;
+            }
             let moved = angle_diff(turned.yaw, self.pose.yaw) > 0.0;
             self.pose = turned;
             return moved;
@@ -251,7 +312,37 @@ mod tests {
             let cmd = r.command(&plan, &m, &c, &world);
             r.step(cmd, 0.05, &m, &world);
         }
-        assert!(r.pose.x < 1.0 - m.radius_m + 1e-9);
-        assert!(!world.collides(r.pose.x, r.pose.y, m.radius_m));
+        assert!(r.pose.x < 1.0 - m.body.inscribed_radius_m() + 1e-9);
+        assert!(!m.body.touches(&r.pose, &world));
+    }
+
+    #[test]
+    fn a_rectangle_beside_a_wall_cannot_turn_into_it() {
+        let mut world = World::empty([-10.0, -10.0, 10.0, 10.0], (0.0, 0.0));
+        world.boxes.push(crate::world::Aabb {
+            min: [-2.0, 0.24, 0.0],
+            max: [2.0, 1.0, 1.0],
+        });
+        let m = RobotModel::jackal();
+        // Heading along the wall, the side 0.025 m from it: its front
+        // corner (0.33 m from the centre) meets the wall after 0.1 rad.
+        let mut r = Robot::new(Pose2::new(0.0, 0.0, 0.0));
+        assert!(!m.body.touches(&r.pose, &world));
+        for _ in 0..20 {
+            r.step((0.0, 1.0), 0.05, &m, &world);
+        }
+        assert!((0.0..0.11).contains(&r.pose.yaw), "{r:?}");
+        assert!(
+            (r.pose.x, r.pose.y) == (0.0, 0.0) && r.contacts > 10,
+            "{r:?}"
+        );
+        assert!(!m.body.touches(&r.pose, &world));
+        // The experiments' disc of the same inscribed radius turns freely.
+        let disc = RobotModel::default();
+        let mut d = Robot::new(Pose2::new(0.0, -0.01, 0.0));
+        for _ in 0..20 {
+            d.step((0.0, 1.0), 0.05, &disc, &world);
+        }
+        assert!(d.pose.yaw > 0.5 && d.contacts == 0, "{d:?}");
     }
 }

@@ -301,11 +301,57 @@ impl World {
             || y + radius > b[3]
             || self.boxes.iter().any(|bx| bx.distance_xy(x, y) < radius)
     }
+
+    /// Whether a rectangle centred on `pose`, `half_length` along its
+    /// heading and `half_width` across, overlaps a box or leaves the bounds
+    /// (separating axes: the world's two and the rectangle's two).
+    pub fn rectangle_collides(&self, pose: &Pose2, half_length: f64, half_width: f64) -> bool {
+        let (s, c) = pose.yaw.sin_cos();
+        // Half extents of the rectangle along the world's axes.
+        let ex = half_length * c.abs() + half_width * s.abs();
+        let ey = half_length * s.abs() + half_width * c.abs();
+        let b = self.bounds;
+        if pose.x - ex < b[0] || pose.x + ex > b[2] || pose.y - ey < b[1] || pose.y + ey > b[3] {
+            return true;
+        }
+        self.boxes.iter().any(|bx| {
+            let (hx, hy) = (0.5 * (bx.max[0] - bx.min[0]), 0.5 * (bx.max[1] - bx.min[1]));
+            let dx = pose.x - 0.5 * (bx.min[0] + bx.max[0]);
+            let dy = pose.y - 0.5 * (bx.min[1] + bx.max[1]);
+            dx.abs() < hx + ex
+                && dy.abs() < hy + ey
+                && (dx * c + dy * s).abs() < half_length + hx * c.abs() + hy * s.abs()
+                && (-dx * s + dy * c).abs() < half_width + hx * s.abs() + hy * c.abs()
+        })
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+
+    #[test]
+    fn a_rectangle_touches_a_box_only_where_its_outline_does() {
+        let mut w = World::empty([-10.0, -10.0, 10.0, 10.0], (0.0, 0.0));
+        w.boxes.push(Aabb {
+            min: [1.0, -1.0, 0.0],
+            max: [2.0, 1.0, 1.0],
+        });
+        // Heading at the box: the front edge reaches 0.25 m ahead.
+        assert!(!w.rectangle_collides(&Pose2::new(0.74, 0.0, 0.0), 0.25, 0.2));
+        assert!(w.rectangle_collides(&Pose2::new(0.76, 0.0, 0.0), 0.25, 0.2));
+        // Side on: only the half width (0.2 m) matters.
+        assert!(!w.rectangle_collides(&Pose2::new(0.79, 0.0, FRAC_PI_2), 0.25, 0.2));
+        // Beside the box's corner (1, 1), rotated 45°: the rectangle's own
+        // axes separate it although its bounding box overlaps the box...
+        assert!(!w.rectangle_collides(&Pose2::new(0.85, 1.15, FRAC_PI_4), 0.25, 0.1));
+        // ...and the corner inside it collides.
+        assert!(w.rectangle_collides(&Pose2::new(0.9, 1.0, FRAC_PI_4), 0.25, 0.1));
+        // The world's bounds.
+        assert!(w.rectangle_collides(&Pose2::new(9.8, 0.0, 0.0), 0.25, 0.2));
+        assert!(!w.rectangle_collides(&Pose2::new(9.8, 0.0, FRAC_PI_2), 0.25, 0.15));
+    }
 
     #[test]
     fn built_in_worlds_parse_with_the_papers_starts() {
