@@ -8,7 +8,7 @@ footprint: [[-0.255, -0.215], [-0.255, 0.215], [0.255, 0.215], [0.255, -0.215]]
 # 3 cm of padding (half-width 0.245 m): a margin for localisation error and
 # the costmap's 5 cm cells. TrajectoryPlannerROS, with the light obstacle
 # weight of move_base.yaml, drives the footprint this close to a wall it
-# follows; the simulator's collision disc (0.25 m) needs the margin too.
+# follows.
 footprint_padding: 0.03
 
 # The depth camera's cloud marks and clears obstacles between 0.15 m and 1 m

@@ -73,7 +73,7 @@ class Faults(MoveBaseTest):
         cls.fault = rospy.Publisher("/nbv_sim/fault", String, queue_size=10)
         cls.clouds = rospy.Publisher("/cloud", PointCloud2, queue_size=10)
         cls.log = []  # (name, level, text)
-        rospy.Subscriber("/rosout_agg", Log, lambda m: cls.log.append((m.name, m.level, m.msg)), queue_size=1000)
+        rospy.Subscriber("/rosout", Log, lambda m: cls.log.append((m.name, m.level, m.msg)), queue_size=1000)
         cls.tf = tf2_ros.Buffer()
         cls.tf_listener = tf2_ros.TransformListener(cls.tf)
         time.sleep(1.0)  # the subscribers connect
