@@ -8,7 +8,7 @@ project(nbv_planner)
 # in a workspace holding this repository builds everything: the `nbv` tool,
 # the C ABI staticlib with its cbindgen header, and the move_base plugins.
 
-set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs sensor_msgs std_msgs visualization_msgs topic_tools dynamic_reconfigure)
+set(ROS_DEPS roscpp pluginlib tf2 tf2_ros tf2_geometry_msgs geometry_msgs nav_msgs sensor_msgs std_msgs rosgraph_msgs visualization_msgs topic_tools dynamic_reconfigure)
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
 find_package(octomap REQUIRED)
 
@@ -219,6 +219,14 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(nbv_test_demo_planner nbv_planner_plugins)
   add_rostest(tests/rviz.test DEPENDENCIES nbv_test_demo_planner)
 
+  # A mapper gone wild for the fault suite: a 100 m x 100 m full OctoMap at
+  # 0.05 m on octomap_full at 10 Hz (a test node, not installed).
+  add_executable(nbv_test_map_flood tests/map_flood_node.cpp)
+  target_include_directories(nbv_test_map_flood PRIVATE cpp_plugin/include)
+  target_include_directories(nbv_test_map_flood SYSTEM PRIVATE ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+  target_compile_options(nbv_test_map_flood PRIVATE -Wall -Wextra)
+  target_link_libraries(nbv_test_map_flood ${catkin_LIBRARIES} ${OCTOMAP_LIBRARIES})
+
   # The real move_base (navigation stack installed or built by
   # scripts/build-navigation.sh) on the simulator node: the paper's worlds,
   # the wall scene, a doorway (open and closed), and each of our planners
@@ -226,8 +234,8 @@ if(CATKIN_ENABLE_TESTING)
   # local planner; the fault suite (tests/faults_test.py).
   foreach(scenario nbv_open nbv_opt_open threshold_open wall_nbv wall_box wall_new_goal wall_mapper_restart
           doorway_nbv doorway_threshold doorway_navfn doorway_nbv_dwa doorway_threshold_dwa doorway_navfn_dwa
-          doorway_closed wall_nbv_dwa nbv_open_dwa faults)
-    add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node)
+          doorway_closed wall_nbv_dwa nbv_open_dwa faults faults_clock faults_map_flood)
+    add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node nbv_test_map_flood)
   endforeach()
   # Move Base Flex's real mbf_costmap_nav with the native MBF planners: each
   # get_path outcome code in a scene made for it, and MBF's move_base action

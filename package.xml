@@ -35,6 +35,7 @@
   <depend>nav_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>
+  <depend>rosgraph_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>topic_tools</depend>
   <depend>dynamic_reconfigure</depend>
@@ -63,7 +64,6 @@
   <test_depend>rosbash</test_depend>
   <test_depend>rosnode</test_depend>
   <test_depend>rosgraph</test_depend>
-  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>boost</test_depend>
   <test_depend>python3-toml</test_depend>
   <!-- The rviz test: a virtual screen and its screenshot. -->

@@ -25,12 +25,17 @@
   <arg name="navigation" default="move_base"/>
   <arg name="rviz" default="true"/>
   <arg name="mapper_respawn" default="false"/>
+  <!-- true: the simulator publishes /clock (its own time) and every node
+       runs on it, as under Gazebo; the fault suite makes it jump back. -->
+  <arg name="sim_time" default="false"/>
+  <param name="/use_sim_time" value="$(arg sim_time)"/>
 
   <node pkg="nbv_planner" type="nbv_sim_node" name="nbv_sim" output="screen" required="true">
     <param name="world" value="$(arg world)"/>
     <param name="start" value="$(arg start)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="clock" value="$(arg sim_time)"/>
   </node>
 
   <include if="$(eval navigation == 'move_base')" file="$(find nbv_planner)/launch/nbv_move_base.launch">

@@ -16,25 +16,45 @@ order in one launch, as they would hit one robot in service:
    next goal reached;
 6. the map -> odom correction jumps by 0.5 m and 20 degrees (a
    localisation fix) while a goal is active: the goal is still reached, in
-   the map frame.
+   the map frame;
+7. a localisation jump puts the robot inside the mapped wall: the planner
+   answers the next goal (a plan out, or the goal aborted), and once the
+   localisation is put right the goal after is reached.
+
+With ~suite clock (tests/move_base_faults_clock.test, every node on the
+simulator's /clock): ROS time jumps 30 s back while a goal is active, as
+when a simulator restarts or a bag loops; the mapper keeps mapping, the
+planner keeps planning, the goal is reached, and so is the next once
+move_base takes goals again (its action server recalls goals stamped
+before the last one's, that is for as long as time went back).
 
 Every goal must end SUCCEEDED at the goal or ABORTED where that is right;
 the robot's body never touches a box (the simulator's contacts); no node
 dies (roslaunch's required nodes end the test otherwise).
 
-Parameters: ~world, ~planner, ~storm_s, ~seed (the storm's goals).
+With ~suite map_flood (tests/move_base_faults_map_flood.test): a full
+OctoMap of 100 m x 100 m at 0.05 m, 9 MB, at 10 Hz while move_base plans
+across it: the planner keeps its call times and its rate.
+
+Parameters: ~world, ~planner, ~storm_s, ~seed (the storm's goals), ~suite
+(faults | clock | map_flood).
 """
+import json
 import math
 import random
+import statistics
 import struct
 import time
+import unittest
 
+import actionlib
 import rospy
 import rostest
 import tf2_ros
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import PointCloud2, PointField
-from std_msgs.msg import Header, String
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from std_msgs.msg import Float64, Header, String
 
 from move_base_test import WALL_GOAL, BinaryOctomap, MoveBaseTest, state_name
 
@@ -66,7 +86,9 @@ def cloud(points):
     return m
 
 
-class Faults(MoveBaseTest):
+class FaultSuite(MoveBaseTest):
+    """The fault channel, the logs and tf, beside MoveBaseTest's watch."""
+
     @classmethod
     def setUpClass(cls):
         super().setUpClass()
@@ -89,6 +111,9 @@ class Faults(MoveBaseTest):
         t = self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(2.0))
         return t.transform.translation.x, t.transform.translation.y
 
+
+
+class Faults(FaultSuite):
     def test_1_the_cloud_stops_for_5_s(self):
         self.nav.send(*WALL_GOAL)
         time.sleep(3.0)
@@ -166,7 +191,127 @@ class Faults(MoveBaseTest):
         self.assertGreater(math.hypot(rx - x, ry - y), 0.3, "the jump did not move map -> odom")
         self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
 
+    def test_7_a_localisation_jump_into_the_wall(self):
+        # The robot, standing at the start, now believes itself inside the
+        # wall's mapped cells 3.35 m ahead: the planner must answer (a plan
+        # out of the wall, or the goal aborted), never hang or die.
+        contacts = self.nav.contacts
+        self.inject("localisation_jump 0.0 3.35 0")
+        time.sleep(1.0)
+        t0 = self.nav.send(*FREE[3])
+        state = self.nav.wait(330.0)
+        self.assertIn(state_name(state), ("SUCCEEDED", "ABORTED"))
+        statuses = [o["status"] for o in self.nav.outcomes_since(t0)]
+        rospy.loginfo("faults_test: from inside the wall: %s; planner said %s", state_name(state), statuses[:5])
+        self.assertTrue(statuses, "the planner never answered")
+        self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
+        # The localisation put right, the next goal is reached.
+        self.inject("localisation_jump 0.0 -3.35 0")
+        time.sleep(1.0)
+        t1 = self.nav.send(*START)
+        state = self.nav.wait(180.0)
+        self.assertEqual(state_name(state), "SUCCEEDED", [o["status"] for o in self.nav.outcomes_since(t1)][-5:])
+
+
+class ClockFaults(FaultSuite):
+    def test_1_time_jumps_back_30_s(self):
+        self.nav.send(*WALL_GOAL)
+        time.sleep(3.0)
+        with self.nav.lock:
+            n_maps, n_out = len(self.nav.maps), len(self.nav.outcomes)
+        self.assertGreater(n_maps, 0)
+        self.inject("clock_back 30")
+        t_jump = time.time()
+        self.reach(*WALL_GOAL)
+        with self.nav.lock:
+            maps = [t for t in self.nav.maps if t > t_jump]
+            outcomes = [t for t, _ in self.nav.outcomes if t > t_jump]
+        # Mapping and planning went on at once, not 30 s later.
+        self.assertTrue(maps and maps[0] < t_jump + 3.0, "no map within 3 s of the jump: %s" % maps[:3])
+        self.assertTrue(outcomes and outcomes[0] < t_jump + 3.0, "no plan within 3 s of the jump")
+        self.assertTrue(self.logged("/nbv_mapper", Log.WARN, "time went back"), self.log[-10:])
+
+    def test_2_and_the_next_goal_is_reached(self):
+        # move_base's action server (actionlib's SimpleActionServer) takes a
+        # goal only if it is stamped no earlier than the last goal it took:
+        # for as long as time has gone back, it recalls new goals. That is
+        # upstream's; what is ours is that the goal is reached once taken.
+        t0 = time.time()
+        while time.time() < t0 + 60.0:
+            self.nav.send(*START)
+            time.sleep(1.0)
+            if state_name(self.nav.client.get_state()) != "RECALLED":
+                break
+        rospy.loginfo("faults_test: move_base recalled new goals for %.0f s after the jump", time.time() - t0)
+        self.reach(*START)
+
+
+class MapFlood(unittest.TestCase):
+    """A 100 m x 100 m full OctoMap at 0.05 m (9 MB) on octomap_full at
+    10 Hz while move_base plans a goal across it, beside the same goal with
+    one map: the planner's calls keep their budget and their time (the
+    map callback neither blocks makePlan nor starves it), and the goal is
+    still being planned (tests/move_base_faults_map_flood.test)."""
+
+    PHASE_S = 20.0
+
+    def setUp(self):
+        self.outcomes = []  # (t, fields)
+        ns = "/move_base/" + rospy.get_param("~planner", "NBVPlanner")
+        rospy.Subscriber(ns + "/outcome", String, lambda m: self.outcomes.append((time.time(), json.loads(m.data))))
+        self.rate = rospy.Publisher("/map_flood/rate", Float64, queue_size=1, latch=True)
+        self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        self.assertTrue(self.client.wait_for_server(rospy.Duration(120.0)), "no move_base action server")
+
+    def goal(self):
+        g = MoveBaseGoal()
+        g.target_pose.header.frame_id = "map"
+        g.target_pose.header.stamp = rospy.Time.now()
+        g.target_pose.pose.position.x, g.target_pose.pose.position.y = 95.0, 95.0
+        g.target_pose.pose.orientation.w = 1.0
+        self.client.send_goal(g)
+
+    def phase(self, rate):
+        """The planner's calls over one phase at `rate` maps a second."""
+        self.rate.publish(Float64(data=rate))
+        time.sleep(2.0)
+        t0 = time.time()
+        while time.time() < t0 + self.PHASE_S:
+            # The robot cannot move (no simulator): a fresh goal before
+            # move_base's patience runs out keeps the planner called.
+            self.goal()
+            time.sleep(5.0)
+        return [o for t, o in self.outcomes if t >= t0]
+
+    def test_planning_keeps_its_time_under_a_map_flood(self):
+        # Until the planner has the map (building it takes the flood node
+        # a while).
+        end = time.time() + 240.0
+        while time.time() < end and not any(o["status"] == "ok" for _, o in self.outcomes):
+            self.goal()
+            time.sleep(3.0)
+        self.assertTrue(self.outcomes, "the planner never answered")
+        calm, flood = self.phase(0.0), self.phase(10.0)
+        self.rate.publish(Float64(data=0.0))
+        med = lambda calls, key: statistics.median(o[key] for o in calls)
+        for name, calls in (("one map", calm), ("10 Hz", flood)):
+            rospy.loginfo(
+                "faults_test: map flood, %s: %d calls, core %.1f ms, call %.1f ms (median), %d over budget, statuses %s",
+                name, len(calls), med(calls, "core_ms"), med(calls, "call_ms"),
+                sum(o["budget_hit"] for o in calls), sorted({o["status"] for o in calls}))
+        # Planning went on at its rate, and took the time it takes with one
+        # map (a ratio within one run: the machine is shared).
+        self.assertGreaterEqual(len(flood), 0.7 * len(calm), "the planner was called less under the flood")
+        self.assertLessEqual(med(flood, "call_ms"), 1.5 * med(calm, "call_ms") + 10.0)
+        self.assertLessEqual(med(flood, "core_ms"), 1.5 * med(calm, "core_ms") + 10.0)
+
 
 if __name__ == "__main__":
     rospy.init_node("faults_test")
-    rostest.rosrun("nbv_planner", "move_base_faults", Faults)
+    # On the simulator's /clock, time is 0 until its first tick; a timeout
+    # counted from 0 would have expired by then.
+    while rospy.Time.now().is_zero() and not rospy.is_shutdown():
+        time.sleep(0.1)
+    suite = rospy.get_param("~suite", "faults")
+    cases = {"faults": Faults, "clock": ClockFaults, "map_flood": MapFlood}
+    rostest.rosrun("nbv_planner", "move_base_faults" + ("" if suite == "faults" else "_" + suite), cases[suite])

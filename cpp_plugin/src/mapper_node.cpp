@@ -55,10 +55,31 @@ class Mapper {
     // Time that runs backwards (a simulation or a bag restarting) would
     // make every later cloud look too early for the rate below, forever:
     // start the rate afresh. tf2's listener clears its own buffer then.
-    if (!last_.isZero() && cloud->header.stamp < last_) {
+    // The clock, not the stamps, says so (as tf2's listener decides): an
+    // older stamp alone may be a cloud that arrived late.
+    const ros::Time now = ros::Time::now();
+    if (now < last_now_) {
       ROS_WARN("nbv_mapper: %s: time went back %.1f s; thinning to ~rate starts afresh", topic.c_str(),
-               (last_ - cloud->header.stamp).toSec());
+               (last_now_ - now).toSec());
       last_ = ros::Time();
+    }
+    last_now_ = now;
+    // A malformed cloud is reported whenever it comes, not only when the
+    // thinning below would have taken it: first a scan up to the first
+    // finite point (at once for a camera's cloud).
+    try {
+      sensor_msgs::PointCloud2ConstIterator<float> x(*cloud, "x"), y(*cloud, "y"), z(*cloud, "z");
+      while (x != x.end() && !(std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z))) ++x, ++y, ++z;
+      // A depth camera always sees something: a cloud with no finite point
+      // carries no information, and inserting it would only republish the map.
+      if (!(x != x.end())) {  // the iterator has only !=
+        ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: a cloud of %u x %u points with none finite; ignored", topic.c_str(),
+                           cloud->width, cloud->height);
+        return;
+      }
+    } catch (const std::exception& e) {
+      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: cloud without float x, y, z fields: %s", topic.c_str(), e.what());
+      return;
     }
     // At most `rate` clouds a second; one up to a quarter period early is
     // taken, so a camera publishing at exactly `rate` (with timer jitter)
@@ -76,25 +97,14 @@ class Mapper {
     tf2::fromMsg(t.transform, map_from_sensor);
     std::vector<float> xyz;
     xyz.reserve(3 * cloud->width * cloud->height);
-    try {
-      sensor_msgs::PointCloud2ConstIterator<float> x(*cloud, "x"), y(*cloud, "y"), z(*cloud, "z");
-      for (; x != x.end(); ++x, ++y, ++z) {
-        if (!std::isfinite(*x) || !std::isfinite(*y) || !std::isfinite(*z)) continue;  // organised clouds hold NaNs
-        tf2::Vector3 p = map_from_sensor * tf2::Vector3(*x, *y, *z);
-        xyz.push_back(static_cast<float>(p.x()));
-        xyz.push_back(static_cast<float>(p.y()));
-        xyz.push_back(static_cast<float>(p.z()));
-      }
-    } catch (const std::exception& e) {
-      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: cloud without float x, y, z fields: %s", topic.c_str(), e.what());
-      return;
-    }
-    // A depth camera always sees something: a cloud with no finite point
-    // carries no information, and inserting it would only republish the map.
-    if (xyz.empty()) {
-      ROS_ERROR_THROTTLE(5.0, "nbv_mapper: %s: a cloud of %u x %u points with none finite; ignored", topic.c_str(),
-                         cloud->width, cloud->height);
-      return;
+    // The fields were checked above.
+    sensor_msgs::PointCloud2ConstIterator<float> x(*cloud, "x"), y(*cloud, "y"), z(*cloud, "z");
+    for (; x != x.end(); ++x, ++y, ++z) {
+      if (!std::isfinite(*x) || !std::isfinite(*y) || !std::isfinite(*z)) continue;  // organised clouds hold NaNs
+      tf2::Vector3 p = map_from_sensor * tf2::Vector3(*x, *y, *z);
+      xyz.push_back(static_cast<float>(p.x()));
+      xyz.push_back(static_cast<float>(p.y()));
+      xyz.push_back(static_cast<float>(p.z()));
     }
     const tf2::Vector3 o = map_from_sensor.getOrigin();
     const double origin[3] = {o.x(), o.y(), o.z()};
@@ -121,7 +131,7 @@ class Mapper {
   NbvMapperHandle* map_ = nullptr;
   ros::Publisher pub_;
   ros::Subscriber sub_;
-  ros::Time last_;
+  ros::Time last_, last_now_;
   uint32_t seq_ = 0;
 };
 

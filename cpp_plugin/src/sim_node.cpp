@@ -9,7 +9,9 @@
 //             "cloud_silence S" (no clouds for S seconds), "tf_silence S"
 //             (no odom -> base_link for S seconds), "localisation_jump DX DY
 //             DYAW_DEG" (map -> odom moves by that much, as when a
-//             localisation fix arrives).
+//             localisation fix arrives), "clock_back S" (with ~clock: the
+//             simulation's time jumps S seconds back, as when a simulator
+//             restarts or a bag loops).
 // Publishes:  odom (nav_msgs/Odometry), cloud (sensor_msgs/PointCloud2, in
 //             the camera frame, at ~camera_rate), world (visualization_msgs/
 //             MarkerArray, latched: the goal), contacts (std_msgs/UInt64,
@@ -24,13 +26,17 @@
 //             ~cloud_stride (2: every second pixel in both directions),
 //             ~control_rate (20 Hz), ~cmd_timeout (0.5 s: a silent
 //             cmd_vel stops the robot), ~map_frame, ~odom_frame,
-//             ~base_frame, ~camera_frame.
+//             ~base_frame, ~camera_frame, ~clock (false: with true the node
+//             publishes /clock, its own time from 100 s on, advanced one
+//             control step per wall-clock step; set /use_sim_time for every
+//             node, as sim_demo.launch sim_time:=true does).
 #include <nbv_planner/nbv_sim_ffi.h>
 
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/String.h>
 #include <std_msgs/UInt64.h>
@@ -40,6 +46,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -75,6 +82,7 @@ class SimNode {
     pnh_.param<std::string>("odom_frame", odom_frame_, "odom");
     pnh_.param<std::string>("base_frame", base_frame_, "base_link");
     pnh_.param<std::string>("camera_frame", camera_frame_, "camera");
+    pnh_.param("clock", clock_, clock_);
     if (!(camera_rate_ > 0 && control_rate_ > 0 && cloud_stride_ >= 1 && cmd_timeout_ > 0)) {
       throw std::runtime_error("camera_rate, control_rate, cmd_timeout must be > 0 and cloud_stride >= 1");
     }
@@ -90,6 +98,7 @@ class SimNode {
     pose_ = s;
 
     ros::NodeHandle nh;
+    if (clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("cloud", 2);
     world_pub_ = nh.advertise<visualization_msgs::MarkerArray>("world", 1, true);
@@ -99,9 +108,15 @@ class SimNode {
     fault_sub_ = pnh_.subscribe("fault", 10, &SimNode::onFault, this);
     publishStatic();
     publishWorld();
-    last_cmd_ = ros::Time::now();
-    control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_), &SimNode::onControl, this);
-    camera_timer_ = nh.createTimer(ros::Duration(1.0 / camera_rate_), &SimNode::onCamera, this);
+    last_cmd_ = now();
+    if (clock_) {
+      // The node is the clock: ros::Time::now() here would only echo the
+      // /clock it published, late, so it keeps the time itself.
+      wall_timer_ = nh.createWallTimer(ros::WallDuration(1.0 / control_rate_), &SimNode::onTick, this);
+    } else {
+      control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_), &SimNode::onControl, this);
+      camera_timer_ = nh.createTimer(ros::Duration(1.0 / camera_rate_), &SimNode::onCamera, this);
+    }
     ROS_INFO("nbv_sim_node: %s world, %s noise, robot at (%.2f, %.2f, %.0f deg)", world.c_str(), noise.c_str(), s.x,
              s.y, yaw_deg);
   }
@@ -117,7 +132,24 @@ class SimNode {
     }
     v_cmd_ = cmd->linear.x;
     w_cmd_ = cmd->angular.z;
-    last_cmd_ = ros::Time::now();
+    last_cmd_ = now();
+  }
+
+  ros::Time now() const { return clock_ ? sim_now_ : ros::Time::now(); }
+
+  // With ~clock: one control step of simulated time per wall-clock step,
+  // the camera every control_rate / camera_rate steps.
+  void onTick(const ros::WallTimerEvent&) {
+    sim_now_ += ros::Duration(1.0 / control_rate_);
+    rosgraph_msgs::Clock c;
+    c.clock = sim_now_;
+    clock_pub_.publish(c);
+    onControl(ros::TimerEvent());
+    camera_phase_ += camera_rate_ / control_rate_;
+    if (camera_phase_ >= 1.0 - 1e-9) {
+      camera_phase_ -= 1.0;
+      onCamera(ros::TimerEvent());
+    }
   }
 
   // Callbacks and timers all run in ros::spin()'s one thread: the fault
@@ -127,8 +159,14 @@ class SimNode {
     double a = 0, b = 0, c = 0;
     const int n = std::sscanf(m->data.c_str(), "%31s %lf %lf %lf", name, &a, &b, &c);
     const std::string what = n >= 1 ? name : "";
-    const ros::Time now = ros::Time::now();
-    if (what == "cloud_silence" && n == 2 && std::isfinite(a) && a >= 0) {
+    const ros::Time now = this->now();
+    if (what == "clock_back" && n == 2 && clock_ && std::isfinite(a) && a >= 0) {
+      sim_now_ = ros::Time(std::max(1.0, sim_now_.toSec() - a));
+      // Everything stamped "later" than the new time is from the old run.
+      last_cmd_ = cloud_quiet_until_ = tf_quiet_until_ = ros::Time();
+      last_stamp_ = ros::Time();
+      publishStatic();
+    } else if (what == "cloud_silence" && n == 2 && std::isfinite(a) && a >= 0) {
       cloud_quiet_until_ = now + ros::Duration(a);
     } else if (what == "tf_silence" && n == 2 && std::isfinite(a) && a >= 0) {
       tf_quiet_until_ = now + ros::Duration(a);
@@ -145,7 +183,7 @@ class SimNode {
       publishStatic();
     } else {
       ROS_ERROR("nbv_sim_node: unknown fault \"%s\" on ~fault (cloud_silence S, tf_silence S, "
-                "localisation_jump DX DY DYAW_DEG)",
+                "localisation_jump DX DY DYAW_DEG, clock_back S with ~clock)",
                 m->data.c_str());
       return;
     }
@@ -153,7 +191,7 @@ class SimNode {
   }
 
   void onControl(const ros::TimerEvent&) {
-    const ros::Time now = ros::Time::now();
+    const ros::Time now = this->now();
     if ((now - last_cmd_).toSec() > cmd_timeout_) v_cmd_ = w_cmd_ = 0.0;
     double v = 0, w = 0;
     if (nbv_sim_step(sim_, v_cmd_, w_cmd_, 1.0 / control_rate_, &pose_, &v, &w) != NBV_STATUS_OK) {
@@ -198,7 +236,7 @@ class SimNode {
 
   void onCamera(const ros::TimerEvent&) {
     if (last_stamp_.isZero()) return;  // no tf of the robot yet
-    if (ros::Time::now() < cloud_quiet_until_) return;
+    if (now() < cloud_quiet_until_) return;
     const float* xyz = nullptr;
     size_t n = 0;
     // The frame is taken at the pose last sent on tf, and stamped with it.
@@ -223,7 +261,7 @@ class SimNode {
 
   void publishStatic() {
     geometry_msgs::TransformStamped map_odom, base_camera;
-    map_odom.header.stamp = base_camera.header.stamp = ros::Time::now();
+    map_odom.header.stamp = base_camera.header.stamp = now();
     map_odom.header.frame_id = map_frame_;
     map_odom.child_frame_id = odom_frame_;
     map_odom.transform.translation.x = map_odom_.x;
@@ -264,6 +302,11 @@ class SimNode {
   int cloud_stride_ = 2;
   double v_cmd_ = 0, w_cmd_ = 0;
   ros::Time last_cmd_, last_stamp_, cloud_quiet_until_, tf_quiet_until_;
+  bool clock_ = false;
+  ros::Time sim_now_{100.0};
+  double camera_phase_ = 0.0;
+  ros::Publisher clock_pub_;
+  ros::WallTimer wall_timer_;
   NbvPose map_odom_{};
   std::string map_frame_, odom_frame_, base_frame_, camera_frame_;
   tf2_ros::TransformBroadcaster tf_;
