@@ -20,7 +20,8 @@ and at the end, so that a caller can check that memory stays flat and call
 times do not drift.
 
 Parameters: ~world (world TOML), ~seconds, ~seed, ~label (for the
-report), ~out, and those above.
+report), ~out, and those above. tests/soak_test.py runs the same (run())
+for a few minutes as a rostest.
 """
 import json
 import math
@@ -153,8 +154,8 @@ def quarters(samples, t0, t1):
     return out
 
 
-def main():
-    rospy.init_node("nbv_soak")
+def run():
+    """The run, with the node's parameters; returns the report."""
     with open(rospy.get_param("~world")) as f:
         world = toml.load(f)
     seconds = rospy.get_param("~seconds", 300.0)
@@ -232,9 +233,15 @@ def main():
         warm = q[1][-1] if q[1] else None
         report["memory_kib"][name] = {"after_warm_up": warm, "end": samples[-1][1] if samples else None,
                                       "max": max(v for _, v in samples)}
+    say("nbv_soak: %s" % json.dumps({k: v for k, v in report.items() if k != "lost_goals"}))
+    return report
+
+
+def main():
+    rospy.init_node("nbv_soak")
+    report = run()
     with open(rospy.get_param("~out"), "a") as f:
         f.write(json.dumps(report) + "\n")
-    say("nbv_soak: %s" % json.dumps({k: v for k, v in report.items() if k != "lost_goals"}))
     rospy.signal_shutdown("soak done")
 
 

@@ -5,8 +5,11 @@
 # worlds, high noise, with each planner — a quarter of the time each — and
 # prints the account (scripts/soak_report.py): every goal reached or, when
 # really unreachable, aborted; resident memory after warm-up and at the end;
-# planning-call times per quarter. Fails if a goal is lost, memory grows or
-# call times drift.
+# planning-call times per quarter. Then the fault suite, each case once
+# (tests/faults_test.py: camera and tf silences, malformed inputs, a goal
+# storm, a goal in a wall, localisation jumps, time jumping back, a map
+# flood), one row each. Fails if a goal is lost, memory grows, call times
+# drift or a fault case fails.
 #
 #   bash scripts/soak.sh [SECONDS]
 set -euo pipefail
@@ -56,4 +59,12 @@ for c in "${configs[@]}"; do
   { grep -a "^nbv_soak: goal" "${log%.log}.soak.log" || true; } | sed 's/^nbv_soak: /  /' | tail -n 3
   echo "soak: $world, $planner done in $((SECONDS - t0)) s"
 done
-python3 "$ROOT/scripts/soak_report.py" "$out" | tee "$out_dir/soak.md"
+faults="$out_dir/faults.jsonl"
+rm -f "$faults"
+for suite in move_base_faults move_base_faults_clock move_base_faults_map_flood; do
+  echo "soak: $suite"
+  t0=$SECONDS
+  rostest --text nbv_planner "$suite.test" out:="$faults" >"$out_dir/$suite.log" 2>&1 || true
+  echo "soak: $suite done in $((SECONDS - t0)) s"
+done
+python3 "$ROOT/scripts/soak_report.py" "$out" --faults "$faults" | tee "$out_dir/soak.md"

@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """The account of an endurance run (scripts/soak.sh): one Markdown table
-row per configuration from nbv_soak.py's JSON lines, then the verdict.
+row per configuration from nbv_soak.py's JSON lines, then (with --faults)
+one row per fault case from tests/faults_test.py's, then the verdict.
 Exits 1 if a configuration is missing its line, lost a goal, grew in
-memory after warm-up, or its planning calls drifted.
+memory after warm-up, or its planning calls drifted, or if a fault case is
+missing its row (it failed: the rostest log beside the file says why).
 
-    python3 scripts/soak_report.py SOAK.jsonl [--expect N]
+    python3 scripts/soak_report.py SOAK.jsonl [--expect N] [--faults FAULTS.jsonl]
 """
 import json
 import sys
@@ -17,6 +19,9 @@ MEMORY_SLACK_FRACTION = 0.10
 # Call times: the last quarter's median may be at most this many times the
 # second quarter's (the first holds the warm-up, when the map is small).
 DRIFT_RATIO = 2.0
+# The fault suite's cases (tests/faults_test.py): the suite, the clock
+# jump's two and the map flood.
+FAULT_CASES = 7 + 2 + 1
 
 
 def verdicts(r):
@@ -37,6 +42,25 @@ def verdicts(r):
     return bad
 
 
+def fault_table(path):
+    """Prints the fault table; returns what failed."""
+    try:
+        with open(path) as f:
+            rows = [json.loads(line) for line in f if line.strip()]
+    except OSError:
+        rows = []
+    print()
+    print("| fault | what the robot did | reached | aborted | lost | worst call | memory at the end |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        mem = "; ".join("%s %.0f MB" % (n.strip("/"), v / 1024.0) for n, v in sorted(r["memory_kib"].items()) if v)
+        print("| %s | %s | %d | %d | %d | %.1f ms | %s |" % (
+            r["fault"], r["did"], r["reached"], r["aborted"], r["lost"], r["worst_call_ms"], mem))
+    if len(rows) < FAULT_CASES:
+        return ["%d of %d fault cases passed (see the rostest logs beside %s)" % (len(rows), FAULT_CASES, path)]
+    return []
+
+
 def main():
     path = sys.argv[1]
     expect = int(sys.argv[sys.argv.index("--expect") + 1]) if "--expect" in sys.argv else 4
@@ -52,6 +76,8 @@ def main():
         print("| %s | %.0f s | %d | %d | %d | %d | %.1f ms | %s ms | %s |" % (
             r["label"], r["seconds"], r["goals"], r["reached"], r["aborted"], r["lost"], r["worst_call_ms"], q, mem))
         failed += ["%s: %s" % (r["label"], b) for b in verdicts(r)]
+    if "--faults" in sys.argv:
+        failed += fault_table(sys.argv[sys.argv.index("--faults") + 1])
     if len(rows) < expect:
         failed.append("%d of %d runs reported (see the logs beside %s)" % (len(rows), expect, path))
     for f in failed:

@@ -41,22 +41,29 @@ Parameters: ~world, ~planner, ~storm_s, ~seed (the storm's goals), ~suite
 """
 import json
 import math
+import os
 import random
 import statistics
 import struct
+import sys
 import time
 import unittest
 
 import actionlib
 import rospy
+from actionlib_msgs.msg import GoalStatus
 import rostest
 import tf2_ros
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import PointCloud2, PointField
+from geometry_msgs.msg import TransformStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from std_msgs.msg import Float64, Header, String
 
 from move_base_test import WALL_GOAL, BinaryOctomap, MoveBaseTest, state_name
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from nbv_soak import node_pid, rss_kib  # noqa: E402
 
 START = (0.0, 0.0)
 # Free places in the wall world, away from the wall and the closed box.
@@ -86,6 +93,17 @@ def cloud(points):
     return m
 
 
+def account(fault, did, reached, aborted, outcomes):
+    out = rospy.get_param("~out", "")
+    if not out:
+        return
+    memory = {n: rss_kib(node_pid(n)) if node_pid(n) else None for n in ("/move_base", "/nbv_mapper")}
+    row = {"fault": fault, "did": did, "reached": reached, "aborted": aborted, "lost": 0,
+           "worst_call_ms": round(max((o["call_ms"] for o in outcomes), default=0.0), 1), "memory_kib": memory}
+    with open(out, "a") as f:
+        f.write(json.dumps(row) + "\n")
+
+
 class FaultSuite(MoveBaseTest):
     """The fault channel, the logs and tf, beside MoveBaseTest's watch."""
 
@@ -99,6 +117,15 @@ class FaultSuite(MoveBaseTest):
         cls.tf = tf2_ros.Buffer()
         cls.tf_listener = tf2_ros.TransformListener(cls.tf)
         time.sleep(1.0)  # the subscribers connect
+
+    def setUp(self):
+        self.t_case = time.time()
+
+    def account(self, fault, did, reached=0, aborted=0):
+        """One row of make soak's fault table (to ~out, when given): the
+        case passed, so nothing was lost; the worst planning call and the
+        memory of move_base and the mapper at its end."""
+        account(fault, did, reached, aborted, [o for t, o in self.nav.outcomes if t >= self.t_case])
 
     def inject(self, fault):
         rospy.loginfo("faults_test: injecting %s", fault)
@@ -124,13 +151,17 @@ class Faults(FaultSuite):
             maps = list(self.nav.maps)
         during = [t for t in maps if t_fault + 1.0 < t < t_fault + 4.5]
         self.assertFalse(during, "maps came while the camera was silent: the fault was not injected")
-        self.assertTrue([t for t in maps if t > t_fault + 5.5], "no map after the camera resumed")
+        after = [t for t in maps if t > t_fault + 5.0]
+        self.assertTrue(after, "no map after the camera resumed")
+        self.account("camera cloud silent for 5 s", "mapping resumed %.1f s after the cloud did; goal reached after %.0f s"
+                     % (after[0] - t_fault - 5.0, self.reached_s), reached=1)
 
     def test_2_odom_to_base_link_stops_for_2_s(self):
         self.nav.send(*START)
         time.sleep(3.0)
         self.inject("tf_silence 2")
         self.reach(*START)
+        self.account("odom -> base_link silent for 2 s", "goal reached after %.0f s" % self.reached_s, reached=1)
 
     def test_3_malformed_inputs_are_refused_and_change_nothing(self):
         maps = rospy.Publisher("/octomap_full", BinaryOctomap, queue_size=5)
@@ -154,6 +185,8 @@ class Faults(FaultSuite):
         self.assertTrue(self.logged("/nbv_mapper", Log.ERROR, "/cloud", "none finite"), self.log[-20:])
         self.assertTrue(self.logged("/move_base", Log.ERROR, "/octomap_full"), self.log[-20:])
         maps.unregister()
+        self.account("malformed clouds and maps", "each refused with an error naming its topic; goal reached after %.0f s"
+                     % self.reached_s, reached=1)
 
     def test_4_a_goal_storm_then_the_final_goal_is_reached(self):
         rng = random.Random(rospy.get_param("~seed", 1))
@@ -166,6 +199,9 @@ class Faults(FaultSuite):
             states.append(self.nav.client.get_state())
         rospy.loginfo("faults_test: %d goals in %.0f s", len(states), storm_s)
         self.reach(*START, timeout=180.0)
+        self.account("a new goal every 0.5 s for %.0f s" % storm_s,
+                     "%d goals pre-empted in turn; the final goal reached after %.0f s" % (len(states), self.reached_s),
+                     reached=1)
 
     def test_5_a_goal_in_the_just_mapped_wall_is_aborted(self):
         # From the start the wall 3 m ahead is mapped (certain cells).
@@ -175,7 +211,10 @@ class Faults(FaultSuite):
         self.assertEqual(state_name(state), "ABORTED", [s[1] for s in stages[-3:]])
         statuses = {o["status"] for o in self.nav.outcomes_since(t0)}
         self.assertTrue(statuses & {"goal_blocked", "unreachable"}, statuses)
+        aborted_s = time.time() - t0
         self.reach(*WALL_GOAL)
+        self.account("goal in the just-mapped wall", "aborted after %.0f s (%s); the next goal reached"
+                     % (aborted_s, "/".join(sorted(statuses & {"goal_blocked", "unreachable"}))), reached=1, aborted=1)
 
     def test_6_a_localisation_jump_while_driving(self):
         contacts = self.nav.contacts
@@ -190,6 +229,7 @@ class Faults(FaultSuite):
         _, rx, ry, _ = self.nav.robot()
         self.assertGreater(math.hypot(rx - x, ry - y), 0.3, "the jump did not move map -> odom")
         self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
+        self.account("localisation jump of 0.5 m and 20 deg", "goal reached in the map frame", reached=1)
 
     def test_7_a_localisation_jump_into_the_wall(self):
         # The robot, standing at the start, now believes itself inside the
@@ -211,6 +251,9 @@ class Faults(FaultSuite):
         t1 = self.nav.send(*START)
         state = self.nav.wait(180.0)
         self.assertEqual(state_name(state), "SUCCEEDED", [o["status"] for o in self.nav.outcomes_since(t1)][-5:])
+        self.account("localisation jump into the wall", "the goal from inside it %s; after the fix the next reached"
+                     % state_name(state).lower(), reached=1 + (state == GoalStatus.SUCCEEDED),
+                     aborted=int(state != GoalStatus.SUCCEEDED))
 
 
 class ClockFaults(FaultSuite):
@@ -230,6 +273,8 @@ class ClockFaults(FaultSuite):
         self.assertTrue(maps and maps[0] < t_jump + 3.0, "no map within 3 s of the jump: %s" % maps[:3])
         self.assertTrue(outcomes and outcomes[0] < t_jump + 3.0, "no plan within 3 s of the jump")
         self.assertTrue(self.logged("/nbv_mapper", Log.WARN, "time went back"), self.log[-10:])
+        self.account("ROS time 30 s back", "first map %.1f s, first plan %.1f s after the jump; goal reached"
+                     % (maps[0] - t_jump, outcomes[0] - t_jump), reached=1)
 
     def test_2_and_the_next_goal_is_reached(self):
         # move_base's action server (actionlib's SimpleActionServer) takes a
@@ -242,8 +287,11 @@ class ClockFaults(FaultSuite):
             time.sleep(1.0)
             if state_name(self.nav.client.get_state()) != "RECALLED":
                 break
-        rospy.loginfo("faults_test: move_base recalled new goals for %.0f s after the jump", time.time() - t0)
+        recalled_s = time.time() - t0
+        rospy.loginfo("faults_test: move_base recalled new goals for %.0f s after the jump", recalled_s)
         self.reach(*START)
+        self.account("the goal after the time jump", "move_base recalled new goals for %.0f s (actionlib), then reached"
+                     % recalled_s, reached=1)
 
 
 class MapFlood(unittest.TestCase):
@@ -256,6 +304,17 @@ class MapFlood(unittest.TestCase):
     PHASE_S = 20.0
 
     def setUp(self):
+        # The robot stands at (5, 5): map -> odom -> base_link, static.
+        self.frames = tf2_ros.StaticTransformBroadcaster()
+        transforms = []
+        for parent, child, xy in (("map", "odom", 0.0), ("odom", "base_link", 5.0)):
+            t = TransformStamped()
+            t.header.stamp = rospy.Time.now()
+            t.header.frame_id, t.child_frame_id = parent, child
+            t.transform.translation.x = t.transform.translation.y = xy
+            t.transform.rotation.w = 1.0
+            transforms.append(t)
+        self.frames.sendTransform(transforms)
         self.outcomes = []  # (t, fields)
         ns = "/move_base/" + rospy.get_param("~planner", "NBVPlanner")
         rospy.Subscriber(ns + "/outcome", String, lambda m: self.outcomes.append((time.time(), json.loads(m.data))))
@@ -267,31 +326,45 @@ class MapFlood(unittest.TestCase):
         g = MoveBaseGoal()
         g.target_pose.header.frame_id = "map"
         g.target_pose.header.stamp = rospy.Time.now()
-        g.target_pose.pose.position.x, g.target_pose.pose.position.y = 95.0, 95.0
+        # 40 m across the blocks' rows (within the 60 m planning window).
+        g.target_pose.pose.position.x, g.target_pose.pose.position.y = 45.0, 45.0
         g.target_pose.pose.orientation.w = 1.0
         self.client.send_goal(g)
 
     def phase(self, rate):
-        """The planner's calls over one phase at `rate` maps a second."""
+        """The planner's calls over one phase at `rate` maps a second, and
+        how long move_base took to take each new goal: its action server
+        runs on the callback queue the map used to arrive on."""
         self.rate.publish(Float64(data=rate))
         time.sleep(2.0)
         t0 = time.time()
+        takes = []
         while time.time() < t0 + self.PHASE_S:
-            # The robot cannot move (no simulator): a fresh goal before
-            # move_base's patience runs out keeps the planner called.
+            # The robot cannot move (no simulator): a new goal each second
+            # keeps the planner called.
+            t = time.time()
             self.goal()
-            time.sleep(5.0)
-        return [o for t, o in self.outcomes if t >= t0]
+            while state_name(self.client.get_state()) != "ACTIVE" and time.time() < t + 5.0:
+                time.sleep(0.002)
+            takes.append(1000.0 * (time.time() - t))
+            time.sleep(max(0.0, t + 1.0 - time.time()))
+        return [o for t, o in self.outcomes if t >= t0], takes
 
     def test_planning_keeps_its_time_under_a_map_flood(self):
         # Until the planner has the map (building it takes the flood node
         # a while).
         end = time.time() + 240.0
-        while time.time() < end and not any(o["status"] == "ok" for _, o in self.outcomes):
+        while time.time() < end and not any(o["status"] in ("ok", "time_budget") for _, o in self.outcomes):
             self.goal()
             time.sleep(3.0)
         self.assertTrue(self.outcomes, "the planner never answered")
-        calm, flood = self.phase(0.0), self.phase(10.0)
+        sizes = []
+        probe = rospy.Subscriber("/octomap_full", rospy.AnyMsg, lambda m: sizes.append(len(m._buff)), queue_size=1)
+        while not sizes and time.time() < end:
+            time.sleep(0.2)
+        probe.unregister()
+        self.map_bytes = sizes[0] if sizes else 0
+        (calm, calm_takes), (flood, flood_takes) = self.phase(0.0), self.phase(10.0)
         self.rate.publish(Float64(data=0.0))
         med = lambda calls, key: statistics.median(o[key] for o in calls)
         for name, calls in (("one map", calm), ("10 Hz", flood)):
@@ -299,11 +372,22 @@ class MapFlood(unittest.TestCase):
                 "faults_test: map flood, %s: %d calls, core %.1f ms, call %.1f ms (median), %d over budget, statuses %s",
                 name, len(calls), med(calls, "core_ms"), med(calls, "call_ms"),
                 sum(o["budget_hit"] for o in calls), sorted({o["status"] for o in calls}))
+        rospy.loginfo("faults_test: map flood: a goal taken in %.1f ms with one map, %.1f ms at 10 Hz (medians)",
+                      statistics.median(calm_takes), statistics.median(flood_takes))
         # Planning went on at its rate, and took the time it takes with one
-        # map (a ratio within one run: the machine is shared).
+        # map (a ratio within one run: the machine is shared); and the map
+        # callback did not hold up move_base's own callbacks.
         self.assertGreaterEqual(len(flood), 0.7 * len(calm), "the planner was called less under the flood")
         self.assertLessEqual(med(flood, "call_ms"), 1.5 * med(calm, "call_ms") + 10.0)
         self.assertLessEqual(med(flood, "core_ms"), 1.5 * med(calm, "core_ms") + 10.0)
+        # (move_base takes a new goal at its next control cycle: up to
+        # 100 ms at 10 Hz, whatever the map does.)
+        self.assertLessEqual(statistics.median(flood_takes), 1.5 * statistics.median(calm_takes) + 100.0,
+                             "move_base's callbacks waited behind the maps")
+        account("100 m x 100 m map (%.1f MB) at 10 Hz" % (self.map_bytes / 1e6),
+                "median call %.1f ms (%.1f ms with one map), %d calls in %.0f s; a goal taken in %.0f ms (%.0f)" % (
+                    med(flood, "call_ms"), med(calm, "call_ms"), len(flood), self.PHASE_S,
+                    statistics.median(flood_takes), statistics.median(calm_takes)), 0, 0, flood)
 
 
 if __name__ == "__main__":

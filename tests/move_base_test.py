@@ -231,7 +231,7 @@ class MoveBaseTest(unittest.TestCase):
             x, y, time.time() - t0, travelled, off, clearance,
         )
         self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
-        self.travelled = travelled
+        self.travelled, self.reached_s = travelled, time.time() - t0
         # Every plan move_base got ends in the goal region, so the local
         # planner can only end the goal at the goal.
         with self.nav.lock:

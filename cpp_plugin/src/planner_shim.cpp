@@ -44,7 +44,8 @@ bool finitePose(const geometry_msgs::PoseStamped& p) {
 PlannerShim::PlannerShim(NbvPlannerKind kind, const char* class_name) : kind_(kind), class_name_(class_name) {}
 
 PlannerShim::~PlannerShim() {
-  map_sub_.shutdown();  // no callback may run once the handle is gone
+  map_sub_.shutdown();  // waits for a map callback in progress
+  if (map_spinner_) map_spinner_->stop();
   make_plan_srv_.shutdown();
   reconfigure_srv_.shutdown();
   handle_.reset();
@@ -103,8 +104,11 @@ void PlannerShim::initialize(const std::string& name, costmap_2d::Costmap2DROS* 
 
   tf_.reset(new tf2_ros::Buffer());
   tf_listener_.reset(new tf2_ros::TransformListener(*tf_));
-  ros::NodeHandle nh;
-  map_sub_ = nh.subscribe<topic_tools::ShapeShifter>(map_topic, 1, &PlannerShim::onMap, this);
+  ros::NodeHandle nh, map_nh;
+  map_nh.setCallbackQueue(&map_queue_);
+  map_sub_ = map_nh.subscribe<topic_tools::ShapeShifter>(map_topic, 1, &PlannerShim::onMap, this);
+  map_spinner_.reset(new ros::AsyncSpinner(1, &map_queue_));
+  map_spinner_->start();
   plan_pub_ = pnh.advertise<nav_msgs::Path>("plan", 1, true);
   segment_pub_ = pnh.advertise<nav_msgs::Path>("nbv_segment", 1, true);
   hypotheses_pub_[0] = pnh.advertise<nav_msgs::Path>("hypothesis_1", 1, true);

@@ -13,7 +13,9 @@
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <nav_msgs/GetPlan.h>
 #include <nbv_planner/nbv_planner_ffi.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
+#include <ros/spinner.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 #include <topic_tools/shape_shifter.h>
@@ -48,8 +50,9 @@ struct PlanResult {
 // The plugin proper, for both front-ends.
 //
 // Threads: plan() runs on the navigation's planner thread (move_base's or
-// MBF's); cancel() on MBF's action thread; onMap, onMakePlan and
-// onReconfigure on the node's spinner threads (possibly at once). The
+// MBF's); cancel() on MBF's action thread; onMap on a thread of its own
+// (map_spinner_), onMakePlan and onReconfigure on the node's spinner
+// threads (possibly at once). The
 // planner handle is swapped whole (std::atomic_load/store), so a call in
 // progress keeps the one it started with; service_mutex_ orders the swap
 // with onMap and guards the ~make_plan planner and the latest map;
@@ -159,6 +162,14 @@ class PlannerShim {
 
   std::unique_ptr<tf2_ros::Buffer> tf_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  // The map comes on a callback queue and thread of its own: reading a
+  // large OctoMap takes ~0.1 s per 6 MB, and on the node's queue (move_base
+  // spins one thread) a mapper publishing faster than that would hold up
+  // every other callback of the node. With a queue of one message, a map
+  // that arrives while one is read replaces the one waiting: the planner
+  // reads the latest it can use and drops the rest.
+  ros::CallbackQueue map_queue_;
+  std::unique_ptr<ros::AsyncSpinner> map_spinner_;
   ros::Subscriber map_sub_;
   ros::Publisher plan_pub_, segment_pub_, hypotheses_pub_[2], candidates_pub_, nbv_pub_, rrt_pub_, cells_pub_, stage_pub_,
       stage_marker_pub_, params_pub_, outcome_pub_;
