@@ -200,6 +200,9 @@ def installed_python(root):
 
 def python_uses(root, ros_packages):
     installed = installed_python(root)
+    # The package's own modules (a test importing another test's helpers,
+    # or scripts/nbv_soak.py) need no key.
+    own = {os.path.splitext(os.path.basename(p))[0] for d in ("scripts", "tests") for p in files(root, d, (".py",))}
     for subdir, kind in (("scripts", "exec"), ("tests", "test")):
         for path in files(root, subdir, (".py",)):
             if kind == "exec" and path not in installed:
@@ -214,7 +217,7 @@ def python_uses(root, ros_packages):
                     names = [node.module]
                 for name in names:
                     top = name.split(".")[0]
-                    if stdlib_module(top) or top == os.path.splitext(os.path.basename(path))[0]:
+                    if stdlib_module(top) or top in own:
                         continue
                     if top in PREFIX_KEY:
                         key = PREFIX_KEY[top]
