@@ -71,6 +71,22 @@ def read_ot(path):
     return fields["id"], float(fields["res"]), raw[marker:]
 
 
+def stand_robot_at(x, y):
+    """Static map -> odom (identity) -> base_link at (x, y): a robot that
+    stands still, without a simulator. Keep the broadcaster returned."""
+    frames = tf2_ros.StaticTransformBroadcaster()
+    transforms = []
+    for parent, child, (tx, ty) in (("map", "odom", (0.0, 0.0)), ("odom", "base_link", (x, y))):
+        t = TransformStamped()
+        t.header.stamp = rospy.Time.now()
+        t.header.frame_id, t.child_frame_id = parent, child
+        t.transform.translation.x, t.transform.translation.y = tx, ty
+        t.transform.rotation.w = 1.0
+        transforms.append(t)
+    frames.sendTransform(transforms)
+    return frames
+
+
 def pose(x, y):
     p = PoseStamped()
     p.header.frame_id = "map"
@@ -88,16 +104,7 @@ def main():
     a = ap.parse_args(rospy.myargv()[1:])
     rospy.init_node("measure_publish_cost")
     ns = "/move_base/" + a.planner
-    frames = tf2_ros.StaticTransformBroadcaster()
-    transforms = []
-    for parent, child, x in (("map", "odom", 0.0), ("odom", "base_link", 1.0)):
-        t = TransformStamped()
-        t.header.stamp = rospy.Time.now()
-        t.header.frame_id, t.child_frame_id = parent, child
-        t.transform.translation.x = t.transform.translation.y = x
-        t.transform.rotation.w = 1.0
-        transforms.append(t)
-    frames.sendTransform(transforms)
+    frames = stand_robot_at(1.0, 1.0)  # noqa: F841 (kept: it latches the transforms)
     tree_id, res, data = read_ot(a.map)
     map_pub = rospy.Publisher("/octomap_full", Octomap, queue_size=1, latch=True)
     map_pub.publish(Octomap("map", False, tree_id, res, data))

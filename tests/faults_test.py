@@ -56,13 +56,13 @@ import rostest
 import tf2_ros
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import PointCloud2, PointField
-from geometry_msgs.msg import TransformStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from std_msgs.msg import Float64, Header, String
 
 from move_base_test import WALL_GOAL, BinaryOctomap, MoveBaseTest, state_name
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from measure_publish_cost import stand_robot_at  # noqa: E402
 from nbv_soak import node_pid, rss_kib  # noqa: E402
 
 START = (0.0, 0.0)
@@ -305,16 +305,7 @@ class MapFlood(unittest.TestCase):
 
     def setUp(self):
         # The robot stands at (5, 5): map -> odom -> base_link, static.
-        self.frames = tf2_ros.StaticTransformBroadcaster()
-        transforms = []
-        for parent, child, xy in (("map", "odom", 0.0), ("odom", "base_link", 5.0)):
-            t = TransformStamped()
-            t.header.stamp = rospy.Time.now()
-            t.header.frame_id, t.child_frame_id = parent, child
-            t.transform.translation.x = t.transform.translation.y = xy
-            t.transform.rotation.w = 1.0
-            transforms.append(t)
-        self.frames.sendTransform(transforms)
+        self.frames = stand_robot_at(5.0, 5.0)
         self.outcomes = []  # (t, fields)
         ns = "/move_base/" + rospy.get_param("~planner", "NBVPlanner")
         rospy.Subscriber(ns + "/outcome", String, lambda m: self.outcomes.append((time.time(), json.loads(m.data))))

@@ -57,11 +57,16 @@ pub(crate) fn load_world(s: &str, robot_radius: f64) -> Result<World> {
     World::load(s, robot_radius).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
+/// The clearance a start needs for the experiments' robot (its disc).
+fn robot_radius() -> f64 {
+    nbv_sim::robot::RobotModel::default()
+        .body
+        .inscribed_radius_m()
+}
+
 pub fn episode(a: &EpisodeArgs) -> Result<()> {
     let params = crate::load_params(&a.params)?;
-    let radius = nbv_sim::robot::RobotModel::default()
-        .body
-        .inscribed_radius_m();
+    let radius = robot_radius();
     let world = load_world(&a.world, radius)?;
     let start = match a.start {
         Some(s) => s,
@@ -156,12 +161,7 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         noise_label, table, table_csv, table_markdown, ExperimentConfig, Results,
     };
     let params = crate::load_params(&a.params)?;
-    let world = load_world(
-        &a.world,
-        nbv_sim::robot::RobotModel::default()
-            .body
-            .inscribed_radius_m(),
-    )?;
+    let world = load_world(&a.world, robot_radius())?;
     let noises: Vec<String> = match a.noise.as_str() {
         "both" => vec!["low".into(), "high".into()],
         n if nbv_sim::noise::NoiseModel::preset(n).is_some() => vec![n.to_owned()],
@@ -325,12 +325,7 @@ pub struct WorldArgs {
 }
 
 pub fn world(a: &WorldArgs) -> Result<()> {
-    let world = load_world(
-        &a.world,
-        nbv_sim::robot::RobotModel::default()
-            .body
-            .inscribed_radius_m(),
-    )?;
+    let world = load_world(&a.world, robot_radius())?;
     nbv_sim::draw::world_picture(&world)
         .save(&a.png)
         .map_err(anyhow::Error::msg)?;
@@ -387,9 +382,7 @@ pub fn sensitivity(a: &SensitivityArgs) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let radius = nbv_sim::robot::RobotModel::default()
-        .body
-        .inscribed_radius_m();
+    let radius = robot_radius();
     let cfg = SensitivityConfig {
         worlds: vec![load_world("open", radius)?, load_world("room", radius)?],
         readings,
