@@ -7,9 +7,9 @@ order in one launch, as they would hit one robot in service:
 1. the camera's cloud stops for 5 s, then resumes;
 2. tf's odom -> base_link stops for 2 s;
 3. malformed inputs on every topic the mapper and the planner subscribe
-   (an empty cloud, a cloud of NaN points; a binary OctoMap, one with another tree id, one whose resolution changed
-   and whose bytes are truncated): each gets a throttled error naming its
-   topic and nothing else changes;
+   (an empty cloud, a cloud of NaN points; a binary OctoMap, one with
+   another tree id, one at another resolution, one cut short): each gets a
+   throttled error naming its topic and nothing else changes;
 4. a goal pre-emption storm: a new goal every 0.5 s (~storm_s, 60 s), then
    one final goal, which is reached;
 5. a goal moved into a just-mapped obstacle (the wall): aborted, and the
@@ -70,10 +70,17 @@ START = (0.0, 0.0)
 FREE = [(-3.0, 1.0), (-3.0, 5.0), (2.0, 5.5), (2.0, 1.0), (-2.0, -2.0), (1.5, -2.5)]
 
 
-class FullTreeWrongResolution(BinaryOctomap):
-    """A full OctoMap whose resolution changed and whose tree is truncated."""
+class OtherResolution(BinaryOctomap):
+    """A full OctoMap at another resolution (a one-node tree): one such
+    message is refused, the map in use kept."""
 
-    BINARY, RESOLUTION, DATA = 0, 0.1, bytes(7)
+    BINARY, RESOLUTION, DATA = 0, 0.1, bytes(6)
+
+
+class Truncated(BinaryOctomap):
+    """A full OctoMap whose tree is cut short."""
+
+    BINARY, DATA = 0, bytes(3)
 
 
 class ColourTree(BinaryOctomap):
@@ -175,7 +182,7 @@ class Faults(FaultSuite):
         # (A cloud without x y z fields is not sent: move_base's own
         # costmaps subscribe to the same topic, and costmap_2d's obstacle
         # layer throws on one, which ends move_base.)
-        for bad in (BinaryOctomap(), ColourTree(), FullTreeWrongResolution()):
+        for bad in (BinaryOctomap(), ColourTree(), OtherResolution(), Truncated()):
             maps.publish(bad)
             time.sleep(0.3)
         self.reach(*WALL_GOAL)

@@ -32,11 +32,22 @@ pub struct NbvPlannerHandle {
     /// Viewpoints of the maps set since the last plan call, oldest first.
     views: Mutex<Vec<MapView>>,
     inner: Mutex<Inner>,
+    /// A resolution other than the map's in use, and how many maps in a
+    /// row have come with it (see [`RESOLUTION_CHANGE_MAPS`]).
+    resolution_change: Mutex<(f64, u32)>,
     /// Raised by nbv_planner_cancel(), from any thread, while a plan call
     /// holds `inner`: outside that lock so that the cancel is not stuck
     /// behind the call it cancels.
     cancel: CancelToken,
 }
+
+/// A map whose resolution differs from the one in use is refused until
+/// this many have come in a row with the new one. One stray message (a
+/// second mapper on the topic, a misconfigured tool) must not replace the
+/// map the robot is navigating on — planning goes on with the last good
+/// one — while a mapper restarted at another resolution is followed within
+/// a few of its maps (2.5 s at the mapper's 2 Hz).
+pub(crate) const RESOLUTION_CHANGE_MAPS: u32 = 5;
 
 /// Viewpoints kept between two plan calls: at 1 Hz planning and a map rate
 /// of a few Hz a handful arrive; a caller that stops planning must not make
@@ -122,6 +133,7 @@ fn new_handle(
         out = Box::into_raw(Box::new(NbvPlannerHandle {
             map: Mutex::new(None),
             views: Mutex::new(Vec::new()),
+            resolution_change: Mutex::new((0.0, 0)),
             inner: Mutex::new(inner),
             cancel: CancelToken::new(),
         }));
@@ -352,7 +364,9 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
 /// with every new map (e.g. the message's sequence number). `view` is the
 /// robot's pose in the map frame when the map's latest measurements were
 /// taken (NULL when unknown): Stage 2 of the NBV planner decides on the
-/// first map taken within the NBV tolerances. On error nothing changes.
+/// first map taken within the NBV tolerances. A map at a resolution other
+/// than the one in use is refused until it persists (5 maps in a row). On
+/// error the map in use does not change.
 ///
 /// # Safety
 /// `h` must be a live handle, `id` a NUL-terminated string, `data` NULL
@@ -398,6 +412,32 @@ pub unsafe extern "C" fn nbv_planner_set_map(
             Err(e @ OctomapError::BinaryMap) => return fail(NbvStatus::BinaryMap, e.to_string()),
             Err(e) => return fail(NbvStatus::InvalidMap, e.to_string()),
         };
+        let in_use = lock(&h.map).as_ref().map(|m| m.tree.resolution());
+        {
+            let mut change = lock(&h.resolution_change);
+            match in_use {
+                Some(r) if (r - resolution).abs() > 1e-9 => {
+                    *change = if change.0 == resolution {
+                        (resolution, change.1 + 1)
+                    } else {
+                        (resolution, 1)
+                    };
+                    if change.1 < RESOLUTION_CHANGE_MAPS {
+                        return fail(
+                            NbvStatus::InvalidMap,
+                            format!(
+                                "the map's resolution changed from {r} m to {resolution} m: \
+                                 refused until {RESOLUTION_CHANGE_MAPS} maps in a row have it \
+                                 ({} so far); planning goes on with the last map",
+                                change.1
+                            ),
+                        );
+                    }
+                    *change = (0.0, 0);
+                }
+                _ => *change = (0.0, 0),
+            }
+        }
         *lock(&h.map) = Some(MapState { tree, stamp });
         if let Some(pose) = view {
             let mut views = lock(&h.views);

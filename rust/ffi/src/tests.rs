@@ -506,3 +506,63 @@ fn parameter_sets_are_checked_as_a_whole() {
         }
     }
 }
+
+#[test]
+fn a_map_at_another_resolution_replaces_the_map_only_once_it_persists() {
+    // The same view mapped at 0.25 m and at 0.1 m.
+    let data_at = |res: f64| {
+        let mut tree = OcTree::new(res).unwrap();
+        let cloud: Vec<[f32; 3]> = (0..40).map(|k| [3.0, -2.0 + 0.1 * k as f32, 0.4]).collect();
+        nbv_octomap::RangeAwareMapper::default()
+            .insert(&mut tree, [0.0, 0.0, 0.4], &cloud)
+            .unwrap();
+        tree.full_data().unwrap()
+    };
+    let (coarse, fine) = (data_at(0.25), data_at(0.1));
+    let set = |h, res: f64, data: &[u8], stamp| unsafe {
+        nbv_planner_set_map(
+            h,
+            c"OcTree".as_ptr(),
+            res,
+            false,
+            data.as_ptr(),
+            data.len(),
+            stamp,
+            std::ptr::null(),
+        )
+    };
+    unsafe {
+        let h = nbv_planner_new(NbvPlannerKind::Threshold, std::ptr::null());
+        // The first map may have any resolution.
+        assert_eq!(set(h, 0.25, &coarse, 1), NbvStatus::Ok);
+        // One stray map at 0.1 m is refused, and a good one resets the count.
+        assert_eq!(set(h, 0.1, &fine, 2), NbvStatus::InvalidMap);
+        assert!(
+            err().contains("resolution changed from 0.25 m to 0.1 m"),
+            "{}",
+            err()
+        );
+        assert_eq!(set(h, 0.25, &coarse, 3), NbvStatus::Ok);
+        for k in 1..RESOLUTION_CHANGE_MAPS {
+            assert_eq!(
+                set(h, 0.1, &fine, 3 + u64::from(k)),
+                NbvStatus::InvalidMap,
+                "{k}"
+            );
+        }
+        // The planner still plans on the 0.25 m map meanwhile.
+        let goal = NbvPose {
+            x: 2.0,
+            ..NbvPose::default()
+        };
+        assert_eq!(
+            nbv_planner_plan(h, NbvPose::default(), goal, false, 0.0),
+            NbvStatus::Ok,
+            "{}",
+            err()
+        );
+        // The fifth in a row is taken: a mapper restarted at 0.1 m.
+        assert_eq!(set(h, 0.1, &fine, 10), NbvStatus::Ok, "{}", err());
+        nbv_planner_free(h);
+    }
+}
