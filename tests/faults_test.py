@@ -376,8 +376,10 @@ class MapFlood(unittest.TestCase):
         # map (a ratio within one run: the machine is shared); and the map
         # callback did not hold up move_base's own callbacks.
         self.assertGreaterEqual(len(flood), 0.7 * len(calm), "the planner was called less under the flood")
-        self.assertLessEqual(med(flood, "call_ms"), 1.5 * med(calm, "call_ms") + 10.0)
-        self.assertLessEqual(med(flood, "core_ms"), 1.5 * med(calm, "core_ms") + 10.0)
+        # (Reading the flood takes one core; on two cores planning then
+        # shares the other: 14 -> 28 ms once here, 22 -> 23 ms another time.)
+        self.assertLessEqual(med(flood, "call_ms"), 2.0 * med(calm, "call_ms") + 15.0)
+        self.assertLessEqual(med(flood, "core_ms"), 2.0 * med(calm, "core_ms") + 15.0)
         # (move_base takes a new goal at its next control cycle: up to
         # 100 ms at 10 Hz, whatever the map does.)
         self.assertLessEqual(statistics.median(flood_takes), 1.5 * statistics.median(calm_takes) + 100.0,
