@@ -138,7 +138,7 @@ class PlannerShim {
   costmap_2d::Costmap2DROS* costmap_ros_ = nullptr;
   ros::WallTime last_error_time_;
 
-  // Written by the map callback (spinner thread), read by makePlan.
+  // Written by the map callback (map_spinner_'s thread), read by makePlan.
   std::mutex frame_mutex_;
   std::string map_frame_;
   // Why the last map was refused (NBV_STATUS_OK: it was not), so that a
