@@ -49,6 +49,10 @@ enum Command {
     /// noise, in parallel; writes the table (Markdown, CSV, JSON), a chart
     /// and pictures of the first run of each group.
     Experiment(sim::ExperimentArgs),
+    /// Join the output folders of `nbv experiment --shard K/N` (every K of
+    /// one N) into the files the whole run writes, byte for byte (but
+    /// timings.jsonl, which holds what each shard measured).
+    Merge(sim::MergeArgs),
     /// Measure how the results depend on the reading of the noise model:
     /// where moved pixels land, phantom obstacle cells by distance, and the
     /// three planners' outcomes in both worlds, per reading and noise level;
@@ -205,6 +209,7 @@ fn main() -> ExitCode {
         Command::FineMap(a) => maps::fine_map(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
         Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
+        Command::Merge(a) => sim::merge(&a).map(|()| ExitCode::SUCCESS),
         Command::Sensitivity(a) => sim::sensitivity(&a).map(|()| ExitCode::SUCCESS),
         Command::World(a) => sim::world(&a).map(|()| ExitCode::SUCCESS),
     };

@@ -139,7 +139,8 @@ pub struct ExperimentArgs {
     /// Planner parameters (TOML); missing keys keep the paper's values.
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Output folder: table.md, table.csv, results.json, episodes.jsonl, chart.png, episodes/*.png.
+    /// Output folder: table.md, table.csv, results.json, episodes.jsonl,
+    /// timings.jsonl (the wall-clock measurements), chart.png, episodes/*.png.
     #[arg(long, default_value = "out/experiment")]
     out: PathBuf,
     /// No progress bar.
@@ -153,13 +154,17 @@ pub struct ExperimentArgs {
     /// `square`, `sigma-std` or `no-band-top` (docs/DESIGN.md §25).
     #[arg(long, default_value = "literal")]
     reading: String,
+    /// Run only share K of N of the episodes (K from 1): the same
+    /// episodes with the same seeds as in the whole run, every N-th of them.
+    /// Writes shard.json, shard.jsonl and its pictures; `nbv merge` joins
+    /// the shards into the whole run's files.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
 }
 
 pub fn experiment(a: &ExperimentArgs) -> Result<()> {
     use indicatif::{ProgressBar, ProgressStyle};
-    use nbv_sim::experiment::{
-        noise_label, table, table_csv, table_markdown, ExperimentConfig, Results,
-    };
+    use nbv_sim::experiment::{ExperimentConfig, Shard, ShardEpisode, ShardRecord};
     let params = crate::load_params(&a.params)?;
     let world = load_world(&a.world, robot_radius())?;
     let noises: Vec<String> = match a.noise.as_str() {
@@ -175,6 +180,12 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
     let groups: Vec<String> = a
         .groups
         .as_deref()
@@ -200,14 +211,15 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
     if let Some(job) = cfg.jobs().first() {
         cfg.episode_config(job).map_err(anyhow::Error::msg)?;
     }
-    let jobs = cfg.jobs();
+    let jobs = cfg.jobs().len();
+    let share = shard.unwrap_or(Shard::WHOLE);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.unwrap_or(0))
         .build()?;
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(jobs.len() as u64)
+        ProgressBar::new((0..jobs).filter(|&j| share.holds(j)).count() as u64)
     };
     bar.set_style(
         ProgressStyle::with_template(
@@ -217,29 +229,16 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         .progress_chars("=> "),
     );
     let t0 = std::time::Instant::now();
-    // Pictures of the first run of each group's first start, per planner and noise.
-    let picture_starts: Vec<usize> = nbv_sim::experiment::group_order(&world)
-        .iter()
-        .filter_map(|g| world.starts.iter().position(|s| &s.group == g))
-        .collect();
     let done = pool
-        .install(|| {
-            cfg.run(
-                |j| j.run == 0 && picture_starts.contains(&j.start_index),
-                || bar.inc(1),
-            )
-        })
+        .install(|| cfg.run_share(share, |j| cfg.pictured(j), || bar.inc(1)))
         .map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let wall_s = t0.elapsed().as_secs_f64();
     std::fs::create_dir_all(a.out.join("episodes"))
         .with_context(|| format!("creating {}", a.out.display()))?;
-    let mut lines = String::new();
     let mut sim_s = 0.0;
     let mut breakdown = nbv_sim::episode::Breakdown::default();
-    for (job, r, trace) in &done {
-        lines += &serde_json::to_string(r)?;
-        lines.push('\n');
+    for (_, job, r, trace) in &done {
         sim_s += r.time_s;
         let w = &r.wall;
         breakdown.render_s += w.render_s;
@@ -259,43 +258,41 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
                     p_h: params.p_h,
                 },
             );
-            let name = format!(
-                "{}_{}_{}_start{}.png",
-                job.noise,
-                job.group,
-                job.planner.name(),
-                job.start_index
-            );
-            pic.save(&a.out.join("episodes").join(name))
+            pic.save(&a.out.join("episodes").join(job.picture_name()))
                 .map_err(anyhow::Error::msg)?;
         }
     }
-    let pairs: Vec<(nbv_sim::experiment::Job, episode::EpisodeResult)> =
-        done.into_iter().map(|(j, r, _)| (j, r)).collect();
-    let results = Results {
-        world: world.name.clone(),
-        runs: a.runs,
-        seed: a.seed,
-        variation: cfg.variation,
-        reading: cfg.reading.clone(),
-        rows: table(&cfg, &pairs),
+    let episodes = done.len();
+    let written = if let Some(shard) = shard {
+        // A share writes no table (it would be a table of a part); the
+        // record and the episodes are what `nbv merge` needs.
+        let record = ShardRecord {
+            shard,
+            jobs,
+            config: cfg,
+        };
+        std::fs::write(
+            a.out.join(SHARD_RECORD),
+            serde_json::to_string_pretty(&record)?,
+        )?;
+        let mut lines = String::new();
+        for (job, _, result, _) in done {
+            lines += &serde_json::to_string(&ShardEpisode { job, result })?;
+            lines.push('\n');
+        }
+        std::fs::write(a.out.join(SHARD_EPISODES), lines)?;
+        println!("shard {shard}: {episodes} of the experiment's {jobs} episodes");
+        format!("{{{SHARD_RECORD}, {SHARD_EPISODES}, episodes/}}; `nbv merge` makes the table")
+    } else {
+        let pairs: Vec<(nbv_sim::experiment::Job, episode::EpisodeResult)> =
+            done.into_iter().map(|(_, j, r, _)| (j, r)).collect();
+        println!("{}", write_experiment(&a.out, &cfg, &pairs)?);
+        format!("{{{}, episodes/}}", EXPERIMENT_FILES.join(", "))
     };
-    let md = table_markdown(&results, &noise_label);
-    std::fs::write(a.out.join("table.md"), &md)?;
-    std::fs::write(a.out.join("table.csv"), table_csv(&results))?;
-    std::fs::write(
-        a.out.join("results.json"),
-        serde_json::to_string_pretty(&results)?,
-    )?;
-    std::fs::write(a.out.join("episodes.jsonl"), lines)?;
-    nbv_sim::draw::experiment_chart(&results)
-        .save(&a.out.join("chart.png"))
-        .map_err(anyhow::Error::msg)?;
-    println!("{md}");
     let cores = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1) as f64;
     println!(
         "{} episodes, {:.0} s simulated in {:.1} s wall on {} thread(s): {:.0}× real time per core (render {:.0}%, noise {:.0}%, mapping {:.0}%, grid {:.0}%, planning {:.0}%, control {:.0}%)",
-        pairs.len(),
+        episodes,
         sim_s,
         wall_s,
         cores,
@@ -307,9 +304,158 @@ pub fn experiment(a: &ExperimentArgs) -> Result<()> {
         100.0 * breakdown.planning_s / breakdown.total_s,
         100.0 * breakdown.control_s / breakdown.total_s,
     );
+    println!("wrote {}/{written}", a.out.display());
+    Ok(())
+}
+
+/// A shard's record of what it ran, and its episodes.
+const SHARD_RECORD: &str = "shard.json";
+const SHARD_EPISODES: &str = "shard.jsonl";
+
+/// What an experiment writes besides its pictures.
+const EXPERIMENT_FILES: [&str; 6] = [
+    "table.md",
+    "table.csv",
+    "results.json",
+    "episodes.jsonl",
+    "timings.jsonl",
+    "chart.png",
+];
+
+/// Writes the experiment's files (all of [`EXPERIMENT_FILES`]) from its
+/// episodes in table order; returns the Markdown table.
+///
+/// Everything but `timings.jsonl` is a function of the arguments and the
+/// seed — the same bytes from a rerun, on any number of threads, or from a
+/// merge of shards. The wall-clock measurements of each episode differ in
+/// every run, so they go to `timings.jsonl` alone, one line per episode.
+fn write_experiment(
+    out: &std::path::Path,
+    cfg: &nbv_sim::experiment::ExperimentConfig,
+    pairs: &[(nbv_sim::experiment::Job, episode::EpisodeResult)],
+) -> Result<String> {
+    use nbv_sim::experiment::{noise_label, table, table_csv, table_markdown, Results};
+    #[derive(serde::Serialize)]
+    struct Timing<'a> {
+        noise: &'a str,
+        group: &'a str,
+        planner: PlannerKind,
+        start_index: usize,
+        run: u32,
+        seed: u64,
+        planner_timings: episode::PlannerTimings,
+        wall: episode::Breakdown,
+    }
+    let results = Results {
+        world: cfg.world.name.clone(),
+        runs: cfg.runs,
+        seed: cfg.seed,
+        variation: cfg.variation,
+        reading: cfg.reading.clone(),
+        rows: table(cfg, pairs),
+    };
+    let (mut lines, mut timings) = (String::new(), String::new());
+    for (job, r) in pairs {
+        timings += &serde_json::to_string(&Timing {
+            noise: &job.noise,
+            group: &job.group,
+            planner: job.planner,
+            start_index: job.start_index,
+            run: job.run,
+            seed: job.seed,
+            planner_timings: r.planner_timings,
+            wall: r.wall,
+        })?;
+        timings.push('\n');
+        let measured_apart = episode::EpisodeResult {
+            planner_timings: Default::default(),
+            wall: Default::default(),
+            ..r.clone()
+        };
+        lines += &serde_json::to_string(&measured_apart)?;
+        lines.push('\n');
+    }
+    let md = table_markdown(&results, &noise_label);
+    let [md_file, csv_file, json_file, episodes_file, timings_file, chart_file] = EXPERIMENT_FILES;
+    let write = |name: &str, bytes: &[u8]| {
+        std::fs::write(out.join(name), bytes)
+            .with_context(|| format!("writing {}", out.join(name).display()))
+    };
+    write(md_file, md.as_bytes())?;
+    write(csv_file, table_csv(&results).as_bytes())?;
+    write(
+        json_file,
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    write(episodes_file, lines.as_bytes())?;
+    write(timings_file, timings.as_bytes())?;
+    nbv_sim::draw::experiment_chart(&results)
+        .save(&out.join(chart_file))
+        .map_err(anyhow::Error::msg)?;
+    Ok(md)
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Output folder: the files `nbv experiment` writes for the whole run.
+    #[arg(long, default_value = "out/experiment")]
+    out: PathBuf,
+    /// The shards' output folders (each written by `nbv experiment --shard K/N`).
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+}
+
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    use nbv_sim::experiment::{ShardEpisode, ShardRecord};
+    let mut shards = Vec::new();
+    let mut folders = std::collections::HashMap::new();
+    for dir in &a.shards {
+        if dir == &a.out {
+            bail!("the output folder {} is one of the shards", a.out.display());
+        }
+        let path = dir.join(SHARD_RECORD);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {} (not a shard's folder?)", path.display()))?;
+        let record: ShardRecord =
+            serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
+        let path = dir.join(SHARD_EPISODES);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let episodes = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                serde_json::from_str::<ShardEpisode>(l)
+                    .with_context(|| format!("{}:{}", path.display(), i + 1))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        folders.insert(record.shard.index, dir.clone());
+        shards.push((record, episodes));
+    }
+    let count = shards.len();
+    let (cfg, pairs) = nbv_sim::experiment::merge(shards).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(a.out.join("episodes"))
+        .with_context(|| format!("creating {}", a.out.display()))?;
+    // The pictures, from the shard that ran each pictured episode.
+    let jobs = pairs.len();
+    for (i, (job, _)) in pairs.iter().enumerate() {
+        if !cfg.pictured(job) {
+            continue;
+        }
+        let name = job.picture_name();
+        // Job i is in share i mod N + 1 (Shard::holds); merge() checked
+        // that all N shares are here.
+        let from = folders[&((i % count) as u32 + 1)]
+            .join("episodes")
+            .join(&name);
+        std::fs::copy(&from, a.out.join("episodes").join(&name))
+            .with_context(|| format!("copying {}", from.display()))?;
+    }
+    println!("{}", write_experiment(&a.out, &cfg, &pairs)?);
     println!(
-        "wrote {}/{{table.md, table.csv, results.json, episodes.jsonl, chart.png, episodes/}}",
-        a.out.display()
+        "merged {count} shards ({jobs} episodes); wrote {}/{{{}, episodes/}}",
+        a.out.display(),
+        EXPERIMENT_FILES.join(", ")
     );
     Ok(())
 }

@@ -236,3 +236,172 @@ fn far_goals_name_the_window_and_huge_searches_end_within_the_default_budget() {
         assert_eq!(j["status"], "time_budget");
     }
 }
+
+/// A small world for whole experiments in a test: two start groups, a box
+/// between them and the goal, episodes of a few seconds.
+const SMALL_WORLD: &str = r#"
+name = "small"
+bounds = [-3.0, -2.0, 3.0, 6.0]
+goal = [0.0, 4.0]
+[[start]]
+group = "left"
+pose = [-1.0, 0.0, 90.0]
+[[start]]
+group = "right"
+pose = [1.0, 0.0, 90.0]
+[[box]]
+min = [-0.6, 1.9, 0.0]
+max = [0.6, 2.3, 1.0]
+"#;
+
+fn experiment(world: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "experiment",
+        "--world",
+        world.to_str().unwrap(),
+        "--noise",
+        "low",
+        "--runs",
+        "2",
+        "--planners",
+        "nbv,b3.5",
+        "--seed",
+        "7",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = nbv(&args);
+    assert!(
+        o.status.success(),
+        "nbv experiment {extra:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Every file under `dir`, by its path below it.
+fn files(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn shards_merge_into_the_whole_runs_files_byte_for_byte() {
+    let world = tmp("small.toml");
+    std::fs::write(&world, SMALL_WORLD).unwrap();
+    let whole = tmp("whole");
+    experiment(&world, &whole, &[]);
+    let shards: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    for (k, dir) in shards.iter().enumerate() {
+        let share = format!("{}/3", k + 1);
+        experiment(&world, dir, &["--shard", &share, "--jobs", "1"]);
+    }
+    let merged = tmp("merged");
+    let mut args = vec!["merge", "--out", merged.to_str().unwrap()];
+    // In any order.
+    for dir in shards.iter().rev() {
+        args.push(dir.to_str().unwrap());
+    }
+    let o = nbv(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let (mut a, mut b) = (files(&whole), files(&merged));
+    // The wall-clock measurements differ in every run: the same episodes,
+    // in the same order, with other numbers.
+    let keys = |bytes: Vec<u8>| -> Vec<(String, String, String, u64, u64)> {
+        String::from_utf8(bytes)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let v: Value = serde_json::from_str(l).unwrap();
+                assert!(v["wall"]["total_s"].as_f64().unwrap() > 0.0);
+                (
+                    v["noise"].to_string(),
+                    v["group"].to_string(),
+                    v["planner"].to_string(),
+                    v["start_index"].as_u64().unwrap(),
+                    v["seed"].as_u64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let timings = Path::new("timings.jsonl");
+    let (ta, tb) = (
+        keys(a.remove(timings).unwrap()),
+        keys(b.remove(timings).unwrap()),
+    );
+    assert_eq!(ta.len(), 2 * 2 * 2);
+    assert_eq!(ta, tb);
+    let names: Vec<&PathBuf> = a.keys().collect();
+    assert_eq!(names, b.keys().collect::<Vec<_>>());
+    // Two pictures per group and planner: the first run of each group.
+    assert_eq!(
+        names.iter().filter(|n| n.starts_with("episodes")).count(),
+        4
+    );
+    for (name, bytes) in &a {
+        assert!(
+            &b[name] == bytes,
+            "{} differs after the merge",
+            name.display()
+        );
+    }
+    // The table holds every episode: 2 starts × 2 runs per planner.
+    let results: Value = serde_json::from_slice(&a[Path::new("results.json")]).unwrap();
+    for row in results["rows"].as_array().unwrap() {
+        let n: u64 = ["success", "unreachable", "failure"]
+            .iter()
+            .map(|k| row[k].as_u64().unwrap())
+            .sum();
+        assert_eq!(n, 2, "{row}");
+    }
+
+    // What a merge refuses, writing nothing.
+    let refused = tmp("refused");
+    let o = nbv(&[
+        "merge",
+        "--out",
+        refused.to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[2].to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shard 2/3 is missing"));
+    let o = nbv(&[
+        "merge",
+        "--out",
+        refused.to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shard 1/3 is given twice"));
+    let o = nbv(&[
+        "merge",
+        "--out",
+        refused.to_str().unwrap(),
+        whole.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a shard's folder"));
+    assert!(!refused.exists());
+    for bad in ["0/3", "4/3", "3", "a/b"] {
+        let o = nbv(&["experiment", "--shard", bad, "--quiet"]);
+        assert_eq!(o.status.code(), Some(2), "--shard {bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("is not K/N"));
+    }
+}

@@ -226,14 +226,24 @@ pub struct EpisodeResult {
     pub time_s: f64,
     pub planning_calls: u32,
     pub stages_visited: Vec<u8>,
+    /// Measured, so different in every run of the same seed: an
+    /// experiment keeps it (and `wall`) apart, in `timings.jsonl`, and
+    /// leaves both out of `episodes.jsonl` (zero: not written).
+    #[serde(default, skip_serializing_if = "unmeasured")]
     pub planner_timings: PlannerTimings,
     /// The world's offset against the map grid in this run (m).
     pub grid_offset_m: [f64; 2],
     /// How far the robot's pose estimate was off at the end (m).
     pub final_odometry_error_m: f64,
+    #[serde(default, skip_serializing_if = "unmeasured")]
     pub wall: Breakdown,
     /// One line per planning call: what the planner decided.
     pub calls: Vec<CallLog>,
+}
+
+/// Whether a measurement was left out (all zero).
+fn unmeasured<T: Default + PartialEq>(t: &T) -> bool {
+    *t == T::default()
 }
 
 /// One planning call as logged in `episode.json`.

@@ -7,6 +7,11 @@
 //! run (not from the order of execution), and the same (start, run) pair
 //! gets the same seed under every planner, so results do not depend on
 //! `--jobs` and the planners face the same draws where they can.
+//!
+//! For the same reason a sweep splits across machines without changing
+//! anything: a [`Shard`] runs every N-th episode of the same job list, and
+//! [`merge`] puts the shards' episodes back in table order, so that the
+//! files written from a merge are those of the whole run, byte for byte.
 
 use crate::episode::{self, EpisodeConfig, EpisodeResult, EpisodeTrace, Outcome, PlannerKind};
 use crate::variation::Variation;
@@ -15,8 +20,9 @@ use nbv_core::Params;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// What to run.
-#[derive(Debug, Clone)]
+/// What to run. Serialised into each shard's record, so that a merge
+/// rebuilds the table from exactly what the shards ran.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExperimentConfig {
     pub world: World,
     /// Noise presets in table order (`low`, `high`, `none`).
@@ -63,7 +69,7 @@ pub struct Results {
 }
 
 /// One planned episode of the protocol.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Job {
     pub noise: String,
     pub group: String,
@@ -71,6 +77,19 @@ pub struct Job {
     pub run: u32,
     pub planner: PlannerKind,
     pub seed: u64,
+}
+
+impl Job {
+    /// The file name of the job's picture (under `episodes/`).
+    pub fn picture_name(&self) -> String {
+        format!(
+            "{}_{}_{}_start{}.png",
+            self.noise,
+            self.group,
+            self.planner.name(),
+            self.start_index
+        )
+    }
 }
 
 /// The episode seed of (start, run): independent of planner and order.
@@ -97,6 +116,131 @@ pub fn group_order(world: &World) -> Vec<String> {
     }
     out
 }
+
+/// Share K of N of an experiment's episodes (`--shard K/N`, K from 1, as
+/// a Slurm array index or GNU parallel's `{}` gives it).
+///
+/// Episodes are dealt round-robin over the table-ordered job list: each
+/// share then holds a like mix of planners, starts and noise levels, so
+/// shards take about the same time (a block split would give one shard
+/// all the slow high-noise episodes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    /// The whole experiment as one share.
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `K/N` with 1 ≤ K ≤ N.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let bad = || format!("shard `{text}` is not K/N with 1 <= K <= N (e.g. 3/8)");
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (u32, u32) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Self { index: k, count: n })
+    }
+
+    /// Whether job number `job` (its place in [`ExperimentConfig::jobs`]) is in this share.
+    pub fn holds(&self, job: usize) -> bool {
+        job % self.count as usize == (self.index - 1) as usize
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// What a shard writes beside its episodes (`shard.json`): which share it
+/// ran of which experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardRecord {
+    pub shard: Shard,
+    /// Episodes in the whole experiment.
+    pub jobs: usize,
+    pub config: ExperimentConfig,
+}
+
+/// One episode of a shard (a line of `shard.jsonl`): its place in the job
+/// list and its result, timings included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardEpisode {
+    pub job: usize,
+    pub result: EpisodeResult,
+}
+
+/// The experiment and its episodes in table order from every shard of
+/// one run. Refuses shards of different experiments or counts, a share
+/// given twice or missing, and episodes that are not the share's own.
+pub fn merge(
+    shards: Vec<(ShardRecord, Vec<ShardEpisode>)>,
+) -> Result<(ExperimentConfig, Vec<(Job, EpisodeResult)>), String> {
+    let Some((first, _)) = shards.first() else {
+        return Err("no shards to merge".into());
+    };
+    let (config, count, first) = (first.config.clone(), first.shard.count, first.shard);
+    let jobs = config.jobs();
+    let mut seen = vec![false; count as usize];
+    let mut results: Vec<Option<EpisodeResult>> = vec![None; jobs.len()];
+    for (record, episodes) in shards {
+        let k = record.shard;
+        if record.config != config || k.count != count || record.jobs != jobs.len() {
+            return Err(format!(
+                "shard {k} is of another experiment or split than shard {first}"
+            ));
+        }
+        if std::mem::replace(&mut seen[(k.index - 1) as usize], true) {
+            return Err(format!("shard {k} is given twice"));
+        }
+        let mine = (0..jobs.len()).filter(|&j| k.holds(j)).count();
+        if episodes.len() != mine {
+            return Err(format!(
+                "shard {k} holds {} episodes, its share is {mine} (cut short?)",
+                episodes.len()
+            ));
+        }
+        for e in episodes {
+            let job = jobs.get(e.job).filter(|_| k.holds(e.job));
+            let Some(job) = job else {
+                return Err(format!(
+                    "shard {k} holds episode {}, not of its share",
+                    e.job
+                ));
+            };
+            if e.result.seed != job.seed || e.result.planner != job.planner {
+                return Err(format!(
+                    "shard {k}: episode {} is not the experiment's (seed or planner differ)",
+                    e.job
+                ));
+            }
+            if results[e.job].replace(e.result).is_some() {
+                return Err(format!("shard {k} holds episode {} twice", e.job));
+            }
+        }
+    }
+    if let Some(k) = seen.iter().position(|s| !s) {
+        return Err(format!("shard {}/{count} is missing", k + 1));
+    }
+    let pairs = jobs
+        .into_iter()
+        .zip(results)
+        .map(|(j, r)| (j, r.expect("every share was counted in full")))
+        .collect();
+    Ok((config, pairs))
+}
+
+/// An episode run by [`ExperimentConfig::run_share`]: its place in the
+/// job list, the job, the result and, where asked for, the trace.
+pub type RanEpisode = (usize, Job, EpisodeResult, Option<EpisodeTrace>);
 
 impl ExperimentConfig {
     /// Every episode, in table order.
@@ -147,17 +291,43 @@ impl ExperimentConfig {
         keep_trace: impl Fn(&Job) -> bool + Sync,
         done: impl Fn() + Sync,
     ) -> Result<Vec<(Job, EpisodeResult, Option<EpisodeTrace>)>, String> {
-        self.jobs()
-            .into_par_iter()
-            .map(|job| {
+        Ok(self
+            .run_share(Shard::WHOLE, keep_trace, done)?
+            .into_iter()
+            .map(|(_, job, r, t)| (job, r, t))
+            .collect())
+    }
+
+    /// Runs the jobs of one share, each with its place in the job list.
+    pub fn run_share(
+        &self,
+        shard: Shard,
+        keep_trace: impl Fn(&Job) -> bool + Sync,
+        done: impl Fn() + Sync,
+    ) -> Result<Vec<RanEpisode>, String> {
+        let mine: Vec<(usize, Job)> = self
+            .jobs()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| shard.holds(*i))
+            .collect();
+        mine.into_par_iter()
+            .map(|(i, job)| {
                 let cfg = self.episode_config(&job)?;
                 let (mut result, trace) = episode::run(&cfg)?;
                 result.calls.clear();
                 done();
                 let trace = keep_trace(&job).then_some(trace);
-                Ok((job, result, trace))
+                Ok((i, job, result, trace))
             })
             .collect()
+    }
+
+    /// Whether the experiment draws a job (the first run of each group's
+    /// first start, per planner and noise).
+    pub fn pictured(&self, job: &Job) -> bool {
+        job.run == 0
+            && self.world.starts.iter().position(|s| s.group == job.group) == Some(job.start_index)
     }
 }
 
@@ -374,5 +544,96 @@ mod tests {
         }
         assert_ne!(jobs[0].seed, jobs[2].seed);
         assert_ne!(episode_seed(5, 0, 0, "high"), episode_seed(5, 0, 0, "low"));
+    }
+
+    #[test]
+    fn shares_deal_every_job_to_exactly_one_shard() {
+        assert_eq!(Shard::parse("2/5"), Ok(Shard { index: 2, count: 5 }));
+        for bad in ["0/5", "6/5", "5", "/5", "1/0", "-1/5", "x/y"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        for n in 1..7u32 {
+            for job in 0..50 {
+                let holders = (1..=n)
+                    .filter(|&k| Shard { index: k, count: n }.holds(job))
+                    .count();
+                assert_eq!(holders, 1);
+            }
+        }
+    }
+
+    /// What merge() checks, on made-up results (no episode runs).
+    #[test]
+    fn a_merge_takes_every_share_once_and_nothing_else() {
+        let cfg = ExperimentConfig {
+            world: World::open(),
+            noises: vec!["low".into()],
+            planners: vec![PlannerKind::Nbv, PlannerKind::B35],
+            runs: 2,
+            seed: 3,
+            groups: vec!["right".into()],
+            params: Params::default(),
+            variation: Variation::default(),
+            reading: "literal".into(),
+        };
+        let jobs = cfg.jobs();
+        let result = |j: &Job| EpisodeResult {
+            world: "open".into(),
+            planner: j.planner,
+            noise: j.noise.clone(),
+            start: [0.0; 3],
+            seed: j.seed,
+            outcome: Outcome::S,
+            reason: String::new(),
+            distance_m: j.start_index as f64 + 0.1 * f64::from(j.run),
+            time_s: 1.0,
+            planning_calls: 1,
+            stages_visited: vec![1],
+            planner_timings: Default::default(),
+            grid_offset_m: [0.0; 2],
+            final_odometry_error_m: 0.0,
+            wall: Default::default(),
+            calls: Vec::new(),
+        };
+        let share = |k: u32, n: u32| {
+            let shard = Shard { index: k, count: n };
+            let episodes = (0..jobs.len())
+                .filter(|&j| shard.holds(j))
+                .map(|j| ShardEpisode {
+                    job: j,
+                    result: result(&jobs[j]),
+                })
+                .collect::<Vec<_>>();
+            let record = ShardRecord {
+                shard,
+                jobs: jobs.len(),
+                config: cfg.clone(),
+            };
+            (record, episodes)
+        };
+        let (merged_cfg, pairs) = merge(vec![share(3, 3), share(1, 3), share(2, 3)]).unwrap();
+        assert_eq!(merged_cfg, cfg);
+        assert_eq!(pairs.len(), jobs.len());
+        for ((j, r), want) in pairs.iter().zip(&jobs) {
+            assert_eq!(j, want);
+            assert_eq!(r, &result(want));
+        }
+        let err = |shards| merge(shards).unwrap_err();
+        assert!(err(vec![share(1, 3), share(3, 3)]).contains("shard 2/3 is missing"));
+        assert!(err(vec![share(1, 2), share(1, 2), share(2, 2)]).contains("given twice"));
+        assert!(err(vec![share(1, 2), share(2, 3)]).contains("another experiment or split"));
+        let (record, mut episodes) = share(2, 2);
+        episodes.pop();
+        assert!(err(vec![share(1, 2), (record.clone(), episodes)]).contains("cut short"));
+        let mut other = share(2, 2);
+        other.0.config.seed = 4;
+        assert!(err(vec![share(1, 2), other]).contains("another experiment"));
+        let (_, mut episodes) = share(2, 2);
+        episodes[0].job = 0;
+        assert!(err(vec![share(1, 2), (record.clone(), episodes)]).contains("not of its share"));
+        let (_, mut episodes) = share(2, 2);
+        episodes[0].result.seed ^= 1;
+        assert!(err(vec![share(1, 2), (record, episodes)]).contains("seed or planner"));
+        assert!(err(vec![]).contains("no shards"));
     }
 }

@@ -71,14 +71,15 @@ impl Aabb {
 }
 
 /// A start pose and the table row it belongs to.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Start {
     pub group: String,
     pub pose: Pose2,
 }
 
-/// A world.
-#[derive(Debug, Clone, PartialEq)]
+/// A world. Serialised only as a checked copy (an experiment shard's
+/// record of what it ran); world files go through [`World::from_toml`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct World {
     pub name: String,
     /// `[x_min, y_min, x_max, y_max]` (m): the robot stays inside.
@@ -225,7 +226,6 @@ impl World {
         }
     }
 
-    /// The built-in Open world.
     /// The same world moved by (dx, dy): boxes, starts, goal and bounds.
     pub fn translated(&self, dx: f64, dy: f64) -> Self {
         let mut w = self.clone();
@@ -248,6 +248,7 @@ impl World {
         w
     }
 
+    /// The built-in Open world.
     pub fn open() -> Self {
         Self::load("open", 0.0).expect("the built-in open world is valid")
     }
