@@ -17,11 +17,20 @@
 //             MarkerArray, latched: the goal), contacts (std_msgs/UInt64,
 //             latched: the steps refused so far because the body would have
 //             touched a box, a simulated bumper), tf map -> odom -> base_link ->
-//             camera (map -> odom is the identity, the simulated
-//             localisation perfect, until a localisation_jump).
+//             camera (map -> odom is the identity until a localisation_jump;
+//             odom -> base_link and odom are the robot's odometry, which
+//             drifts as the episodes' does); ~world_offset (parameter set at
+//             start, [dx, dy]: the world lies at the run's offset against the
+//             map grid, so a point (x, y) of the world file is at
+//             (x + dx, y + dy) in the map frame).
 // Parameters: ~world (open | room | FILE.toml), ~noise (low | high | none),
-//             ~seed (1), ~start ("x,y,yaw_deg"; default the Open world's right
-//             start 3,-6,90), ~camera_rate (4.0 Hz: as fast as the
+//             ~seed (1: draws the run as `nbv episode --seed` draws it: the
+//             noise and the run-to-run variation), ~deterministic (false:
+//             true turns the variation off, as --deterministic does),
+//             ~odometry_drift (true: false keeps the odometry exact, as a
+//             localised robot's map pose is, for runs longer than an
+//             episode), ~start ("x,y,yaw_deg" in the world file's frame;
+//             default the Open world's right start 3,-6,90), ~camera_rate (4.0 Hz: as fast as the
 //             mapper integrates under move_base, see nbv_move_base.launch),
 //             ~cloud_stride (2: every second pixel in both directions),
 //             ~control_rate (20 Hz), ~cmd_timeout (0.5 s: a silent
@@ -51,6 +60,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -70,6 +80,9 @@ class SimNode {
   SimNode() : pnh_("~") {
     std::string world = "open", noise = "low", start = "3,-6,90";
     int seed = 1;
+    bool deterministic = false, odometry_drift = true;
+    pnh_.param("deterministic", deterministic, deterministic);
+    pnh_.param("odometry_drift", odometry_drift, odometry_drift);
     pnh_.param("world", world, world);
     pnh_.param("noise", noise, noise);
     pnh_.param("seed", seed, seed);
@@ -92,10 +105,14 @@ class SimNode {
       throw std::runtime_error("~start must be \"x,y,yaw_deg\", got \"" + start + "\"");
     }
     s.yaw = yaw_deg * M_PI / 180.0;
-    sim_ = nbv_sim_new(world.c_str(), noise.c_str(), static_cast<uint64_t>(seed), s);
+    sim_ = nbv_sim_new(world.c_str(), noise.c_str(), static_cast<uint64_t>(seed), s, deterministic, odometry_drift);
     if (!sim_) throw std::runtime_error(nbv_last_error());
-    if (nbv_sim_camera(sim_, &camera_) != NBV_STATUS_OK) throw std::runtime_error(nbv_last_error());
-    pose_ = s;
+    NbvPoint offset{};
+    if (nbv_sim_camera(sim_, &camera_) != NBV_STATUS_OK || nbv_sim_offset(sim_, &offset) != NBV_STATUS_OK) {
+      throw std::runtime_error(nbv_last_error());
+    }
+    pnh_.setParam("world_offset", std::vector<double>{offset.x, offset.y});
+    pose_ = NbvPose{s.x + offset.x, s.y + offset.y, s.yaw};
 
     ros::NodeHandle nh;
     if (clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
@@ -117,8 +134,10 @@ class SimNode {
       control_timer_ = nh.createTimer(ros::Duration(1.0 / control_rate_), &SimNode::onControl, this);
       camera_timer_ = nh.createTimer(ros::Duration(1.0 / camera_rate_), &SimNode::onCamera, this);
     }
-    ROS_INFO("nbv_sim_node: %s world, %s noise, robot at (%.2f, %.2f, %.0f deg)", world.c_str(), noise.c_str(), s.x,
-             s.y, yaw_deg);
+    ROS_INFO("nbv_sim_node: %s world, %s noise, seed %d%s, world offset (%.3f, %.3f) m, robot at (%.2f, %.2f, %.0f deg)",
+             world.c_str(), noise.c_str(), seed,
+             deterministic ? ", deterministic" : (odometry_drift ? "" : ", no odometry drift"), offset.x, offset.y,
+             pose_.x, pose_.y, yaw_deg);
   }
   ~SimNode() { nbv_sim_free(sim_); }
   SimNode(const SimNode&) = delete;

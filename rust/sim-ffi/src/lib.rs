@@ -11,22 +11,31 @@
 //! A handle is not thread-safe: the node drives it from one thread.
 
 use nbv_core::Pose2;
+use nbv_octomap::RangeAwareMapper;
 use nbv_planner_ffi::{
     fail, free_handle, guarded, handle_mut, opt_str, NbvPoint, NbvPose, NbvStatus,
 };
 use nbv_sim::episode::NOISE_STREAM;
 use nbv_sim::noise::NoiseModel;
 use nbv_sim::robot::{Robot, RobotModel};
-use nbv_sim::{CameraModel, Sensor, World};
+use nbv_sim::variation::{Actuation, Odometry, RunDraws};
+use nbv_sim::{CameraModel, Sensor, Variation, World};
 use std::ffi::c_char;
 
 /// A simulated robot in a world, with its camera.
 pub struct NbvSimHandle {
+    /// The world file's world moved by the run's offset against the map
+    /// grid: where its boxes lie in the map frame.
     world: World,
+    offset: (f64, f64),
     model: RobotModel,
-    /// The depth camera with the paper's noise model (the episodes' own).
+    /// The depth camera with the paper's noise model and the run's stereo
+    /// noise (the episodes' own).
     sensor: Sensor,
+    /// The true pose; `odometry` holds what the robot believes.
     robot: Robot,
+    odometry: Odometry,
+    actuation: Actuation,
     /// The last cloud, x y z interleaved, in the camera frame.
     cloud: Vec<f32>,
 }
@@ -43,8 +52,17 @@ pub struct NbvSimCamera {
 }
 
 /// A simulation of `world` (`open`, `room` or a TOML file) under `noise`
-/// (`low`, `high` or `none`) with the robot at `start`; `seed` drives the
-/// noise. NULL on error (see nbv_last_error()).
+/// (`low`, `high` or `none`) with the robot at `start` (in the world
+/// file's frame). `seed` draws the run as an episode of the same seed
+/// draws it (`nbv episode --seed`): the paper's noise model and, unless
+/// `deterministic`, the run-to-run variation — the world's offset against
+/// the map grid (the mapper's default 0.25 m), odometry drift, actuation
+/// and stereo noise. Deterministic, the world lies half a cell off the
+/// grid, as in `--deterministic` episodes. Without `odometry_drift` the
+/// robot's odometry is exact, as a localised robot's map pose is (the
+/// episodes have no localisation; a long ROS run would drift by metres);
+/// every other draw stays the episode's. NULL on error (see
+/// nbv_last_error()).
 ///
 /// # Safety
 /// `world` and `noise` must be NUL-terminated strings.
@@ -54,6 +72,8 @@ pub unsafe extern "C" fn nbv_sim_new(
     noise: *const c_char,
     seed: u64,
     start: NbvPose,
+    deterministic: bool,
+    odometry_drift: bool,
 ) -> *mut NbvSimHandle {
     let mut out: *mut NbvSimHandle = std::ptr::null_mut();
     guarded(|| {
@@ -87,17 +107,42 @@ pub unsafe extern "C" fn nbv_sim_new(
                 format!("start {start:?} is not finite or collides with the world"),
             );
         }
+        let mut variation = if deterministic {
+            Variation::off()
+        } else {
+            Variation::default()
+        };
+        if !odometry_drift {
+            // Each source draws from its own stream: the others are unchanged.
+            variation.odometry_scale_sigma = 0.0;
+            variation.odometry_heading_sigma_deg_per_m = 0.0;
+        }
+        let camera = CameraModel::default();
+        let RunDraws {
+            offset,
+            odometry,
+            actuation,
+            stereo,
+        } = variation.draws(
+            seed,
+            RangeAwareMapper::default().resolution_m,
+            start,
+            camera.focal_px(),
+        );
         out = Box::into_raw(Box::new(NbvSimHandle {
-            world,
+            world: world.translated(offset.0, offset.1),
+            offset,
             model,
             sensor: Sensor::new(
-                &CameraModel::default(),
+                &camera,
                 noise,
                 nbv_core::rrt::rng_for(seed, NOISE_STREAM),
-                None,
+                Some(stereo),
                 1,
             ),
-            robot: Robot::new(start),
+            robot: Robot::new(odometry.estimate),
+            odometry,
+            actuation,
             cloud: Vec::new(),
         }));
         NbvStatus::Ok
@@ -123,9 +168,11 @@ unsafe fn sim<'a>(h: *mut NbvSimHandle) -> Result<&'a mut NbvSimHandle, NbvStatu
 }
 
 /// Advances the robot by `dt_s` under the velocity command (`v_mps`
-/// forward, `w_rps` counter-clockwise), within the robot's speed and
-/// acceleration limits; a step into a box is not taken (the robot may still
-/// turn on the spot). Writes the new pose and velocities.
+/// forward, `w_rps` counter-clockwise) as the wheels carry it out (the
+/// run's actuation noise), within the robot's speed and acceleration
+/// limits; a step into a box is not taken (the robot may still turn on the
+/// spot). Writes the pose the robot's odometry estimates (in the map
+/// frame; what it publishes) and its velocities.
 ///
 /// # Safety
 /// `h` a live handle; `pose`, `v_out`, `w_out` writable.
@@ -158,9 +205,12 @@ pub unsafe extern "C" fn nbv_sim_step(
             return fail(NbvStatus::InvalidArgument, "null output pointer");
         };
         if dt_s > 0.0 {
-            h.robot.step((v_mps, w_rps), dt_s, &h.model, &h.world);
+            let before = h.robot.pose;
+            let command = h.actuation.apply((v_mps, w_rps));
+            h.robot.step(command, dt_s, &h.model, &h.world);
+            h.odometry.update(&before, &h.robot.pose);
         }
-        let p = h.robot.pose;
+        let p = h.odometry.estimate;
         *pose = NbvPose {
             x: p.x,
             y: p.y,
@@ -261,7 +311,32 @@ pub unsafe extern "C" fn nbv_sim_contacts(h: *mut NbvSimHandle, count: *mut u64)
     })
 }
 
-/// The world's goal centre and radius.
+/// The run's offset of the world against the map grid (m): a point of the
+/// world file at (x, y) lies at (x + dx, y + dy) in the map frame.
+///
+/// # Safety
+/// `h` a live handle; `offset` writable.
+#[no_mangle]
+pub unsafe extern "C" fn nbv_sim_offset(h: *mut NbvSimHandle, offset: *mut NbvPoint) -> NbvStatus {
+    guarded(|| {
+        // SAFETY: forwarded from the caller.
+        let h = match unsafe { sim(h) } {
+            Ok(h) => h,
+            Err(s) => return s,
+        };
+        // SAFETY: the caller passes a writable pointer or NULL.
+        let Some(offset) = (unsafe { offset.as_mut() }) else {
+            return fail(NbvStatus::InvalidArgument, "null output pointer");
+        };
+        *offset = NbvPoint {
+            x: h.offset.0,
+            y: h.offset.1,
+        };
+        NbvStatus::Ok
+    })
+}
+
+/// The world's goal centre (in the map frame) and radius.
 ///
 /// # Safety
 /// `h` a live handle; `goal`, `radius_m` writable.
@@ -304,10 +379,18 @@ mod tests {
                 y: -6.0,
                 yaw: std::f64::consts::FRAC_PI_2,
             };
-            assert!(nbv_sim_new(c"open".as_ptr(), c"loud".as_ptr(), 1, start).is_null());
-            assert!(nbv_sim_new(c"nowhere".as_ptr(), c"low".as_ptr(), 1, start).is_null());
-            let h = nbv_sim_new(c"open".as_ptr(), c"high".as_ptr(), 1, start);
+            assert!(
+                nbv_sim_new(c"open".as_ptr(), c"loud".as_ptr(), 1, start, true, true).is_null()
+            );
+            assert!(
+                nbv_sim_new(c"nowhere".as_ptr(), c"low".as_ptr(), 1, start, true, true).is_null()
+            );
+            // Deterministic: exact kinematics, the world half a 0.25 m cell off.
+            let h = nbv_sim_new(c"open".as_ptr(), c"high".as_ptr(), 1, start, true, true);
             assert!(!h.is_null());
+            let mut off = NbvPoint::default();
+            assert_eq!(nbv_sim_offset(h, &mut off), NbvStatus::Ok);
+            assert_eq!((off.x, off.y), (0.125, 0.125));
             let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
             for _ in 0..40 {
                 assert_eq!(
@@ -316,7 +399,11 @@ mod tests {
                 );
             }
             // Two seconds at up to 0.5 m/s, accelerating at 1.5 m/s².
-            assert!(p.y > -6.0 + 0.7 && p.y < -6.0 + 1.0, "{p:?}");
+            assert!(
+                p.y > -6.0 + 0.125 + 0.7 && p.y < -6.0 + 0.125 + 1.0,
+                "{p:?}"
+            );
+            assert_eq!(p.x, 3.125);
             assert!((v - 0.5).abs() < 1e-9);
             assert_eq!(
                 nbv_sim_step(h, f64::NAN, 0.0, 0.05, &mut p, &mut v, &mut w),
@@ -339,7 +426,7 @@ mod tests {
             assert_eq!((cam.width_px, cam.height_px), (672, 376));
             let (mut g, mut r) = (NbvPoint::default(), 0.0);
             assert_eq!(nbv_sim_goal(h, &mut g, &mut r), NbvStatus::Ok);
-            assert_eq!((g.x, g.y), (1.0, 1.0));
+            assert_eq!((g.x, g.y), (1.125, 1.125));
             let mut contacts = u64::MAX;
             assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
             assert_eq!(contacts, 0, "the way north is free");
@@ -361,19 +448,119 @@ mod tests {
                 y: -7.5,
                 yaw: -std::f64::consts::FRAC_PI_2,
             };
-            let h = nbv_sim_new(c"open".as_ptr(), c"none".as_ptr(), 1, start);
+            let h = nbv_sim_new(c"open".as_ptr(), c"none".as_ptr(), 1, start, true, true);
             assert!(!h.is_null());
             let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
             for _ in 0..40 {
                 nbv_sim_step(h, 0.5, 0.0, 0.05, &mut p, &mut v, &mut w);
             }
-            // The front edge (0.255 m ahead) stops short of the edge: a disc
-            // of the inscribed radius would have gone 0.04 m further.
-            assert!(p.y > -8.0 + 0.255 && p.y < -8.0 + 0.255 + 0.05, "{p:?}");
+            // The front edge (0.255 m ahead) stops short of the edge (moved
+            // with the world by half a cell): a disc of the inscribed
+            // radius would have gone 0.04 m further.
+            let edge = -8.0 + 0.125 + 0.255;
+            assert!(p.y > edge && p.y < edge + 0.05, "{p:?}");
             let mut contacts = 0;
             assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
             assert!(contacts > 10, "{contacts}");
             nbv_sim_free(h);
         }
+    }
+
+    /// What one handle drove and saw: its offset, its poses (and speeds)
+    /// and its first clouds.
+    unsafe fn drive(
+        seed: u64,
+        deterministic: bool,
+        drift: bool,
+    ) -> (NbvPoint, Vec<NbvPose>, Vec<f32>) {
+        let start = NbvPose {
+            x: 3.0,
+            y: -6.0,
+            yaw: std::f64::consts::FRAC_PI_2,
+        };
+        unsafe {
+            let h = nbv_sim_new(
+                c"open".as_ptr(),
+                c"high".as_ptr(),
+                seed,
+                start,
+                deterministic,
+                drift,
+            );
+            assert!(!h.is_null());
+            let mut off = NbvPoint::default();
+            assert_eq!(nbv_sim_offset(h, &mut off), NbvStatus::Ok);
+            let (mut poses, mut clouds) = (Vec::new(), Vec::new());
+            for k in 0..60 {
+                let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
+                nbv_sim_step(h, 0.3, 0.3, 0.05, &mut p, &mut v, &mut w);
+                // The speeds as the wheels carried the command out.
+                poses.push(p);
+                poses.push(NbvPose {
+                    x: v,
+                    y: w,
+                    yaw: 0.0,
+                });
+                if k % 20 == 0 {
+                    let (mut xyz, mut n) = (std::ptr::null(), 0usize);
+                    assert_eq!(nbv_sim_cloud(h, 8, &mut xyz, &mut n), NbvStatus::Ok);
+                    clouds.extend_from_slice(std::slice::from_raw_parts(xyz, 3 * n));
+                }
+            }
+            nbv_sim_free(h);
+            (off, poses, clouds)
+        }
+    }
+
+    #[test]
+    fn a_seed_draws_the_run_an_episode_of_that_seed_draws() {
+        use nbv_sim::episode::{self, EpisodeConfig, PlannerKind};
+        let (off, poses, clouds) = unsafe { drive(11, false, true) };
+        // The episode of the same seed moves the world by the same offset.
+        let mut cfg = EpisodeConfig::new(
+            World::open(),
+            PlannerKind::B35,
+            "high",
+            Pose2::new(3.0, -6.0, std::f64::consts::FRAC_PI_2),
+            11,
+        )
+        .unwrap();
+        cfg.timeout_s = 0.5;
+        let (result, _) = episode::run(&cfg).unwrap();
+        assert_eq!(result.grid_offset_m, [off.x, off.y]);
+        assert_ne!((off.x, off.y), (0.125, 0.125));
+        // One seed, one run; another seed, another; deterministic, none of
+        // the variation (no odometry drift, actuation or stereo noise).
+        let again = unsafe { drive(11, false, true) };
+        assert_eq!((again.0.x, again.0.y), (off.x, off.y));
+        assert_eq!(again.1, poses);
+        assert_eq!(again.2, clouds);
+        let other = unsafe { drive(12, false, true) };
+        assert_ne!(other.1, poses);
+        assert_ne!(other.2, clouds);
+        let (d_off, d_poses, _) = unsafe { drive(11, true, true) };
+        assert_eq!((d_off.x, d_off.y), (0.125, 0.125));
+        let (d_off2, d_poses2, _) = unsafe { drive(12, true, true) };
+        assert_eq!((d_off2.x, d_off2.y), (0.125, 0.125));
+        // Without actuation noise or odometry errors the seed no longer
+        // changes where the robot believes it drove, or its speeds.
+        assert_eq!(d_poses, d_poses2);
+        assert_ne!(d_poses, poses);
+        let speeds = |p: &[NbvPose]| p.last().map(|s| (s.x, s.y)).unwrap();
+        assert_eq!(speeds(&d_poses), (0.3, 0.3));
+        let (v, w) = speeds(&poses);
+        assert!(v != 0.3 && (v - 0.3).abs() < 0.1 && w != 0.3, "{v} {w}");
+        // Without the drift, the same wheels (the same speeds) and another
+        // belief of where they went.
+        let (_, localised, _) = unsafe { drive(11, false, false) };
+        assert_ne!(localised, poses);
+        let every_speed = |p: &[NbvPose]| {
+            p.iter()
+                .skip(1)
+                .step_by(2)
+                .map(|s| (s.x, s.y))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(every_speed(&localised), every_speed(&poses));
     }
 }

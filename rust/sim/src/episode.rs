@@ -14,7 +14,7 @@ use crate::camera::CameraModel;
 use crate::noise::NoiseModel;
 use crate::robot::{ControllerParams, Robot, RobotModel};
 use crate::sensor::Sensor;
-use crate::variation::Variation;
+use crate::variation::{RunDraws, Variation};
 use crate::world::World;
 use nbv_core::DenseGrid;
 use nbv_core::{
@@ -312,28 +312,31 @@ pub fn run(cfg: &EpisodeConfig) -> Result<(EpisodeResult, EpisodeTrace), String>
     };
     let mut tree = mapper.new_tree().map_err(|e| e.to_string())?;
     let v = &cfg.variation;
-    let offset = v.grid_offset(cfg.seed, mapper.resolution_m);
-    let world = cfg.world.translated(offset.0, offset.1);
-    let start = Pose2::new(
-        cfg.start.x + offset.0,
-        cfg.start.y + offset.1,
-        cfg.start.yaw,
+    let RunDraws {
+        offset,
+        mut odometry,
+        mut actuation,
+        stereo,
+    } = v.draws(
+        cfg.seed,
+        mapper.resolution_m,
+        cfg.start,
+        cfg.camera.focal_px(),
     );
+    let world = cfg.world.translated(offset.0, offset.1);
     let goal = Goal {
         x: world.goal.0,
         y: world.goal.1,
         yaw: None,
     };
-    let mut odometry = v.odometry(cfg.seed, start);
-    let mut actuation = v.actuation(cfg.seed);
     let mut sensor = Sensor::new(
         &cfg.camera,
         cfg.noise,
         nbv_core::rrt::rng_for(cfg.seed, NOISE_STREAM),
-        Some(v.stereo(cfg.seed, cfg.camera.focal_px())),
+        Some(stereo),
         cfg.cloud_stride,
     );
-    let mut robot = Robot::new(start);
+    let mut robot = Robot::new(odometry.estimate);
     let mut trace = EpisodeTrace {
         trajectory: vec![cfg.start],
         hypotheses: Vec::new(),

@@ -165,6 +165,35 @@ impl Variation {
     }
 }
 
+/// What a run draws from its seed before it starts. The episodes and the
+/// ROS simulator node both take their run from here, so that one seed
+/// puts the world at the same offset and gives the same noise in both.
+#[derive(Debug, Clone)]
+pub struct RunDraws {
+    /// The world's offset against the map grid (m): the run's world is the
+    /// world file's moved by it.
+    pub offset: (f64, f64),
+    /// Starts at the start moved by the offset.
+    pub odometry: Odometry,
+    pub actuation: Actuation,
+    pub stereo: StereoNoise,
+}
+
+impl Variation {
+    /// The draws of the run of `seed` on a map grid of `resolution_m`, from
+    /// `start` (in the world file's frame), with a camera of `focal_px`.
+    pub fn draws(&self, seed: u64, resolution_m: f64, start: Pose2, focal_px: f64) -> RunDraws {
+        let offset = self.grid_offset(seed, resolution_m);
+        let start = Pose2::new(start.x + offset.0, start.y + offset.1, start.yaw);
+        RunDraws {
+            offset,
+            odometry: self.odometry(seed, start),
+            actuation: self.actuation(seed),
+            stereo: self.stereo(seed, focal_px),
+        }
+    }
+}
+
 /// What the robot believes its pose is: the true motion of each step with
 /// the run's scale error and heading drift.
 #[derive(Debug, Clone, Copy)]
