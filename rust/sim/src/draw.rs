@@ -127,8 +127,20 @@ impl Canvas {
     }
 
     /// The classified grid, one rectangle per cell.
+    ///
+    /// Each cell edge is turned into a pixel once, and a cell spans from
+    /// its own edge to its neighbour's: rounding both corners of every cell
+    /// on its own (x and x + resolution) rounds a shared edge two ways where
+    /// the scale is no multiple of the cell size, and left 1-pixel seams of
+    /// background in regular columns across the picture.
     pub fn cells(&mut self, cells: &CellsReport) {
         let g = cells.geometry;
+        let columns: Vec<i32> = (0..=g.width)
+            .map(|ix| self.px(g.origin_x + ix as f64 * g.resolution, 0.0).x)
+            .collect();
+        let rows: Vec<i32> = (0..=g.height)
+            .map(|iy| self.px(0.0, g.origin_y + iy as f64 * g.resolution).y)
+            .collect();
         for iy in 0..g.height {
             for ix in 0..g.width {
                 let color = match cells.classes[g.index(ix, iy)] {
@@ -137,9 +149,16 @@ impl Canvas {
                     CellClass::Uncertain => colors::UNCERTAIN,
                     CellClass::Unknown => colors::UNKNOWN,
                 };
-                let x = g.origin_x + ix as f64 * g.resolution;
-                let y = g.origin_y + iy as f64 * g.resolution;
-                self.fill_rect((x, y), (x + g.resolution, y + g.resolution), color);
+                // Rows count down the picture: cell iy lies between row
+                // edges iy + 1 (its top) and iy.
+                let (left, top) = (columns[ix], rows[iy + 1]);
+                let size = Size::new(
+                    (columns[ix + 1] - left).max(1) as u32,
+                    (rows[iy] - top).max(1) as u32,
+                );
+                let _ = Rectangle::new(Point::new(left, top), size)
+                    .into_styled(PrimitiveStyle::with_fill(color))
+                    .draw(self);
             }
         }
     }
@@ -561,4 +580,51 @@ pub fn world_picture(world: &crate::world::World) -> Canvas {
         colors::TEXT,
     );
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nbv_core::map::GridGeometry;
+    use std::sync::Arc;
+
+    /// Cells tile the picture whatever the scale: on a real map at 0.08 m
+    /// the picture's scale is no multiple of the cell size, and edges
+    /// rounded cell by cell left 1-pixel seams of background between cells.
+    #[test]
+    fn cells_tile_the_picture_at_any_scale() {
+        let geometry = GridGeometry {
+            origin_x: -3.37,
+            origin_y: 11.93,
+            resolution: 0.08,
+            width: 137,
+            height: 61,
+        };
+        let cells = CellsReport {
+            geometry,
+            classes: Arc::new(vec![CellClass::Unknown; geometry.width * geometry.height]),
+        };
+        for px_per_m in [8.0, 12.5, 13.7, 25.0, 30.0, 37.5, 60.0] {
+            let mut c = Canvas::new(geometry.bounds(), px_per_m);
+            c.cells(&cells);
+            let (w, h) = (c.map_width_px, c.map_height_px);
+            let image = c.image.clone();
+            let unknown = Rgb([
+                colors::UNKNOWN.r(),
+                colors::UNKNOWN.g(),
+                colors::UNKNOWN.b(),
+            ]);
+            // Every pixel the grid covers (the last row and column may be
+            // a partial pixel the rounding up of the canvas added).
+            for y in 0..h - 1 {
+                for x in 0..w - 1 {
+                    assert_eq!(
+                        *image.get_pixel(x, y),
+                        unknown,
+                        "background at pixel ({x}, {y}) at {px_per_m} px/m"
+                    );
+                }
+            }
+        }
+    }
 }
