@@ -11,6 +11,9 @@ p_h: 0.75
 c_n: 2
 # Manhattan radius (cells) masked around hypothesis 1's unknown/uncertain cells.
 d_hyp: 4
+# Path hypotheses planned at most (the paper: 2); each further one is planned
+# with the cells round the unknown/uncertain cells of all before it masked.
+num_hypotheses: 2
 # Radius (m) round start and goal that the mask spares (footprint + two cells).
 mask_protect_radius_m: 0.84
 # Candidate NBV poses, and the radius (m) of their RRT around the robot.

@@ -1,6 +1,10 @@
 //! Path hypotheses (Sec. IV-A): hypothesis 1 by A\* with U free, and
 //! hypothesis 2 by A\* on a copy of the map where the cells near path 1's
-//! U and N cells are marked as obstacles (the D_HYP mask).
+//! U and N cells are marked as obstacles (the D_HYP mask). Further
+//! hypotheses (the paper's footnote; K = `num_hypotheses`) follow the same
+//! rule: hypothesis k + 1 is planned with the U and N cells of hypotheses
+//! 1 … k all masked, so each is a way round every uncertain stretch of the
+//! ones before it.
 
 use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
 use crate::bitgrid::BitGrid;
@@ -226,23 +230,28 @@ pub fn mask_cells(
 pub struct HypothesisSet {
     /// Hypothesis 1: A\* with U free.
     pub first: Hypothesis,
-    /// None when hypothesis 1 is certain or no second path exists.
-    pub second: Option<Hypothesis>,
-    /// The cells the D_HYP mask marked as obstacles (empty when no second
-    /// hypothesis was attempted).
+    /// Hypotheses 2 … K in the order they were planned; empty when
+    /// hypothesis 1 is certain or no way round its mask exists.
+    pub others: Vec<Hypothesis>,
+    /// The cells the D_HYP mask round hypothesis 1 marked as obstacles
+    /// (empty when no second hypothesis was attempted).
     pub mask: Vec<usize>,
-    /// The time budget ran out before hypothesis 2 was found or ruled out.
-    pub second_cut_short: bool,
+    /// The hypothesis (its number, from 2) the time budget ran out before
+    /// finding or ruling out; the ones before it stand.
+    pub cut_short: Option<usize>,
 }
 
 impl HypothesisSet {
     /// The hypotheses sorted by length: index 0 has rank k = 1.
     pub fn ranked(&self) -> Vec<&Hypothesis> {
-        let mut v: Vec<&Hypothesis> = std::iter::once(&self.first)
-            .chain(self.second.as_ref())
-            .collect();
+        let mut v: Vec<&Hypothesis> = std::iter::once(&self.first).chain(&self.others).collect();
         v.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
         v
+    }
+
+    /// Every hypothesis, hypothesis 1 first.
+    pub fn into_vec(self) -> Vec<Hypothesis> {
+        std::iter::once(self.first).chain(self.others).collect()
     }
 }
 
@@ -253,9 +262,24 @@ pub struct HypothesisSettings {
     pub d_hyp: u32,
     /// Radius (m) round start and goal that the mask spares.
     pub protect_radius_m: f64,
+    /// K: at most this many hypotheses.
+    pub count: u32,
 }
 
-/// Plans hypothesis 1 and, when it crosses U or N cells, hypothesis 2.
+impl HypothesisSettings {
+    /// The settings `params` holds.
+    pub fn from_params(p: &crate::Params) -> Self {
+        Self {
+            d_hyp: p.d_hyp,
+            protect_radius_m: p.mask_protect_radius_m,
+            count: p.num_hypotheses,
+        }
+    }
+}
+
+/// Plans hypothesis 1 and, while the last one crosses U or N cells and
+/// fewer than K exist, the next one round the masked U and N cells of all
+/// so far.
 pub fn generate(
     snap: &Snapshot,
     astar: &mut AStar,
@@ -281,50 +305,59 @@ pub fn generate(
         other => (other?, &snap.passable),
     };
     let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, goal, None));
-    if first.is_certain() {
-        return Ok(HypothesisSet {
-            first,
-            second: None,
-            mask: Vec::new(),
-            second_cut_short: false,
-        });
+    let mut set = HypothesisSet {
+        first,
+        others: Vec::new(),
+        mask: Vec::new(),
+        cut_short: None,
+    };
+    if set.first.is_certain() {
+        return Ok(set);
     }
-    let seeds = unsure_cells_along(snap, &first.poses);
-    // Hypothesis 1 is a plan already: when the budget runs out on the way
-    // to hypothesis 2, the call goes on without it and says so.
+    let mut seeds = unsure_cells_along(snap, &set.first.poses);
     let protected = [(start.x, start.y), (goal.x, goal.y)];
-    let second = mask_cells(
-        snap,
-        &seeds,
-        settings.d_hyp,
-        &protected,
-        settings.protect_radius_m,
-        deadline,
-    )
-    .and_then(|mask| {
-        let masked = masked_passable(snap, passable, &mask, deadline)?;
-        match astar.search(g, &masked, start_cell, goal) {
-            Ok(p) => Ok((mask, Some(p))),
-            Err(SearchFailure::OutOfTime) => Err(OutOfTime("hypothesis 2")),
-            Err(_) => Ok((mask, None)),
+    while set.others.len() + 1 < settings.count as usize {
+        // The hypotheses so far are plans already: when the budget runs
+        // out on the way to the next, the call goes on without it and says
+        // so.
+        let next = mask_cells(
+            snap,
+            &seeds,
+            settings.d_hyp,
+            &protected,
+            settings.protect_radius_m,
+            deadline,
+        )
+        .and_then(|mask| {
+            let masked = masked_passable(snap, passable, &mask, deadline)?;
+            match astar.search(g, &masked, start_cell, goal) {
+                Ok(p) => Ok((mask, Some(p))),
+                Err(SearchFailure::OutOfTime) => Err(OutOfTime("a further hypothesis")),
+                Err(_) => Ok((mask, None)),
+            }
+        });
+        let (mask, path) = match next {
+            Ok(found) => found,
+            Err(_) => {
+                set.cut_short = Some(set.others.len() + 2);
+                break;
+            }
+        };
+        if set.others.is_empty() {
+            set.mask = mask;
         }
-    });
-    Ok(match second {
-        Ok((mask, path)) => HypothesisSet {
-            first,
-            second: path.map(|p| {
-                Hypothesis::from_poses(snap, poses_from_cells(snap, &p, start, goal, None))
-            }),
-            mask,
-            second_cut_short: false,
-        },
-        Err(_) => HypothesisSet {
-            first,
-            second: None,
-            mask: Vec::new(),
-            second_cut_short: true,
-        },
-    })
+        let Some(path) = path else { break };
+        let h = Hypothesis::from_poses(snap, poses_from_cells(snap, &path, start, goal, None));
+        // A certain way round masks nothing new: the next search would
+        // find it again.
+        let certain = h.is_certain();
+        seeds.extend(unsure_cells_along(snap, &h.poses));
+        set.others.push(h);
+        if certain {
+            break;
+        }
+    }
+    Ok(set)
 }
 
 /// The A\* validity of the map copy with the masked cells as obstacles: a

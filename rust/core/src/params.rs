@@ -210,6 +210,11 @@ pub struct Params {
     /// D_HYP in the paper: Manhattan radius (cells) masked as obstacles around
     /// every U/N cell along hypothesis 1 to force hypothesis 2 elsewhere. Paper: 4.
     pub d_hyp: u32,
+    /// K: how many path hypotheses Stage 1 plans at most. Each after the
+    /// first is planned with the D_HYP mask round the U/N cells of all
+    /// before it; the objective ranks them all, a candidate must relink to
+    /// all. Paper: 2 (its footnote allows more).
+    pub num_hypotheses: u32,
     /// Radius (m) around start and goal inside which the D_HYP mask is not
     /// applied ("unless they are close to the start and goal pose"). Not fixed
     /// by the paper; default: footprint radius plus two 0.25 m cells.
@@ -301,6 +306,7 @@ impl Default for Params {
             p_h: 0.75,
             c_n: 2,
             d_hyp: 4,
+            num_hypotheses: 2,
             mask_protect_radius_m: 0.34 + 0.5,
             num_candidates: 200,
             r_rrt_m: 4.0,
@@ -338,6 +344,10 @@ const MAX_FOOTPRINT_M: f64 = 10.0;
 /// The Manhattan diameter of the largest grid (2 · 32 768 cells): a larger
 /// D_HYP masks nothing more.
 const MAX_D_HYP: u32 = 65_536;
+/// Every hypothesis costs an A\* search, a relinking target and a route;
+/// past a handful each further one is a longer detour round all the others,
+/// which no view would be chosen to resolve.
+const MAX_HYPOTHESES: u32 = 6;
 /// Largest tree (nodes): 500 times the paper's 200 candidates.
 const MAX_TREE_NODES: u32 = 100_000;
 /// Largest number of extension attempts per requested node.
@@ -498,6 +508,7 @@ const RANGES: &[(&str, Range)] = &[
         count(0.0, End::At(crate::footprint::MAX_FOOTPRINT_CELLS as f64)),
     ),
     ("d_hyp", count(0.0, End::At(MAX_D_HYP as f64))),
+    ("num_hypotheses", count(2.0, End::At(MAX_HYPOTHESES as f64))),
     ("mask_protect_radius_m", closed(0.0, MAX_LENGTH_M)),
     ("num_candidates", count(1.0, End::At(MAX_TREE_NODES as f64))),
     ("r_rrt_m", above(0.0, End::At(MAX_LENGTH_M))),

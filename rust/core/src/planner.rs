@@ -369,10 +369,7 @@ impl NbvPlanner {
     }
 
     fn settings(&self) -> HypothesisSettings {
-        HypothesisSettings {
-            d_hyp: self.params.d_hyp,
-            protect_radius_m: self.params.mask_protect_radius_m,
-        }
+        HypothesisSettings::from_params(&self.params)
     }
 
     fn region(&self, req: &PlanRequest) -> GoalRegion {
@@ -426,10 +423,15 @@ impl NbvPlanner {
                         w.detour_m
                     ),
                 };
+                let lengths: Vec<String> = s1
+                    .ranked()
+                    .iter()
+                    .map(|h| format!("{:.2} m", h.length_m))
+                    .collect();
                 let reason = format!(
-                    "Stage 1: two hypotheses ({:.2} m, {:.2} m), {why} (candidate #{} of {}), through the NBV pose to the goal",
-                    s1.ranked()[0].length_m,
-                    s1.ranked()[1].length_m,
+                    "Stage 1: {} hypotheses ({}), {why} (candidate #{} of {}), through the NBV pose to the goal",
+                    count_word(lengths.len()),
+                    lengths.join(", "),
                     choice.rank + 1,
                     s1.candidates.len()
                 );
@@ -654,6 +656,13 @@ pub(crate) fn end_on_goal(
         plan.push(Pose2::new(goal.x, goal.y, yaw));
     }
     plan
+}
+
+/// A small count as a word, as the reasons spell them.
+fn count_word(n: usize) -> String {
+    ["zero", "one", "two", "three", "four", "five", "six"]
+        .get(n)
+        .map_or_else(|| n.to_string(), |w| (*w).to_string())
 }
 
 /// Fills a report with what Stage 1 found.

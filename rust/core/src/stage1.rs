@@ -125,18 +125,15 @@ pub fn run(
 ) -> Result<Stage1, SearchFailure> {
     let mut timings = Stage1Timings::default();
     let t = Instant::now();
-    let settings = HypothesisSettings {
-        d_hyp: params.d_hyp,
-        protect_radius_m: params.mask_protect_radius_m,
-    };
+    let settings = HypothesisSettings::from_params(params);
     let hypotheses = generate(snap, astar, start, goal, settings, deadline)?;
     timings.hypotheses_ms = elapsed_ms(t);
     let done = |hypotheses: HypothesisSet, result, timings| {
-        let cut_short = if hypotheses.second_cut_short {
-            vec!["hypothesis 2 (not found in time)".to_string()]
-        } else {
-            Vec::new()
-        };
+        let cut_short = hypotheses
+            .cut_short
+            .map(|k| format!("hypothesis {k} (not found in time)"))
+            .into_iter()
+            .collect();
         Ok(Stage1 {
             hypotheses,
             candidates: Vec::new(),
@@ -149,7 +146,7 @@ pub fn run(
     if hypotheses.first.is_certain() {
         return done(hypotheses, Stage1Result::Certain, timings);
     }
-    if hypotheses.second.is_none() {
+    if hypotheses.others.is_empty() {
         return done(hypotheses, Stage1Result::SingleHypothesis, timings);
     }
 
@@ -206,7 +203,13 @@ pub fn run(
         params.gamma,
         &deadline.until(OBJECTIVE_SHARE),
     );
-    let mut cut_short = Vec::new();
+    // A further hypothesis the budget cut short (K > 2): the call goes on
+    // with those found.
+    let mut cut_short: Vec<String> = hypotheses
+        .cut_short
+        .map(|k| format!("hypothesis {k} (not found in time)"))
+        .into_iter()
+        .collect();
     if tree.nodes.len() <= n && deadline.at(RRT_SHARE).is_some_and(|d| t_rrt_end >= d) {
         cut_short.push(format!(
             "RRT ({} of {n} candidate nodes)",
@@ -405,7 +408,9 @@ impl OptCandidates<'_> {
         &self,
         relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
     ) -> Result<OptFound, bool> {
-        let (h1, h2) = (self.ranked[0], self.ranked[1]);
+        // With more than two hypotheses, "the other way" once a view has
+        // shown hypothesis 1 blocked is the shortest of the others.
+        let (h1, others) = (self.ranked[0], &self.ranked[1..]);
         let l1 = worth::pulled_length(self.snap, h1, &self.until);
         let shows = worth::shows(
             self.snap,
@@ -420,7 +425,11 @@ impl OptCandidates<'_> {
             .iter()
             .zip(&shows)
             .map(|(p, &v)| {
-                let (b1, b2) = (worth::join_estimate(p, h1), worth::join_estimate(p, h2));
+                let b1 = worth::join_estimate(p, h1);
+                let b2 = others
+                    .iter()
+                    .map(|h| worth::join_estimate(p, h))
+                    .fold(f64::INFINITY, f64::min);
                 Worth::new(self.prior, v, b2 - b1, self.start.distance(p) + b1 - l1).margin_m
             })
             .collect();
@@ -442,7 +451,11 @@ impl OptCandidates<'_> {
                     .enumerate()
                     .map(|(k, h)| self.route(&relinked, k, h))
                     .collect();
-                let (r1, r2) = (path_length(&routes[0]), path_length(&routes[1]));
+                let r1 = path_length(&routes[0]);
+                let r2 = routes[1..]
+                    .iter()
+                    .map(|r| path_length(r))
+                    .fold(f64::INFINITY, f64::min);
                 let w = Worth::new(
                     self.prior,
                     shows[i],

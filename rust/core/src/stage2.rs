@@ -199,7 +199,7 @@ pub fn decide(
     let mut set = survivors.clone();
     let mut replaced = false;
     if let Ok(new) = generate(snap, astar, robot, goal, settings, deadline) {
-        let fresh: Vec<Hypothesis> = std::iter::once(new.first).chain(new.second).collect();
+        let fresh: Vec<Hypothesis> = new.into_vec();
         let new_unsure: usize = fresh.iter().map(Hypothesis::unsure_cells).sum();
         if new_unsure < old_unsure {
             set = fresh;

@@ -38,10 +38,7 @@ fn the_mask_spares_cells_near_start_and_goal() {
     let req = request(&m, 0);
     let snap = snapshot(&m, &params, &req);
     let goal = goal_region(&req, &params);
-    let settings = HypothesisSettings {
-        d_hyp: params.d_hyp,
-        protect_radius_m: params.mask_protect_radius_m,
-    };
+    let settings = HypothesisSettings::from_params(&params);
     let set = generate(
         &snap,
         &mut AStar::new(),
@@ -72,7 +69,11 @@ fn the_mask_spares_cells_near_start_and_goal() {
         .fold(0.0, f64::max);
     assert!(max_off > 0.9 && max_off < 1.6, "{max_off}");
     // Hypothesis 2 leaves the protected start and reaches the protected goal.
-    let second = set.second.expect("a way round the mask exists");
+    let second = set
+        .others
+        .first()
+        .cloned()
+        .expect("a way round the mask exists");
     assert!(
         second.poses.iter().any(|p| (p.y - req.start.y).abs() > 1.0),
         "it detours round the masked band"
@@ -119,4 +120,118 @@ fn uncertain_cells_are_tolerated_up_to_c_n() {
         .plan(&sparse.grid, &request(&sparse, 0))
         .unwrap_err()
         .is_unreachable());
+}
+
+/// A wall between S and G with three gaps of unknown cells, left, middle
+/// and right, each more than D_HYP from the next.
+const THREE_WAYS: &str = "
+    #########################################
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #...................G...................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #####?????#########?????#########?????###
+    #####?????#########?????#########?????###
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #...................S...................#
+    #.......................................#
+    #.......................................#
+    #.......................................#
+    #########################################
+";
+
+/// Which gap (0 left, 1 middle, 2 right) a hypothesis crosses the wall by.
+fn gap_of(m: &nbv_core::map::AsciiMap, h: &nbv_core::hypotheses::Hypothesis) -> usize {
+    let wall_y = m.marks[&'S'].1 + 1.6;
+    let p = h
+        .poses
+        .iter()
+        .min_by(|a, b| (a.y - wall_y).abs().total_cmp(&(b.y - wall_y).abs()))
+        .unwrap();
+    let third = m.marks[&'S'].0 * 2.0 / 3.0;
+    ((p.x / third) as usize).min(2)
+}
+
+#[test]
+fn a_third_hypothesis_goes_round_the_masks_of_the_first_two() {
+    let m = ascii(THREE_WAYS);
+    let req = request(&m, 0);
+    let with = |k: u32| {
+        let params = Params {
+            num_hypotheses: k,
+            ..Params::default()
+        };
+        let snap = snapshot(&m, &params, &req);
+        generate(
+            &snap,
+            &mut AStar::new(),
+            req.start,
+            &goal_region(&req, &params),
+            HypothesisSettings::from_params(&params),
+            &nbv_core::budget::Deadline::none(),
+        )
+        .unwrap()
+    };
+    let two = with(2);
+    assert_eq!(two.others.len(), 1);
+    // Straight through the middle first, then one side.
+    assert_eq!(gap_of(&m, &two.first), 1);
+    let side = gap_of(&m, &two.others[0]);
+    assert_ne!(side, 1);
+    let three = with(3);
+    assert_eq!(three.others.len(), 2);
+    // The first two as with K = 2 (the default plans exactly as before),
+    // the third through the gap neither of them takes.
+    assert_eq!(three.first, two.first);
+    assert_eq!(three.others[0], two.others[0]);
+    let gaps: Vec<usize> = three.ranked().iter().map(|h| gap_of(&m, h)).collect();
+    let mut sorted = gaps.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, vec![0, 1, 2], "{gaps:?}");
+    // There is no fourth way: K = 4 finds the same three.
+    assert_eq!(with(4).others.len(), 2);
+    // Out of range.
+    for k in [0, 1, 7] {
+        assert!(Params {
+            num_hypotheses: k,
+            ..Params::default()
+        }
+        .validate()
+        .is_err());
+    }
+}
+
+#[test]
+fn with_three_hypotheses_a_look_relinks_to_all_three() {
+    use nbv_core::GlobalPlanner;
+    let m = ascii(THREE_WAYS);
+    let req = request(&m, 0);
+    let mut p = nbv_core::NbvPlanner::new(Params {
+        num_hypotheses: 3,
+        ..Params::default()
+    })
+    .unwrap();
+    let plan = p.plan(&m.grid, &req).expect("a plan");
+    let report = p.last_report().unwrap();
+    assert_eq!(report.hypotheses.len(), 3, "{}", report.reason);
+    let nbv = report.nbv.as_ref().expect("an NBV pose");
+    assert!(
+        report.reason.contains("three hypotheses"),
+        "{}",
+        report.reason
+    );
+    // The plan runs through the NBV pose to the goal.
+    assert!(plan
+        .plan
+        .iter()
+        .any(|q| (q.x - nbv.pose.x).hypot(q.y - nbv.pose.y) < 0.3));
 }

@@ -132,6 +132,7 @@ fn a_pose_facing_the_unknown_scores_higher_than_one_facing_away() {
         HypothesisSettings {
             d_hyp: 4,
             protect_radius_m: 0.84,
+            count: 2,
         },
         &nbv_core::budget::Deadline::none(),
     )
