@@ -10,7 +10,15 @@
   <!-- "x,y,yaw_deg" in the map frame; "world" sends the world's goal, "none" sends nothing. -->
   <arg name="goal" default="world"/>
   <arg name="noise" default="low"/>
+  <!-- The seed draws the run as an episode of the same seed (nbv episode) draws it: the noise and
+       the run-to-run variation (world offset against the map grid,
+       odometry drift, actuation and stereo noise); deterministic:=true turns
+       the variation off, as the episodes' deterministic switch does. odometry_drift:=false
+       keeps the odometry exact, as a localised robot's map pose is (runs
+       of many goals; the episodes have no localisation). -->
   <arg name="seed" default="1"/>
+  <arg name="deterministic" default="false"/>
+  <arg name="odometry_drift" default="true"/>
   <!-- NBVPlanner or ThresholdPlanner, or any global planner as pkg/Class
        (e.g. navfn/NavfnROS, move_base's default, to compare). -->
   <arg name="planner" default="NBVPlanner"/>
@@ -35,6 +43,8 @@
     <param name="start" value="$(arg start)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="deterministic" value="$(arg deterministic)"/>
+    <param name="odometry_drift" value="$(arg odometry_drift)"/>
     <param name="clock" value="$(arg sim_time)"/>
   </node>
 

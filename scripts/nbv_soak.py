@@ -52,6 +52,19 @@ def say(text):
     print(text, flush=True)
 
 
+def world_offset(timeout=60.0):
+    """nbv_sim_node's ~world_offset (dx, dy): the world lies at its run's
+    offset against the map grid, so the world file's (x, y) is at
+    (x + dx, y + dy) in the map frame."""
+    end = time.time() + timeout
+    while time.time() < end and not rospy.is_shutdown():
+        if rospy.has_param("/nbv_sim/world_offset"):
+            dx, dy = rospy.get_param("/nbv_sim/world_offset")
+            return float(dx), float(dy)
+        time.sleep(0.2)
+    raise RuntimeError("nbv_sim_node set no ~world_offset within %.0f s" % timeout)
+
+
 def box_distance(box, x, y):
     """Distance from (x, y) to an axis-aligned box's footprint (0 inside)."""
     (x0, y0, _), (x1, y1, _) = box["min"], box["max"]
@@ -85,6 +98,8 @@ def node_pid(name):
 class Soak:
     def __init__(self):
         self.lock = threading.Lock()
+        # Poses in the world file's frame, as the goals are drawn.
+        self.offset = world_offset()
         self.pose = None
         self.calls = []  # (wall time, call_ms)
         self.memory = {}  # node -> [(wall time, KiB)]
@@ -94,7 +109,7 @@ class Soak:
     def on_odom(self, msg):
         p = msg.pose.pose.position
         with self.lock:
-            self.pose = (p.x, p.y)
+            self.pose = (p.x - self.offset[0], p.y - self.offset[1])
 
     def on_outcome(self, msg):
         try:
@@ -184,8 +199,8 @@ def run():
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = "map"
         goal.target_pose.header.stamp = rospy.Time.now()
-        goal.target_pose.pose.position.x = x
-        goal.target_pose.pose.position.y = y
+        goal.target_pose.pose.position.x = x + soak.offset[0]
+        goal.target_pose.pose.position.y = y + soak.offset[1]
         goal.target_pose.pose.orientation.w = 1.0
         started = time.time()
         client.send_goal(goal)

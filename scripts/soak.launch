@@ -18,5 +18,8 @@
     <arg name="goal" value="none"/>
     <arg name="rviz" value="false"/>
     <arg name="mapper_respawn" value="true"/>
+    <!-- An hour of goals: a robot in service is localised; odometry alone
+         would drift by metres and the map with it. -->
+    <arg name="odometry_drift" value="false"/>
   </include>
 </launch>

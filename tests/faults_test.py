@@ -142,8 +142,9 @@ class FaultSuite(MoveBaseTest):
         return [t for n, lv, t in self.log if n == node and lv >= level and all(w in t for w in words)]
 
     def map_pose(self):
+        """Where the robot is in the map, in the world file's frame."""
         t = self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(2.0))
-        return t.transform.translation.x, t.transform.translation.y
+        return self.nav.to_world(t.transform.translation.x, t.transform.translation.y)
 
 
 

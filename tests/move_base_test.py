@@ -17,8 +17,10 @@ planner by name), ~test_name (the result's name; move_base_SCENARIO).
 """
 import json
 import math
+import os
 import struct
 import subprocess
+import sys
 import toml
 import threading
 import time
@@ -32,6 +34,9 @@ from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry, Path
 from std_msgs.msg import String, UInt64
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from nbv_soak import world_offset  # noqa: E402
 
 try:  # MBF's messages, where MBF is installed (the mbf scenarios)
     import mbf_msgs.msg as mbf_msgs
@@ -58,6 +63,7 @@ class Navigation:
         planner = planner.split("/")[-1]
         self.mbf = navigation == "mbf"
         self.planner, self.controller = planner, controller
+        self.offset = world_offset()
         node = "/move_base_flex" if self.mbf else "/move_base"
         self.lock = threading.Lock()
         self.poses = []  # (t, x, y, yaw)
@@ -82,11 +88,16 @@ class Navigation:
             self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         assert self.client.wait_for_server(rospy.Duration(90.0)), "no %s action server" % navigation
 
+    # Goals and poses here are in the world file's frame (the tests' boxes
+    # and goals); the map frame has the world at the run's offset.
+    def to_world(self, x, y):
+        return x - self.offset[0], y - self.offset[1]
+
     def on_odom(self, m):
         p, q = m.pose.pose.position, m.pose.pose.orientation
         yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
         with self.lock:
-            self.poses.append((time.time(), p.x, p.y, yaw))
+            self.poses.append((time.time(),) + self.to_world(p.x, p.y) + (yaw,))
 
     def on_contacts(self, m):
         with self.lock:
@@ -110,13 +121,13 @@ class Navigation:
     def on_nbv(self, m):
         if m.header.frame_id:
             with self.lock:
-                self.nbv.append((time.time(), m.pose.position.x, m.pose.position.y))
+                self.nbv.append((time.time(),) + self.to_world(m.pose.position.x, m.pose.position.y))
 
     def on_plan(self, m):
         if m.poses:
             p = m.poses[-1].pose.position
             with self.lock:
-                self.plans.append((time.time(), p.x, p.y))
+                self.plans.append((time.time(),) + self.to_world(p.x, p.y))
 
     def on_map(self, _):
         with self.lock:
@@ -137,8 +148,8 @@ class Navigation:
             g = MoveBaseGoal()
         g.target_pose.header.frame_id = "map"
         g.target_pose.header.stamp = rospy.Time.now()
-        g.target_pose.pose.position.x = x
-        g.target_pose.pose.position.y = y
+        g.target_pose.pose.position.x = x + self.offset[0]
+        g.target_pose.pose.position.y = y + self.offset[1]
         g.target_pose.pose.orientation.w = 1.0
         self.client.send_goal(g)
         return time.time()
@@ -429,17 +440,20 @@ class MbfOutcomes(unittest.TestCase):
             time.sleep(0.2)
         assert len(maps) >= 3, "no octomap_full"
         time.sleep(1.0)  # the binary map has reached BinaryNBV
+        cls.offset = world_offset()
 
     def get_path(self, x, y, planner="NBVPlanner", tolerance=0.0, start=None, timeout=60.0):
         goal = mbf_msgs.GetPathGoal(planner=planner, tolerance=tolerance)
         goal.target_pose.header.frame_id = "map"
-        goal.target_pose.pose.position.x = x
-        goal.target_pose.pose.position.y = y
+        # In the world file's frame, as the tests' goals are.
+        goal.target_pose.pose.position.x = x + self.offset[0]
+        goal.target_pose.pose.position.y = y + self.offset[1]
         goal.target_pose.pose.orientation.w = 1.0
         if start is not None:
             goal.use_start_pose = True
             goal.start_pose.header.frame_id = "map"
-            goal.start_pose.pose.position.x, goal.start_pose.pose.position.y = start
+            goal.start_pose.pose.position.x = start[0] + self.offset[0]
+            goal.start_pose.pose.position.y = start[1] + self.offset[1]
             goal.start_pose.pose.orientation.w = 1.0
         self.client.send_goal(goal)
         self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)), "get_path did not return")
@@ -527,8 +541,8 @@ class MbfOutcomes(unittest.TestCase):
         goal = mbf_msgs.GetPathGoal(planner="SlowNBV")
         goal.target_pose.header.frame_id = "map"
         # Another goal: a fresh Stage 1.
-        goal.target_pose.pose.position.x = 0.5
-        goal.target_pose.pose.position.y = 6.1
+        goal.target_pose.pose.position.x = 0.5 + self.offset[0]
+        goal.target_pose.pose.position.y = 6.1 + self.offset[1]
         goal.target_pose.pose.orientation.w = 1.0
         self.client.send_goal(goal)
         time.sleep(0.3 * t_full)
