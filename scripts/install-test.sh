@@ -87,6 +87,9 @@ cat >"$TP/package.xml" <<XML
 <buildtool_depend>catkin</buildtool_depend></package>
 XML
 install -m 755 "$ROOT/tests/move_base_test.py" "$TP/move_base_test.py"
+# It reads the simulator's world offset with nbv_soak.world_offset, from
+# ../scripts as in the source tree.
+install -D -m 644 "$ROOT/scripts/nbv_soak.py" "$WS/test_pkg/scripts/nbv_soak.py"
 cat >"$TP/install.test" <<XML
 <launch>
   <include file="\$(find nbv_planner)/launch/sim_demo.launch">
@@ -107,11 +110,13 @@ XML
 export ROS_PACKAGE_PATH="$WS/test_pkg:$ROS_PACKAGE_PATH"
 rostest_install() {
   local t0=$SECONDS
-  rostest --text "$TP/install.test" >"$WS/rostest.log" 2>&1
-  local rc=$?
-  grep -E "move_base_test:|SUMMARY|RESULT|FAILURE|ERROR" "$WS/rostest.log" | tail -n 20
+  local rc=0
+  rostest --text "$TP/install.test" >"$WS/rostest.log" 2>&1 || rc=$?
+  grep -E "move_base_test:|SUMMARY|RESULT|FAILURE|ERROR|Error" "$WS/rostest.log" | tail -n 20
   echo "install-test: rostest in $((SECONDS - t0)) s"
-  return $rc
+  # rostest exits 0 when a test fails or its node never starts: only the
+  # summary's verdict counts.
+  [ "$rc" -eq 0 ] && grep -q "RESULT: SUCCESS" "$WS/rostest.log"
 }
 check install-move-base-rostest rostest_install
 [ "$failed" -eq 0 ]
