@@ -187,6 +187,13 @@ pub fn merge(
     let Some((first, _)) = shards.first() else {
         return Err("no shards to merge".into());
     };
+    // A record is read from a file: its share is checked as `--shard` is.
+    if let Some((r, _)) = shards
+        .iter()
+        .find(|(r, _)| r.shard.count == 0 || r.shard.index == 0 || r.shard.index > r.shard.count)
+    {
+        return Err(format!("shard {} is not K/N with 1 <= K <= N", r.shard));
+    }
     let (config, count, first) = (first.config.clone(), first.shard.count, first.shard);
     let jobs = config.jobs();
     let mut seen = vec![false; count as usize];
@@ -635,5 +642,10 @@ mod tests {
         episodes[0].result.seed ^= 1;
         assert!(err(vec![share(1, 2), (record, episodes)]).contains("seed or planner"));
         assert!(err(vec![]).contains("no shards"));
+        for (index, count) in [(0, 2), (3, 2), (1, 0)] {
+            let (mut record, episodes) = share(1, 2);
+            record.shard = Shard { index, count };
+            assert!(err(vec![(record, episodes)]).contains("is not K/N"));
+        }
     }
 }
