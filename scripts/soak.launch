@@ -8,6 +8,7 @@
   <arg name="variant" default="paper"/>
   <arg name="noise" default="high"/>
   <arg name="seed" default="1"/>
+  <arg name="max_range" default="7.0"/>
   <include file="$(find nbv_planner)/launch/sim_demo.launch">
     <arg name="world" value="$(arg world)"/>
     <arg name="start" value="$(arg start)"/>
@@ -15,6 +16,7 @@
     <arg name="variant" value="$(arg variant)"/>
     <arg name="noise" value="$(arg noise)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="max_range" value="$(arg max_range)"/>
     <arg name="goal" value="none"/>
     <arg name="rviz" value="false"/>
     <arg name="mapper_respawn" value="true"/>

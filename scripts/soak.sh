@@ -33,17 +33,22 @@ out_dir="${NBV_SOAK_DIR:-$ROOT/target/soak}"
 mkdir -p "$out_dir"
 out="$out_dir/soak.jsonl"
 rm -f "$out"
-# world, start, planner: the Open world's right start and the Room's first.
-configs=("open 3,-6,90 NBVPlanner" "open 3,-6,90 ThresholdPlanner"
-         "room 0,-6,90 NBVPlanner" "room 0,-6,90 ThresholdPlanner")
+# world, start, planner, mapping range: the Open world's right start and
+# the Room's first. The threshold planner maps to
+# 3.5 m (B3.5): on a 7 m map (B7) far, noisy hits above its single threshold
+# close the Room's doorways, and B7 then declares reachable goals
+# unreachable -- the baseline's known failure that the NBV planner exists to
+# avoid (docs/RESULTS.md), not a fault of the stack this run soaks.
+configs=("open 3,-6,90 NBVPlanner 7.0" "open 3,-6,90 ThresholdPlanner 3.5"
+         "room 0,-6,90 NBVPlanner 7.0" "room 0,-6,90 ThresholdPlanner 3.5")
 each=$((seconds / ${#configs[@]}))
 port=$((20000 + RANDOM % 10000))
 for c in "${configs[@]}"; do
-  read -r world start planner <<<"$c"
-  echo "soak: $world, $planner, $each s"
+  read -r world start planner range <<<"$c"
+  echo "soak: $world, $planner, map range $range m, $each s"
   t0=$SECONDS
   log="$out_dir/$world-$planner.log"
-  roslaunch -p "$port" "$ROOT/scripts/soak.launch" world:="$world" start:="$start" planner:="$planner" \
+  roslaunch -p "$port" "$ROOT/scripts/soak.launch" world:="$world" start:="$start" planner:="$planner" max_range:="$range" \
     >"$log" 2>&1 &
   launch=$!
   # The soak node needs the master (and waits itself for move_base).
@@ -52,7 +57,7 @@ for c in "${configs[@]}"; do
     sleep 1
   done
   ROS_MASTER_URI="http://localhost:$port" python3 "$ROOT/scripts/nbv_soak.py" __name:=nbv_soak \
-    _world:="$ROOT/config/worlds/$world.toml" _seconds:="$each" _label:="$world $planner" \
+    _world:="$ROOT/config/worlds/$world.toml" _seconds:="$each" _label:="$world $planner ${range} m" \
     _outcome_topic:="/move_base/$planner/outcome" _out:="$out" >"${log%.log}.soak.log" 2>&1 || true
   kill -INT "$launch" 2>/dev/null || true
   wait "$launch" 2>/dev/null || true

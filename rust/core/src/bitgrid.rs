@@ -215,6 +215,14 @@ impl BitGrid {
         }
     }
 
+    /// Sets every cell set in `other` too (same dimensions).
+    pub fn union(&mut self, other: &BitGrid) {
+        debug_assert_eq!((self.width, self.height), (other.width, other.height));
+        for (a, b) in self.words.iter_mut().zip(&other.words) {
+            *a |= b;
+        }
+    }
+
     /// Keeps only the cells also set in `other` (same dimensions).
     pub fn intersect(&mut self, other: &BitGrid) {
         debug_assert_eq!((self.width, self.height), (other.width, other.height));

@@ -293,17 +293,11 @@ pub fn generate(
         .cell_of(start.x, start.y)
         .map(|(ix, iy)| g.index(ix, iy))
         .ok_or(SearchFailure::StartOffGrid)?;
-    // A goal region blocked only by uncertain cells is what a view should
-    // resolve, not a failure: plan with uncertain cells tolerated then
-    // (docs/DESIGN.md §19).
-    let relaxed;
-    let (path1, passable) = match astar.search(g, &snap.passable, start_cell, goal) {
-        Err(SearchFailure::GoalBlocked) => {
-            relaxed = snap.passable_with_uncertain_goal(goal);
-            (astar.search(g, &relaxed, start_cell, goal)?, &relaxed)
-        }
-        other => (other?, &snap.passable),
-    };
+    // Uncertain cells alone never make the goal unreachable
+    // (Snapshot::search); the further hypotheses are planned under the
+    // validity the first was found under.
+    let (path1, passable) = snap.search(astar, start_cell, goal)?;
+    let passable = passable.as_ref();
     let first = Hypothesis::from_poses(snap, poses_from_cells(snap, &path1, start, goal, None));
     let mut set = HypothesisSet {
         first,

@@ -122,7 +122,7 @@ pub enum PlanError {
     /// No valid pose in the goal region.
     GoalBlocked(String),
     #[error("goal unreachable: {0}")]
-    /// No path to the goal, even with unknown space free.
+    /// No path to the goal, even with unknown and uncertain space free.
     Unreachable(String),
     /// The call's `time_budget_ms` ran out before a step without which
     /// there is no plan (named) was done.
@@ -211,7 +211,7 @@ pub(crate) fn search_error(f: SearchFailure, goal: &Goal) -> PlanError {
             goal.x, goal.y
         )),
         SearchFailure::NoPath => PlanError::Unreachable(format!(
-            "no path to ({:.2}, {:.2}) even with unknown space free",
+            "no path to ({:.2}, {:.2}) even with unknown and uncertain space free",
             goal.x, goal.y
         )),
         SearchFailure::StartOffGrid => PlanError::OffMap("start is off the map".into()),

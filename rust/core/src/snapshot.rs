@@ -1,12 +1,13 @@
 //! One planning call's view of the map: classes and the A\* validity of
 //! every pose, computed once and shared by every step of the call.
 
-use crate::astar::{GoalRegion, Passable};
+use crate::astar::{AStar, GoalRegion, GridPath, Passable, SearchFailure};
 use crate::bitgrid::BitGrid;
 use crate::budget::{Deadline, OutOfTime};
 use crate::cells::{CellClass, ClassGrid, Thresholds};
 use crate::footprint::Footprint;
 use crate::map::{GridGeometry, OccupancyMap};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// Why no snapshot could be made.
@@ -246,6 +247,52 @@ impl Snapshot {
     /// RRT safety of a pose at an arbitrary position (no O, no U, ≤ C_N N).
     pub fn safe_at(&self, x: f64, y: f64) -> bool {
         self.footprint.safe_at(&self.classes, x, y, self.c_n)
+    }
+
+    /// The A\* bitmap with every pose valid whose footprint holds no
+    /// obstacle cell, however many uncertain cells it holds (the robot's
+    /// own cells stay valid as in `passable`).
+    pub fn passable_tolerating_uncertain(&self) -> Passable {
+        let mut rows = self.clear.clone();
+        rows.union(self.passable.rows());
+        Passable::from_rows(rows)
+    }
+
+    /// A\* from cell `start` to `goal` as every stage searches, with the
+    /// validity the path was found under. The usual rule (no O, at most C_N
+    /// N cells per footprint) first. Uncertain cells are what a view
+    /// resolves, not proof of anything: when the goal region holds no valid
+    /// pose, its uncertain cells are tolerated (docs/DESIGN.md §19); when
+    /// no path exists, uncertain cells are tolerated everywhere, so that
+    /// "unreachable" rests on obstacle cells alone (§36). The path then
+    /// crosses those cells, which makes it uncertain: Stage 1 looks at
+    /// them, Stage 3 drives on and the map resolves them from near.
+    pub fn search(
+        &self,
+        astar: &mut AStar,
+        start: usize,
+        goal: &GoalRegion,
+    ) -> Result<(GridPath, Cow<'_, Passable>), SearchFailure> {
+        let g = self.geometry();
+        let failure = match astar.search(g, &self.passable, start, goal) {
+            Ok(path) => return Ok((path, Cow::Borrowed(&self.passable))),
+            Err(SearchFailure::GoalBlocked) => {
+                let relaxed = self.passable_with_uncertain_goal(goal);
+                match astar.search(g, &relaxed, start, goal) {
+                    Ok(path) => return Ok((path, Cow::Owned(relaxed))),
+                    Err(f) => f,
+                }
+            }
+            Err(f) => f,
+        };
+        match failure {
+            SearchFailure::NoPath | SearchFailure::GoalBlocked => {
+                let tolerant = self.passable_tolerating_uncertain();
+                let path = astar.search(g, &tolerant, start, goal)?;
+                Ok((path, Cow::Owned(tolerant)))
+            }
+            f => Err(f),
+        }
     }
 
     /// The A\* bitmap with the goal region's poses valid whenever no

@@ -167,15 +167,9 @@ pub fn decide(
     let g = snap.geometry();
     if survivors.is_empty() {
         let start_cell = g.cell_of(robot.x, robot.y).map(|(ix, iy)| g.index(ix, iy));
-        // As Stage 3 searches (stage3::replan): a goal region that is only
-        // uncertain, seen from afar, is headed for with its uncertain cells
-        // tolerated rather than called unreachable.
-        let search = |astar: &mut AStar, s: usize| match astar.search(g, &snap.passable, s, goal) {
-            Err(SearchFailure::GoalBlocked) => {
-                astar.search(g, &snap.passable_with_uncertain_goal(goal), s, goal)
-            }
-            other => other,
-        };
+        // As Stage 3 searches: the goal is unreachable only when obstacle
+        // cells close every way.
+        let search = |astar: &mut AStar, s: usize| snap.search(astar, s, goal).map(|(p, _)| p);
         let commitment = match start_cell.map(|s| search(astar, s)) {
             Some(Ok(path)) => Commitment::NewPath {
                 route: Hypothesis::from_poses(

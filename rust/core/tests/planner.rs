@@ -240,6 +240,57 @@ fn every_way_blocked_is_unreachable() {
         .is_unreachable());
 }
 
+/// The only way to G is a doorway seen from afar: its three cells are
+/// uncertain (~), so every pose in it holds three N cells, more than C_N.
+const DOORWAY_UNCERTAIN: &str = "
+        ##############
+        #............#
+        #.....G......#
+        #............#
+        #............#
+        #####~~~######
+        #............#
+        #............#
+        #............#
+        #......S.....#
+        #............#
+        ##############
+        ";
+
+#[test]
+fn uncertain_cells_alone_never_make_the_goal_unreachable() {
+    // Before, this goal was "unreachable" for every call: the C_N rule
+    // closed the doorway, though nothing in it is known to be an obstacle.
+    // A look, or coming near, is what resolves it.
+    let m = ascii(DOORWAY_UNCERTAIN);
+    let (gx, gy) = m.marks[&'G'];
+    let door_y = 6.5 * RES;
+    let mut p = planner();
+    let out = p.plan(&m.grid, &request(&m, 0)).unwrap();
+    assert!(out.plan.iter().any(|q| q.y > door_y), "through the doorway");
+    assert!(out.plan.last().unwrap().distance_to(gx, gy) <= 0.3 + 1e-9);
+    // The first hypothesis counts the doorway's uncertain cells: the
+    // crossing is what the planner looks at, not a certainty.
+    let r = p.last_report().unwrap();
+    assert!(r.hypotheses[0].uncertain_cells >= 3, "{}", r.reason);
+    for stamp in 1..=5 {
+        let out = p.plan(&m.grid, &request(&m, stamp)).unwrap();
+        assert!(out.plan.last().unwrap().distance_to(gx, gy) <= 0.3 + 1e-9);
+    }
+    // The doorway closed by obstacle cells is still unreachable, for both
+    // planners.
+    let closed = ascii(&DOORWAY_UNCERTAIN.replace("~~~", "###"));
+    assert!(planner()
+        .plan(&closed.grid, &request(&closed, 0))
+        .unwrap_err()
+        .is_unreachable());
+    let mut b = nbv_core::ThresholdPlanner::new(Params::default()).unwrap();
+    assert!(b
+        .plan(&closed.grid, &request(&closed, 0))
+        .unwrap_err()
+        .is_unreachable());
+}
+
 #[test]
 fn an_enclosed_goal_is_unreachable() {
     let m = ascii(
