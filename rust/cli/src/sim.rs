@@ -12,7 +12,7 @@ pub struct EpisodeArgs {
     /// `open`, `room`, or a world TOML file.
     #[arg(long, default_value = "open")]
     world: String,
-    /// `nbv`, `b3.5` or `b7`.
+    /// `nbv`, `nbv-opt`, `b3.5` or `b7`.
     #[arg(long, default_value = "nbv")]
     planner: String,
     /// `low`, `high` or `none`.

@@ -66,7 +66,7 @@ pub enum NbvStatus {
     NoMap = 4,
     /// No collision-free pose in the goal region.
     GoalBlocked = 5,
-    /// No path to the goal even with unknown space free.
+    /// No path to the goal even with unknown and uncertain space free.
     Unreachable = 6,
     /// A bug: a panic was caught. The handle stays usable.
     Internal = 7,
