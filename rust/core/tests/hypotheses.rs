@@ -97,23 +97,37 @@ fn uncertain_cells_are_tolerated_up_to_c_n() {
         #.......#
         ";
     let sparse = ascii(art);
-    // A solid line puts 3 in every footprint that crosses it: a wall for C_N = 2.
+    // A solid line puts 3 in every footprint that crosses it: more than
+    // C_N = 2. With no other way it is still no proof of a wall (seen only
+    // from afar, docs/DESIGN.md §36): the plan crosses it as an uncertain
+    // way, which C_N = 3 takes as a valid one.
     let solid = ascii(&art.replace("#o.o.o.o#", "#ooooooo#"));
     let params = Params::default();
     use nbv_core::GlobalPlanner;
     let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
     assert!(p.plan(&sparse.grid, &request(&sparse, 0)).is_ok());
+    let uncertain_of =
+        |p: &nbv_core::NbvPlanner| p.last_report().unwrap().hypotheses[0].uncertain_cells;
+    let sparse_n = uncertain_of(&p);
     let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
-    assert!(p
-        .plan(&solid.grid, &request(&solid, 0))
-        .unwrap_err()
-        .is_unreachable());
+    assert!(p.plan(&solid.grid, &request(&solid, 0)).is_ok());
+    assert!(
+        uncertain_of(&p) > sparse_n,
+        "the crossing counts the line's N cells"
+    );
     let mut p = nbv_core::NbvPlanner::new(Params {
         c_n: 3,
         ..params.clone()
     })
     .unwrap();
     assert!(p.plan(&solid.grid, &request(&solid, 0)).is_ok());
+    // A line of obstacle cells is a wall.
+    let wall = ascii(&art.replace("#o.o.o.o#", "#########"));
+    let mut p = nbv_core::NbvPlanner::new(params.clone()).unwrap();
+    assert!(p
+        .plan(&wall.grid, &request(&wall, 0))
+        .unwrap_err()
+        .is_unreachable());
     // The baseline treats 0.7 ≥ 0.3 as an obstacle whatever C_N.
     let mut b = nbv_core::ThresholdPlanner::new(params).unwrap();
     assert!(b
