@@ -231,12 +231,13 @@ if(CATKIN_ENABLE_TESTING)
   # scripts/build-navigation.sh) on the simulator node: the paper's worlds,
   # the wall scene, a doorway (open and closed), and each of our planners
   # and navfn, move_base's default, through the same doorway with each
-  # local planner; the fault suite (tests/faults_test.py) and two short
-  # endurance runs (tests/soak_test.py).
+  # local planner; goals inside a box with the robot turning beside it; the
+  # fault suite (tests/faults_test.py) and two short endurance runs
+  # (tests/soak_test.py).
   foreach(scenario nbv_open nbv_opt_open threshold_open wall_nbv wall_box wall_new_goal wall_mapper_restart
           doorway_nbv doorway_threshold doorway_navfn doorway_nbv_dwa doorway_threshold_dwa doorway_navfn_dwa
           doorway_closed wall_nbv_dwa nbv_open_dwa faults faults_clock faults_map_flood
-          soak_open_nbv soak_room_threshold)
+          box_sides soak_open_nbv soak_room_threshold)
     add_rostest(tests/move_base_${scenario}.test DEPENDENCIES nbv_planner_plugins nbv_mapper nbv_sim_node nbv_test_map_flood)
   endforeach()
   # Move Base Flex's real mbf_costmap_nav with the native MBF planners: each

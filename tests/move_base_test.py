@@ -10,7 +10,7 @@ situations made for each outcome code.
 
 Parameters: ~world (the world's TOML file, for the robot's clearance from
 its boxes), ~scenario (nbv_open | nbv_opt_open | threshold_open | wall_nbv | wall_box |
-wall_new_goal | wall_mapper_restart | doorway | doorway_closed | mbf_outcomes), ~planner
+wall_new_goal | wall_mapper_restart | doorway | doorway_closed | box_sides | mbf_outcomes), ~planner
 (NBVPlanner | ThresholdPlanner, or another global planner as pkg/Class:
 navfn/NavfnROS), ~navigation (move_base | mbf), ~controller (MBF's local
 planner by name), ~test_name (the result's name; move_base_SCENARIO).
@@ -358,6 +358,50 @@ class WallMapperRestart(MoveBaseTest):
         self.assertGreater(t_kill, t0)
 
 
+# Goals inside two of the Open world's small boxes, one after the other:
+# each box's faces are first mapped as the robot drives up to them.
+OPEN_BOXES = [(-0.5, -1.5), (-2.75, -3.25)]
+# How long a goal inside a box may stay active before the test cancels it.
+BOX_GOAL_S = 200.0
+
+
+class BoxSides(MoveBaseTest):
+    def free_goal_beside(self, rx, ry, bx, by):
+        """A free goal 2 m from the robot, off to one side of the way away
+        from the box, so that the robot turns beside it."""
+        away = math.atan2(ry - by, rx - bx)
+        for turn in (1.2, -1.2, 0.6, -0.6, 0.0, 2.0, -2.0):
+            x, y = rx + 2.0 * math.cos(away + turn), ry + 2.0 * math.sin(away + turn)
+            if -7.0 < x < 7.0 and -7.0 < y < 7.0 and min(box_distance(b, x, y) for b in self.boxes) >= 0.8:
+                return x, y
+        return -0.5, -4.0
+
+    def test_beside_a_box_the_body_never_touches_it_and_the_next_goal_is_reached(self):
+        # A goal in the middle of a box: the robot drives up to the face it
+        # approached, beside which it turns while the goal is given up; the
+        # next goal lies off to its side, so it turns there again. Its
+        # rectangle's corners reach further than its sides, and the faces
+        # it no longer sees must stay in the local costmap: the body never
+        # touches the box, and the next goal is reached.
+        for bx, by in OPEN_BOXES:
+            contacts = self.nav.contacts
+            t0 = self.nav.send(bx, by)
+            state = self.nav.wait(BOX_GOAL_S)
+            _, stages, _ = self.nav.since(t0)
+            if state_name(state) == "ACTIVE":
+                # The planner still sees a way in through the faces' uncertain
+                # cells (docs/RESULTS.md, endurance); not this test's concern.
+                self.nav.client.cancel_goal()
+                self.nav.wait(10.0)
+            _, rx, ry, ryaw = self.nav.robot()
+            rospy.loginfo("move_base_test: box goal %s after %.1f s, robot at (%.2f, %.2f, %.0f deg), %.2f m from the box",
+                          state_name(state), time.time() - t0, rx, ry, math.degrees(ryaw),
+                          min(box_distance(b, rx, ry) for b in self.boxes))
+            self.assertIn(state_name(state), ("ABORTED", "ACTIVE"), [s[1] for s in stages[-3:]])
+            self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
+            self.reach(*self.free_goal_beside(rx, ry, bx, by), timeout=180.0)
+
+
 DOOR_GOAL = (0.0, 6.1)
 # Through the 1.0 m opening of tests/worlds/doorway.toml the way is about
 # 6.2 m; round either end of the wall it is 11 m or more.
@@ -573,6 +617,7 @@ if __name__ == "__main__":
         "wall_mapper_restart": WallMapperRestart,
         "doorway": Doorway,
         "doorway_closed": DoorwayClosed,
+        "box_sides": BoxSides,
         "mbf_outcomes": MbfOutcomes,
     }
     scenario = rospy.get_param("~scenario")
