@@ -16,8 +16,9 @@ After ~seconds (and the goal then active) it writes one JSON line to ~out:
 goals reached / aborted / lost, the worst and the median planning call per
 quarter of the run, and the memory of each watched node at the end of
 warm-up (the first half: the map grows until the robot has seen the world)
-and at the end, so that a caller can check that memory stays flat and call
-times do not drift.
+and at the end, with the map's size (its octomap_full message's bytes) at
+the same two times, so that a caller can check that memory stays flat —
+beyond what the map's own growth explains — and call times do not drift.
 
 Parameters: ~world (world TOML), ~seconds, ~seed, ~label (for the
 report), ~out, and those above. tests/soak_test.py runs the same (run())
@@ -105,11 +106,20 @@ class Soak:
         self.memory = {}  # node -> [(wall time, KiB)]
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=10)
         rospy.Subscriber(rospy.get_param("~outcome_topic"), String, self.on_outcome, queue_size=50)
+        # The map's size (its message's bytes): both watched nodes hold the
+        # map, so their memory may grow with it while the robot still sees
+        # new parts of the world.
+        self.map_bytes = []  # (wall time, bytes)
+        rospy.Subscriber("octomap_full", rospy.AnyMsg, self.on_map, queue_size=1)
 
     def on_odom(self, msg):
         p = msg.pose.pose.position
         with self.lock:
             self.pose = (p.x - self.offset[0], p.y - self.offset[1])
+
+    def on_map(self, msg):
+        with self.lock:
+            self.map_bytes.append((time.time(), len(msg._buff)))
 
     def on_outcome(self, msg):
         try:
@@ -227,6 +237,7 @@ def run():
     with soak.lock:
         calls = list(soak.calls)
         memory = {k: list(v) for k, v in soak.memory.items()}
+        map_bytes = list(soak.map_bytes)
     by_quarter = quarters(calls, t0, t1)
     report = {
         "label": rospy.get_param("~label", ""),
@@ -248,6 +259,9 @@ def run():
         warm = q[1][-1] if q[1] else None
         report["memory_kib"][name] = {"after_warm_up": warm, "end": samples[-1][1] if samples else None,
                                       "max": max(v for _, v in samples)}
+    q = quarters(map_bytes, t0, t1)
+    report["map_kib"] = {"after_warm_up": round(q[1][-1] / 1024.0, 1) if q[1] else None,
+                         "end": round(map_bytes[-1][1] / 1024.0, 1) if map_bytes else None}
     say("nbv_soak: %s" % json.dumps({k: v for k, v in report.items() if k != "lost_goals"}))
     return report
 

@@ -16,6 +16,17 @@ import sys
 # message held in a queue).
 MEMORY_SLACK_KIB = 8 * 1024
 MEMORY_SLACK_FRACTION = 0.10
+# ...and by this many times the growth of the map's message over the same
+# time: a short run ends while the robot still sees new parts of the world,
+# and both the mapper and move_base (the planner's copy) hold the map. An
+# OcTree node takes 5 bytes in a full map message and, with the
+# allocator's overhead, 32 bytes in memory, 112 with its array of eight
+# children; with the buffers and grids made from each map, a two-minute
+# run measured 30 (move_base) and 35 (the mapper) bytes of memory per byte
+# the map's message grew (docs/DESIGN.md §32). Once the robot has seen the
+# world the map stops growing, and with it the allowance: memory growing
+# then is a leak.
+MEMORY_PER_MAP_BYTE = 48.0
 # Call times: the last quarter's median may be at most this many times the
 # second quarter's (the first holds the warm-up, when the map is small).
 DRIFT_RATIO = 2.0
@@ -30,12 +41,14 @@ def verdicts(r):
         bad.append("no goal ended within the run")
     if r["lost"]:
         bad.append("%d goal(s) lost: %s" % (r["lost"], r["lost_goals"]))
+    mp = r.get("map_kib") or {}
+    map_growth = max(0.0, (mp.get("end") or 0.0) - (mp.get("after_warm_up") or mp.get("end") or 0.0))
     for name, m in sorted(r["memory_kib"].items()):
         warm, end = m["after_warm_up"], m["end"]
         if warm is None or end is None:
             bad.append("%s: no memory samples" % name)
-        elif end - warm > max(MEMORY_SLACK_KIB, MEMORY_SLACK_FRACTION * warm):
-            bad.append("%s grew from %d to %d KiB" % (name, warm, end))
+        elif end - warm > max(MEMORY_SLACK_KIB, MEMORY_SLACK_FRACTION * warm) + MEMORY_PER_MAP_BYTE * map_growth:
+            bad.append("%s grew from %d to %d KiB (the map by %.0f KiB)" % (name, warm, end, map_growth))
     q = r["median_call_ms_by_quarter"]
     if q[1] and q[3] and q[3] > DRIFT_RATIO * max(q[1], 1.0):
         bad.append("planning calls drifted: median %.1f ms in the second quarter, %.1f in the last" % (q[1], q[3]))
