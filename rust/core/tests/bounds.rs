@@ -5,12 +5,16 @@
 mod common;
 
 use common::*;
-use nbv_core::footprint::Footprint;
+use nbv_core::astar::{AStar, GoalRegion};
+use nbv_core::budget::Deadline;
+use nbv_core::footprint::{Footprint, FootprintCounts};
+use nbv_core::snapshot::Snapshot;
 use nbv_core::{
     ClassGrid, DenseGrid, GlobalPlanner, Goal, GridGeometry, NbvPlanner, OccupancyMap, Params,
     PlanError, PlanRequest, Pose2, ThresholdPlanner, Thresholds, Variant,
 };
 use proptest::prelude::*;
+use std::borrow::Cow;
 
 fn plan_gaps(params: Params) -> (Result<nbv_core::Planned, PlanError>, String) {
     let m = ascii(GAPS);
@@ -196,19 +200,47 @@ fn params_strategy() -> impl Strategy<Value = Params> {
         )
 }
 
-/// Whether `pose`'s footprint breaks A\*'s validity rule (an O cell, or
-/// more than C_N N cells) on `map` under `params`' thresholds.
-fn invalid(map: &DenseGrid, params: &Params, pose: &Pose2) -> bool {
-    let classes = ClassGrid::classify(
+/// The classes under `pose`'s footprint on `map` under `params`' thresholds.
+fn footprint_counts(map: &DenseGrid, params: &Params, pose: &Pose2) -> FootprintCounts {
+    let classes = ClassGrid::classify(map, uncertainty(params)).unwrap();
+    let f = Footprint::new(params.footprint_radius_m, map.geometry().resolution);
+    f.counts_at(&classes, pose.x, pose.y)
+}
+
+fn uncertainty(params: &Params) -> Thresholds {
+    Thresholds::Uncertainty {
+        p_l: params.p_l,
+        p_h: params.p_h,
+    }
+}
+
+/// Whether A\*'s usual validity (no O cell, at most C_N N cells per
+/// footprint) leaves a way from `start` to the goal region. Where it does,
+/// every stage plans under it; where it does not, uncertain cells are
+/// tolerated everywhere and only O cells close a way (docs/DESIGN.md §36).
+fn usual_rule_leaves_a_way(
+    map: &DenseGrid,
+    params: &Params,
+    start: &Pose2,
+    goal: &GoalRegion,
+) -> bool {
+    let snap = Snapshot::new(
         map,
-        Thresholds::Uncertainty {
-            p_l: params.p_l,
-            p_h: params.p_h,
-        },
+        uncertainty(params),
+        params.footprint_radius_m,
+        params.c_n,
+        Some((start.x, start.y)),
+        &Deadline::none(),
     )
     .unwrap();
-    let f = Footprint::new(params.footprint_radius_m, map.geometry().resolution);
-    !f.counts_at(&classes, pose.x, pose.y).passable(params.c_n)
+    let g = *snap.geometry();
+    let Some((ix, iy)) = g.cell_of(start.x, start.y) else {
+        return false;
+    };
+    matches!(
+        snap.search(&mut AStar::new(), g.index(ix, iy), goal),
+        Ok((_, Cow::Borrowed(_)))
+    )
 }
 
 proptest! {
@@ -240,7 +272,12 @@ proptest! {
         };
         // A few calls, the robot jumping along the plan, so that the NBV
         // planner passes through its stages.
+        let region = GoalRegion { x: gx, y: gy, radius_m: params.goal_tolerance_m };
         for call in 0..4 {
+            // Later calls may follow a way found in an earlier one (Stage 2
+            // drives the hypothesis it chose), which may have needed the
+            // tolerance; the first call's plan is made from its own start.
+            let strict = call == 0 && usual_rule_leaves_a_way(&map, &params, &req.start, &region);
             match planner.plan(&map, &req) {
                 Ok(p) => {
                     prop_assert!(!p.plan.is_empty());
@@ -255,7 +292,11 @@ proptest! {
                         {
                             continue;
                         }
-                        prop_assert!(!invalid(&map, &params, q), "call {call}: pose {q:?}");
+                        let counts = footprint_counts(&map, &params, q);
+                        prop_assert_eq!(counts.obstacle, 0, "call {}: pose {:?}", call, q);
+                        if strict {
+                            prop_assert!(counts.passable(params.c_n), "call {call}: pose {q:?}");
+                        }
                     }
                     if let Some(next) = p.plan.get(p.plan.len() / 2) {
                         req.start = *next;
