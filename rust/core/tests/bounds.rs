@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use nbv_core::astar::{AStar, GoalRegion};
 use nbv_core::budget::Deadline;
-use nbv_core::footprint::{Footprint, FootprintCounts};
+use nbv_core::footprint::Footprint;
 use nbv_core::snapshot::Snapshot;
 use nbv_core::{
     ClassGrid, DenseGrid, GlobalPlanner, Goal, GridGeometry, NbvPlanner, OccupancyMap, Params,
@@ -200,13 +200,6 @@ fn params_strategy() -> impl Strategy<Value = Params> {
         )
 }
 
-/// The classes under `pose`'s footprint on `map` under `params`' thresholds.
-fn footprint_counts(map: &DenseGrid, params: &Params, pose: &Pose2) -> FootprintCounts {
-    let classes = ClassGrid::classify(map, uncertainty(params)).unwrap();
-    let f = Footprint::new(params.footprint_radius_m, map.geometry().resolution);
-    f.counts_at(&classes, pose.x, pose.y)
-}
-
 fn uncertainty(params: &Params) -> Thresholds {
     Thresholds::Uncertainty {
         p_l: params.p_l,
@@ -273,6 +266,9 @@ proptest! {
         // A few calls, the robot jumping along the plan, so that the NBV
         // planner passes through its stages.
         let region = GoalRegion { x: gx, y: gy, radius_m: params.goal_tolerance_m };
+        // The map's classes and the footprint, once per case.
+        let classes = ClassGrid::classify(&map, uncertainty(&params)).unwrap();
+        let footprint = Footprint::new(params.footprint_radius_m, g.resolution);
         for call in 0..4 {
             // Later calls may follow a way found in an earlier one (Stage 2
             // drives the hypothesis it chose), which may have needed the
@@ -292,7 +288,7 @@ proptest! {
                         {
                             continue;
                         }
-                        let counts = footprint_counts(&map, &params, q);
+                        let counts = footprint.counts_at(&classes, q.x, q.y);
                         prop_assert_eq!(counts.obstacle, 0, "call {}: pose {:?}", call, q);
                         if strict {
                             prop_assert!(counts.passable(params.c_n), "call {call}: pose {q:?}");
