@@ -53,6 +53,10 @@ variant: paper
 # nbv-opt: the range (m) within which one look settles a cell, the
 # sensor's reliable range (beyond it far hits stay uncertain).
 opt_resolve_range_m: 3.5
+# Looks from within that range, with the cell in view, after which a cell
+# still uncertain holds a surface (it straddles a face) and no plan pose
+# stands on it: a goal inside a box ends unreachable.
+unresolved_looks: 12
 # The baseline's single occupancy threshold.
 baseline_threshold: 0.3
 seed: 1

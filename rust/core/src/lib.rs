@@ -25,6 +25,7 @@
 //! | nbv-opt: what a view is worth, shortcut segments (not in the paper) | [`worth`] |
 //! | the traditional planner (Sec. V-C) | [`baseline`] |
 //! | clearance where the map has room (not in the paper) | [`clearance`] |
+//! | uncertain cells no look resolves (not in the paper) | [`unresolved`] |
 //! | the time budget of a call (move_base holds its costmap lock) | [`budget`] |
 //!
 //! ```
@@ -63,6 +64,7 @@ pub mod snapshot;
 pub mod stage1;
 pub mod stage2;
 pub mod stage3;
+pub mod unresolved;
 pub mod visibility;
 pub mod worth;
 

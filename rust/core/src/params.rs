@@ -281,6 +281,12 @@ pub struct Params {
     /// model clamps hits to an uncertain 0.7, so a far look leaves the cell
     /// N. Default 3.5 m, the range of the paper's B3.5 baseline.
     pub opt_resolve_range_m: f64,
+    /// Looks from within `opt_resolve_range_m`, the cell in view, after
+    /// which a cell still N is taken as unresolvable (it straddles a
+    /// surface) and no plan pose stands on it (docs/DESIGN.md §38). Well
+    /// above the looks a cell falsely hit from afar spends N on its way to
+    /// F (two misses with the paper's mapping). Not in the paper.
+    pub unresolved_looks: u32,
     /// Wall-clock budget of a whole planning call (ms); 0 for none. The
     /// candidate RRT stops at half of it, the objective at three quarters,
     /// relinking at the end, and the reason says what was cut short; a call
@@ -329,6 +335,7 @@ impl Default for Params {
             seed: 1,
             variant: Variant::Paper,
             opt_resolve_range_m: 3.5,
+            unresolved_looks: 12,
             time_budget_ms: 0.0,
             plan_clearance_m: 0.0,
         }
@@ -554,6 +561,7 @@ const RANGES: &[(&str, Range)] = &[
     ("nbv_max_calls", count(1.0, End::At(u32::MAX as f64))),
     ("baseline_threshold", closed(0.0, 1.0)),
     ("opt_resolve_range_m", above(0.0, End::At(MAX_LENGTH_M))),
+    ("unresolved_looks", count(1.0, End::At(u32::MAX as f64))),
     ("time_budget_ms", closed(0.0, MAX_BUDGET_MS)),
     ("plan_clearance_m", closed(0.0, MAX_CLEARANCE_M)),
 ];

@@ -46,6 +46,7 @@ use crate::snapshot::{Buffers, Snapshot, SnapshotError};
 use crate::stage1::{self, Stage1, Stage1Result};
 use crate::stage2::{self, Approach, Commitment, Step, Tolerances};
 use crate::stage3;
+use crate::unresolved::Unresolved;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -299,6 +300,8 @@ pub struct NbvPlanner {
     buffers: Buffers,
     report: Option<Report>,
     cancel: Option<CancelToken>,
+    /// The cells no look resolves (kept across goals: they are the map's).
+    unresolved: Unresolved,
 }
 
 impl NbvPlanner {
@@ -356,6 +359,7 @@ impl NbvPlanner {
             buffers: Buffers::default(),
             report: None,
             cancel: None,
+            unresolved: Unresolved::default(),
         })
     }
 
@@ -705,7 +709,7 @@ impl NbvPlanner {
             p_l: self.params.p_l,
             p_h: self.params.p_h,
         };
-        let snap = snapshot(
+        let mut snap = snapshot(
             map,
             thresholds,
             &self.params,
@@ -714,6 +718,10 @@ impl NbvPlanner {
             deadline,
             &mut self.buffers,
         )?;
+        self.unresolved
+            .update(map, &snap.classes, req.map_stamp, req.start, &self.params);
+        let unresolved = self.unresolved.cells(&snap, req.start, &self.params);
+        snap.forbid_centres(&unresolved);
         let snapshot_ms = elapsed_ms(t0);
         if self.goal != Some(req.goal) {
             self.goal = Some(req.goal);
@@ -739,6 +747,17 @@ impl NbvPlanner {
                 State::Replanning(_) => self.stage3(&snap, req, &mut report),
             }
         };
+        // Say so when cells no look resolves closed a way (§38): the map
+        // shows them uncertain, and "unreachable" would otherwise seem to
+        // contradict §36's rule.
+        let result = result.map_err(|e| match e {
+            PlanError::Unreachable(m) if !unresolved.is_empty() => PlanError::Unreachable(format!(
+                "{m}; {} uncertain cell(s) that {} looks from near left uncertain hold a surface",
+                unresolved.len(),
+                self.params.unresolved_looks
+            )),
+            e => e,
+        });
         report.stage = self.stage();
         report.timings.snapshot_ms = snapshot_ms;
         report.timings.total_ms = elapsed_ms(t0);
@@ -821,6 +840,7 @@ impl GlobalPlanner for NbvPlanner {
     }
 
     fn observe(&mut self, view: MapView) {
+        self.unresolved.observe(view);
         let tolerances = self.tolerances();
         if let State::ToNbv(approach) = &mut self.state {
             approach.observe(view, &tolerances);

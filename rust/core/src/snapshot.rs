@@ -295,6 +295,16 @@ impl Snapshot {
         }
     }
 
+    /// Makes the poses standing on `cells` invalid under every rule (the
+    /// footprint of another pose may still hold them): the cells no look
+    /// resolves ([`crate::unresolved`]).
+    pub fn forbid_centres(&mut self, cells: &[(usize, usize)]) {
+        for &(ix, iy) in cells {
+            self.passable.block(ix, iy);
+            self.clear.set(ix, iy, false);
+        }
+    }
+
     /// The A\* bitmap with the goal region's poses valid whenever no
     /// obstacle cell lies in their footprint, however many uncertain cells
     /// it holds (docs/DESIGN.md §19). Everywhere else
