@@ -8,6 +8,17 @@ planner_patience: 5.0
 controller_frequency: 10.0
 controller_patience: 15.0
 recovery_behavior_enabled: true
+# move_base ignores a failed global plan while its local planner still finds
+# commands: it keeps tracking the last plan. For a goal the planner has
+# found unreachable (inside a box) that last plan leads into the box, and
+# TrajectoryPlannerROS, stopped at the face, keeps turning on the spot
+# without ever failing, so the goal would stay active for ever. A robot
+# that has not moved 0.5 m (oscillation_distance) in this long runs the
+# recovery behaviours and plans again; when the planner still fails,
+# move_base aborts. Driving, passing an NBV pose and turning at a goal all
+# move or end well within it.
+oscillation_timeout: 20.0
+oscillation_distance: 0.5
 clearing_rotation_allowed: false
 
 TrajectoryPlannerROS:

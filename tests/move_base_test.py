@@ -71,7 +71,7 @@ class Navigation:
         self.outcomes = []  # (t, dict): the decisions as fields
         self.nbv = []  # (t, x, y)
         self.maps = []  # t
-        self.plans = []  # (t, x, y) of each plan's last pose
+        self.plans = []  # (t, x, y, first x, first y, poses) of each plan: its last pose, its first
         # The simulator's bumper: steps it refused because the Jackal's
         # rectangle would have touched a box (latched, counted from start).
         self.contacts = None
@@ -125,9 +125,9 @@ class Navigation:
 
     def on_plan(self, m):
         if m.poses:
-            p = m.poses[-1].pose.position
+            p, q = m.poses[-1].pose.position, m.poses[0].pose.position
             with self.lock:
-                self.plans.append((time.time(),) + self.to_world(p.x, p.y))
+                self.plans.append((time.time(),) + self.to_world(p.x, p.y) + self.to_world(q.x, q.y) + (len(m.poses),))
 
     def on_map(self, _):
         with self.lock:
@@ -246,9 +246,14 @@ class MoveBaseTest(unittest.TestCase):
         # Every plan move_base got ends in the goal region, so the local
         # planner can only end the goal at the goal.
         with self.nav.lock:
-            ends = [math.hypot(px - x, py - y) for t, px, py in self.nav.plans if t >= t0 + PLAN_GRACE_S]
-        self.assertTrue(ends, "no plan was published")
-        self.assertLessEqual(max(ends), PLANNER_GOAL_REGION_M, "a plan ended %.2f m from the goal" % max(ends))
+            plans = [p for p in self.nav.plans if p[0] >= t0 + PLAN_GRACE_S]
+        self.assertTrue(plans, "no plan was published")
+        t, px, py, fx, fy, n = max(plans, key=lambda p: math.hypot(p[1] - x, p[2] - y))
+        off = math.hypot(px - x, py - y)
+        self.assertLessEqual(
+            off, PLANNER_GOAL_REGION_M,
+            "a plan ended %.2f m from the goal: published %.1f s after the goal, %d poses from (%.2f, %.2f) to "
+            "(%.2f, %.2f); stages: %s" % (off, t - t0, n, fx, fy, px, py, [s[1] for s in stages[-5:]]))
         return poses, stages, nbv, self.nav.outcomes_since(t0)
 
     def check_nbv_run(self, poses, stages, nbv, outcomes):
@@ -389,14 +394,24 @@ class BoxSides(MoveBaseTest):
             state = self.nav.wait(BOX_GOAL_S)
             _, stages, _ = self.nav.since(t0)
             if state_name(state) == "ACTIVE":
-                # The planner still sees a way in through the faces' uncertain
-                # cells (docs/RESULTS.md, endurance); not this test's concern.
+                # A face seen at a grazing angle can read free in the
+                # OctoMap, and the planner then finds a way in again
+                # (docs/DESIGN.md §38); not this test's concern.
                 self.nav.client.cancel_goal()
                 self.nav.wait(10.0)
             _, rx, ry, ryaw = self.nav.robot()
-            rospy.loginfo("move_base_test: box goal %s after %.1f s, robot at (%.2f, %.2f, %.0f deg), %.2f m from the box",
-                          state_name(state), time.time() - t0, rx, ry, math.degrees(ryaw),
-                          min(box_distance(b, rx, ry) for b in self.boxes))
+            # The planner's answers in runs ("ok x12, unreachable x5, ..."):
+            # move_base aborts only once the planner keeps failing.
+            runs = []
+            for o in self.nav.outcomes_since(t0):
+                if runs and runs[-1][0] == o["status"]:
+                    runs[-1][1] += 1
+                else:
+                    runs.append([o["status"], 1])
+            rospy.loginfo("move_base_test: box goal %s after %.1f s, robot at (%.2f, %.2f, %.0f deg), %.2f m from the box; "
+                          "planner: %s", state_name(state), time.time() - t0, rx, ry, math.degrees(ryaw),
+                          min(box_distance(b, rx, ry) for b in self.boxes),
+                          ", ".join("%s x%d" % (k, n) for k, n in runs))
             self.assertIn(state_name(state), ("ABORTED", "ACTIVE"), [s[1] for s in stages[-3:]])
             self.assertEqual(self.nav.touches_since(contacts), 0, "the robot's body touched a box")
             self.reach(*self.free_goal_beside(rx, ry, bx, by), timeout=180.0)

@@ -27,10 +27,6 @@ const BOX: &str = "
         ##################
         ";
 
-fn planner() -> NbvPlanner {
-    NbvPlanner::new(Params::default()).unwrap()
-}
-
 /// A planner that leaves Stage 2 after one call: the robot here stands
 /// still instead of driving to the NBV pose, and Stage 2 follows the plan
 /// it made rather than searching again.
