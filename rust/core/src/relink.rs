@@ -34,11 +34,16 @@ pub struct Relinked {
 
 impl Relinked {
     /// The route from the NBV pose along hypothesis `k`: the tree branch to
-    /// the link, then the hypothesis from the pose after the link on.
+    /// the link, then the hypothesis from the pose after the link on. A
+    /// link at the hypothesis's last pose keeps that pose: the branch's
+    /// node is only within `tolerance_m` of it, and a route ending there
+    /// would end up to that far short of the goal region, where move_base's
+    /// local planner would end the goal.
     pub fn route(&self, k: usize, hypothesis: &Hypothesis, step_m: f64) -> Vec<Pose2> {
         let link = self.links[k];
         let mut poses = self.tree.branch_poses(link.node, step_m);
-        poses.extend_from_slice(&hypothesis.poses[link.pose_index + 1..]);
+        let from = (link.pose_index + 1).min(hypothesis.poses.len().saturating_sub(1));
+        poses.extend_from_slice(&hypothesis.poses[from..]);
         poses
     }
 }
@@ -183,5 +188,46 @@ impl NearPoses {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rrt::Tree;
+
+    fn hypothesis(poses: Vec<Pose2>) -> Hypothesis {
+        Hypothesis {
+            poses,
+            length_m: 0.0,
+            unknown_cells: 0,
+            uncertain_cells: 0,
+        }
+    }
+
+    #[test]
+    fn a_route_linked_at_the_last_pose_still_ends_on_it() {
+        // The tree's root is 0.4 m from the hypothesis's end, within the
+        // link tolerance: the route must not end at the root, short of the
+        // goal region.
+        let h = hypothesis(vec![
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.0, 0.0, 0.0),
+            Pose2::new(2.0, 0.0, 0.0),
+        ]);
+        let root = Pose2::new(1.6, 0.0, 0.0);
+        let at = |pose_index| Relinked {
+            tree: Tree::new(root),
+            links: vec![Link {
+                node: 0,
+                pose_index,
+            }],
+        };
+        let end = at(2).route(0, &h, 0.1);
+        assert_eq!(end.first(), Some(&root));
+        assert_eq!(end.last(), Some(&h.poses[2]));
+        // A link before the end still continues after the linked pose.
+        let mid = at(1).route(0, &h, 0.1);
+        assert_eq!(mid, vec![root, h.poses[2]]);
     }
 }
