@@ -5,7 +5,8 @@
 //!
 //! | state        | on a call                                                        |
 //! |--------------|------------------------------------------------------------------|
-//! | fresh goal   | Stage 1; → Stage 2 with an NBV pose, else → Stage 3              |
+//! | fresh goal   | Stage 1; → Stage 2 with an NBV pose (nbv-opt: or a pose on       |
+//! |              | hypothesis 1 where no look pays), else → Stage 3                 |
 //! | Stage 2      | follow the plan through the NBV pose; once a map update taken    |
 //! |              | within the NBV tolerances is in the map, commit (Stage 2 rule)   |
 //! |              | → Stage 3                                                         |
@@ -34,7 +35,7 @@ use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::budget::{elapsed_ms, CancelToken, Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
 use crate::clearance::keep_clearance;
-use crate::geometry::Pose2;
+use crate::geometry::{path_length, Pose2};
 use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params};
@@ -311,10 +312,12 @@ impl NbvPlanner {
     /// unknown cells (`?`) right above the robot and a known-free one far to
     /// the right: the paper's planner takes a look at the unknown gap
     /// (Stage 2); nbv-opt, which sees the gap in plain sight of the robot,
-    /// does not pay for the detour and heads for it (Stage 3).
+    /// pays for no detour: it heads for the gap along hypothesis 1 and
+    /// decides on the way, where the gap comes into view from near (Stage
+    /// 2 with a pose on hypothesis 1, outcome `not_worth`).
     ///
     /// ```
-    /// use nbv_core::{DenseGrid, GlobalPlanner, Goal, NbvPlanner, Params, PlanRequest, Pose2, Stage, Variant};
+    /// use nbv_core::{DenseGrid, GlobalPlanner, Goal, NbvPlanner, Outcome, Params, PlanRequest, Pose2, Stage, Variant};
     /// let rows = [
     ///     "########################",
     ///     "#..........G...........#",
@@ -344,7 +347,8 @@ impl NbvPlanner {
     /// let mut paper = NbvPlanner::new(Params::default()).unwrap();
     /// assert_eq!(paper.plan(&map.grid, &req).unwrap().stage, Stage::NavigateToNbv);
     /// let mut opt = NbvPlanner::new(Params { variant: Variant::Opt, ..Params::default() }).unwrap();
-    /// assert_eq!(opt.plan(&map.grid, &req).unwrap().stage, Stage::Replanning);
+    /// assert_eq!(opt.plan(&map.grid, &req).unwrap().stage, Stage::NavigateToNbv);
+    /// assert_eq!(opt.last_report().unwrap().outcome, Outcome::NotWorth);
     /// // Both report what they decided, with the fields behind the reason.
     /// assert!(opt.last_report().unwrap().hypotheses.len() == 2);
     /// ```
@@ -411,6 +415,9 @@ impl NbvPlanner {
         let shortest = s1.ranked()[0].clone();
         let cut_short = s1.cut_short.join(", ");
         let outcome = match &s1.result {
+            // No look off the way pays, and hypothesis 1 is driven blind
+            // to where it comes into view from near.
+            Stage1Result::Nbv(c) if c.on_route => Outcome::NotWorth,
             Stage1Result::Nbv(_) => Outcome::Nbv,
             Stage1Result::Certain => Outcome::Certain,
             Stage1Result::SingleHypothesis => Outcome::SingleHypothesis,
@@ -418,6 +425,26 @@ impl NbvPlanner {
             Stage1Result::NotWorth(_) => Outcome::NotWorth,
         };
         let (state, plan, reason) = match &s1.result {
+            Stage1Result::Nbv(choice) if choice.on_route => {
+                let best = match &choice.worth {
+                    Some(w) => format!(
+                        "best: expected saving {:.2} m, detour {:.2} m; P(hypothesis 1 blocked) = {:.2}",
+                        w.saving_m(),
+                        w.detour_m,
+                        w.blocked
+                    ),
+                    None => "no candidate shows hypothesis 1's uncertain cells".to_owned(),
+                };
+                let reason = format!(
+                    "Stage 1: no look off the way pays ({best}); along hypothesis 1 ({:.2} m) to where it comes into view from near, {:.2} m ahead, and decide there",
+                    shortest.length_m,
+                    path_length(&choice.segment)
+                );
+                let choice = (**choice).clone();
+                let to_nbv = Approach::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
+                let plan = to_nbv.plan().to_vec();
+                (State::ToNbv(Box::new(to_nbv)), plan, reason)
+            }
             Stage1Result::Nbv(choice) => {
                 let why = match &choice.worth {
                     None => format!("NBV J = {:.3}", choice.score.j),

@@ -156,7 +156,9 @@ pub enum Outcome {
     SingleHypothesis = 3,
     /// Stage 1: no candidate relinks to both hypotheses; on to Stage 3.
     NoRelink = 4,
-    /// Stage 1, nbv-opt: no look pays for its detour; on to Stage 3.
+    /// Stage 1, nbv-opt: no look pays for its detour; Stage 2 along
+    /// hypothesis 1 to where it comes into view from near, or, with no such
+    /// pose, Stage 3.
     NotWorth = 5,
     /// Stage 1: an NBV pose; Stage 2 follows the plan through it.
     Nbv = 6,

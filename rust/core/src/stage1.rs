@@ -57,6 +57,10 @@ pub struct NbvChoice {
     pub routes: Vec<Vec<Pose2>>,
     /// nbv-opt: what the look is worth (None for the paper's planner).
     pub worth: Option<Worth>,
+    /// nbv-opt: no look off hypothesis 1 pays, and the pose is on it: where
+    /// driving along it blind settles its likeliest block
+    /// ([`worth::decision_pose`]).
+    pub on_route: bool,
 }
 
 /// Wall-clock time of each step (ms).
@@ -292,6 +296,7 @@ pub fn run(
                         relinked,
                         routes,
                         worth: None,
+                        on_route: false,
                     }))
                 }
             }
@@ -312,22 +317,25 @@ pub fn run(
                         params.opt_resolve_range_m,
                         &deadline.until(OBJECTIVE_SHARE),
                     );
-                    let found = prior.as_ref().map(|prior| {
-                        OptCandidates {
-                            snap,
-                            prior,
-                            ranked: &ranked,
-                            start,
-                            tree: &tree,
-                            nodes: &nodes,
-                            poses: &poses,
-                            params,
-                            step,
-                            until: deadline.until(OBJECTIVE_SHARE),
-                            pull_until: deadline.until(1.0),
-                        }
-                        .best(&relink_one)
+                    let opt = prior.as_ref().map(|prior| OptCandidates {
+                        snap,
+                        prior,
+                        ranked: &ranked,
+                        start,
+                        tree: &tree,
+                        nodes: &nodes,
+                        poses: &poses,
+                        params,
+                        step,
+                        until: deadline.until(OBJECTIVE_SHARE),
+                        pull_until: deadline.until(1.0),
                     });
+                    let found = opt.as_ref().map(|o| o.best(&relink_one));
+                    let on_route = |w: Option<Worth>| {
+                        opt.as_ref()
+                            .and_then(|o| o.on_route(w, &relink_one))
+                            .map(|c| Stage1Result::Nbv(Box::new(c)))
+                    };
                     if prior.is_none() {
                         cut_short.push("nbv-opt's estimate (no look taken)".to_string());
                     }
@@ -346,13 +354,20 @@ pub fn run(
                                 relinked,
                                 routes,
                                 worth: Some(w),
+                                on_route: false,
                             }))
                         }
-                        Some(Ok((w, ..))) => Stage1Result::NotWorth(Some(w)),
+                        // No look off the way pays: drive hypothesis 1
+                        // blind, as the estimate assumed, and decide where
+                        // that settles its likeliest block.
+                        Some(Ok((w, ..))) => {
+                            on_route(Some(w)).unwrap_or(Stage1Result::NotWorth(Some(w)))
+                        }
                         // Views that would show something, none relinked.
                         Some(Err(true)) => Stage1Result::NoRelink,
                         // No view shows anything, or no estimate in time.
-                        Some(Err(false)) | None => Stage1Result::NotWorth(None),
+                        Some(Err(false)) => on_route(None).unwrap_or(Stage1Result::NotWorth(None)),
+                        None => Stage1Result::NotWorth(None),
                     }
                 }
             }
@@ -469,6 +484,73 @@ impl OptCandidates<'_> {
                 _ => Some(c),
             })
             .ok_or(!order.is_empty())
+    }
+
+    /// Hypothesis 1 driven blind: the pose on it from which driving along
+    /// it settles its likeliest block ([`worth::decision_pose`]), linked
+    /// to every hypothesis from there, with hypothesis 1 up to it as the
+    /// segment. None when that pose is the robot's, or it does not link.
+    fn on_route(
+        &self,
+        worth: Option<Worth>,
+        relink_one: &(dyn Fn(usize, Pose2) -> Option<Relinked> + Sync),
+    ) -> Option<NbvChoice> {
+        let h1 = self.ranked[0];
+        let j = worth::decision_pose(
+            self.snap,
+            self.prior,
+            h1,
+            &self.params.camera,
+            self.params.opt_resolve_range_m,
+        )?;
+        let pose = h1.poses[j];
+        let segment = worth::shortcut_safe(self.snap, &h1.poses[..=j], 0, j, &self.pull_until);
+        // Its own random stream: after those of the N_REL candidates.
+        let (relinked, routes) = match relink_one(self.params.n_rel as usize, pose) {
+            Some(relinked) => {
+                let routes = self
+                    .ranked
+                    .iter()
+                    .enumerate()
+                    .map(|(k, h)| self.route(&relinked, k, h))
+                    .collect();
+                (relinked, routes)
+            }
+            // No link found from there: the way to every other hypothesis
+            // is back along hypothesis 1 to the start. Stage 2 replans
+            // from the robot whatever it commits to.
+            None => {
+                let back: Vec<Pose2> = h1.poses[..=j]
+                    .iter()
+                    .rev()
+                    .map(|p| Pose2::new(p.x, p.y, p.yaw + std::f64::consts::PI))
+                    .collect();
+                let routes = std::iter::once(h1.poses[j..].to_vec())
+                    .chain(self.ranked[1..].iter().map(|h| {
+                        let mut r = back.clone();
+                        r.extend_from_slice(h.poses.get(1..).unwrap_or_default());
+                        r
+                    }))
+                    .collect();
+                (
+                    Relinked {
+                        tree: Tree::new(pose),
+                        links: Vec::new(),
+                    },
+                    routes,
+                )
+            }
+        };
+        Some(NbvChoice {
+            pose,
+            score: Score::default(),
+            rank: 0,
+            segment,
+            relinked,
+            routes,
+            worth,
+            on_route: true,
+        })
     }
 
     /// The branch to `node`, shortcut up to the node's parent; the last

@@ -46,6 +46,8 @@ struct Blocker {
     x: f64,
     y: f64,
     cell: usize,
+    /// The first pose of hypothesis 1 whose footprint holds the cell.
+    pose: usize,
     /// P(this is the first blocked cell along hypothesis 1 | it is blocked).
     weight: f64,
 }
@@ -262,6 +264,7 @@ pub fn prior(
             x,
             y,
             cell,
+            pose: k,
             weight: p_first,
         };
         // The first pose up to the cell's own from which it is settled;
@@ -308,6 +311,30 @@ pub fn prior(
         discovery_m,
         waste_m,
         blockers,
+    })
+}
+
+/// Going blind along hypothesis 1 as [`prior`] prices it: the index of the
+/// pose from which the robot, driving along it, settles the block it most
+/// likely meets first (the median of the first block's position), from as
+/// near as the camera sees the cell's ground. None when no pose before
+/// the cell settles it, or only the first (the robot is there already).
+pub fn decision_pose(
+    snap: &Snapshot,
+    prior: &Prior,
+    first: &Hypothesis,
+    camera: &CameraParams,
+    resolve_range_m: f64,
+) -> Option<usize> {
+    let mut acc = 0.0;
+    let b = prior.blockers.iter().find(|b| {
+        acc += b.weight;
+        acc >= 0.5
+    })?;
+    let model = resolving(camera, resolve_range_m);
+    (1..=b.pose.min(first.poses.len() - 1)).rev().find(|&j| {
+        let p = &first.poses[j];
+        settles(snap, &Camera::at(p, &model), p, b)
     })
 }
 

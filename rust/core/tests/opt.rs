@@ -138,18 +138,30 @@ fn a_patch_in_plain_sight_is_worth_no_detour() {
     let (paper_plan, opt, plan) = both(&m, &req);
     let paper_len = path_length(&paper_plan);
     let r = opt.last_report().unwrap();
-    assert_eq!(opt.stage(), Stage::Replanning, "{}", r.reason);
     assert_eq!(r.outcome, Outcome::NotWorth, "{}", r.reason);
-    assert!(r.nbv.is_none());
-    // Straight along hypothesis 1: no detour at all.
+    // Straight along hypothesis 1: no detour at all (string pulling may
+    // only shorten it).
     let h1 = r
         .hypotheses
         .iter()
         .map(|h| h.length_m)
         .fold(f64::INFINITY, f64::min);
     let opt_len = path_length(&plan);
-    assert!((opt_len - h1).abs() < 1e-6, "{opt_len} vs {h1}");
+    assert!(opt_len <= h1 + 1e-6, "{opt_len} vs {h1}");
     assert!(paper_len > opt_len, "paper {paper_len} m, opt {opt_len} m");
+    // Driven blind as the estimate assumed: the decision is taken on
+    // hypothesis 1 itself, before the patch and in sight of it, not by
+    // Stage 3's next A* on whatever a far view shows.
+    assert_eq!(opt.stage(), Stage::NavigateToNbv, "{}", r.reason);
+    let at = r.nbv.as_ref().expect("a decision pose").pose;
+    // The patch starts twelve columns east of S, on S's row.
+    let (patch_x, y) = (req.start.x + 12.0 * RES, req.start.y);
+    assert!((at.y - y).abs() < 0.3, "{at:?}: off hypothesis 1");
+    assert!(
+        at.x < patch_x - 0.5,
+        "{at:?}: not before the patch at x = {patch_x}"
+    );
+    assert!(at.x > req.start.x + 0.5, "{at:?}: at the start");
 }
 
 #[test]
