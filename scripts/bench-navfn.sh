@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # navfn, move_base's default global planner, and the planner core on the
-# same 1000 × 1000 maps at 0.05 m, one after the other on this machine:
-# cpp_plugin/bench/navfn_compare.cpp against the navigation stack (installed,
-# or built from source by build-navigation.sh), then the core's
-# `astar1000` and `baseline1000` benchmarks.
+# same maps, one after the other on this machine: `nbv families` writes the
+# map families (1000 × 1000 cells at 0.05 m), cpp_plugin/bench/navfn_compare.cpp
+# (built against the navigation stack, installed or built from source by
+# build-navigation.sh) times navfn on them, and `nbv bench-families` times
+# the core on the same files and prints the table with the ratios. Then the
+# core's `astar1000` and `baseline1000` criterion benchmarks.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
@@ -28,5 +30,10 @@ fi
 g++ -O2 -std=c++14 -Wall -Wextra -Werror -isystem "$INCLUDE" \
   cpp_plugin/bench/navfn_compare.cpp -L"$LIBDIR" -lnavfn \
   -Wl,--disable-new-dtags,-rpath,"$LIBDIR" -o "$OUT"
-"$OUT"
+cargo build --release --locked -p nbv-cli
+MAPS="$ROOT/target/families"
+"$ROOT/target/release/nbv" families --out "$MAPS"
+"$OUT" "$MAPS" 11 | tee "$MAPS/navfn.txt"
+uptime
+"$ROOT/target/release/nbv" bench-families --maps "$MAPS" --navfn "$MAPS/navfn.txt" --calls 11
 cargo bench -p nbv-core --bench planner -- "astar1000|baseline1000"

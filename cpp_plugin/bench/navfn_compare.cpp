@@ -1,15 +1,17 @@
-// navfn, the global planner move_base ships with, on the maps of the
-// planner core's `baseline1000` and `astar1000` benchmarks (the same
-// generator, so the same cells), for a side-by-side figure:
+// navfn, the global planner move_base ships with, on the benchmark map
+// families that `nbv families` writes (map_server PGMs, so both sides plan
+// on the same cells), for a side-by-side figure:
 //
 //   make bench-navfn
 //
-// runs this and the core's benchmarks one after the other. Each line gives
-// the median and the 90th percentile of repeated calls of what NavfnROS
-// does per makePlan: copy the costmap in (setCostmap) and propagate the
-// navigation function (Dijkstra, or navfn's A*), path extraction included.
-// navfn plans for a point: the robot's size comes from the costmap's
-// inflation, which costmap_2d maintains between calls and is not timed.
+// runs `nbv families`, this, and `nbv bench-families`, which prints the
+// ratios. Each line gives the median of repeated calls of what NavfnROS does
+// per makePlan: copy the costmap in (setCostmap), propagate the navigation
+// function (Dijkstra, or navfn's A*) and extract the path. navfn plans for
+// a point: the robot's size comes from the costmap's inflation, which
+// costmap_2d maintains between calls and is not timed.
+//
+//   navfn_compare DIR [CALLS]
 
 #include <navfn/navfn.h>
 
@@ -18,50 +20,55 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <vector>
 
 namespace {
 
-// The core's `random_blocks`: 5 × 5 blocks at xorshift positions until
-// 1/per of the cells are blocked, two corners kept free.
-std::vector<bool> random_blocks(int side, uint64_t seed, int per) {
-  std::vector<bool> free(static_cast<size_t>(side) * side, true);
-  uint64_t state = seed | 1;
-  auto next = [&state] {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return state;
-  };
-  const size_t target = static_cast<size_t>(side) * side / per;
-  size_t blocked = 0;
-  while (blocked < target) {
-    const int x0 = static_cast<int>(next() % static_cast<uint64_t>(side - 5));
-    const int y0 = static_cast<int>(next() % static_cast<uint64_t>(side - 5));
-    for (int y = y0; y < y0 + 5; ++y)
-      for (int x = x0; x < x0 + 5; ++x) {
-        const size_t i = static_cast<size_t>(y) * side + x;
-        if (free[i]) {
-          free[i] = false;
-          ++blocked;
-        }
-      }
+// A map_server trinary PGM as `nbv families` writes it (P5, 0 occupied,
+// 205 unknown, anything else free, the top row first), as rows from the
+// bottom: 1 free, 0 occupied, -1 unknown.
+std::vector<int8_t> read_pgm(const std::string& path, int* side) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic;
+  int w = 0, h = 0, max = 0;
+  in >> magic >> w >> h >> max;
+  in.get();
+  if (!in || magic != "P5" || w != h || max != 255) {
+    std::fprintf(stderr, "%s: not a square 8-bit PGM\n", path.c_str());
+    std::exit(2);
   }
-  free[0] = true;
-  free[free.size() - 1] = true;
-  return free;
+  std::vector<unsigned char> raw(static_cast<size_t>(w) * h);
+  in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));
+  if (!in) {
+    std::fprintf(stderr, "%s: truncated\n", path.c_str());
+    std::exit(2);
+  }
+  std::vector<int8_t> cells(raw.size());
+  for (int r = 0; r < h; ++r)
+    for (int x = 0; x < w; ++x) {
+      const unsigned char v = raw[static_cast<size_t>(r) * w + x];
+      cells[static_cast<size_t>(h - 1 - r) * w + x] = v == 0 ? 0 : (v == 205 ? -1 : 1);
+    }
+  *side = w;
+  return cells;
 }
 
 // A ROS costmap: lethal (254) where a pose at the cell centre would touch
-// an obstacle cell with a disc of `radius_cells`, free (0) elsewhere —
-// the configuration space the core plans in, as costmap_2d's inflation
-// with an inscribed radius of that size marks it.
-std::vector<uint8_t> costmap(const std::vector<bool>& free, int side, double radius_cells) {
-  std::vector<uint8_t> cost(free.size(), 0);
+// an obstacle cell with a disc of `radius_cells`, unknown (255) on unknown
+// cells, free (0) elsewhere — the configuration space the core plans in,
+// as costmap_2d's inflation with an inscribed radius of that size marks it.
+std::vector<uint8_t> costmap(const std::vector<int8_t>& cells, int side, double radius_cells) {
+  std::vector<uint8_t> cost(cells.size(), 0);
+  for (size_t i = 0; i < cells.size(); ++i)
+    if (cells[i] < 0) cost[i] = 255;
   const int reach = static_cast<int>(std::floor(radius_cells)) + 1;
   for (int y = 0; y < side; ++y)
     for (int x = 0; x < side; ++x) {
-      if (free[static_cast<size_t>(y) * side + x]) continue;
+      if (cells[static_cast<size_t>(y) * side + x] != 0) continue;
       for (int dy = -reach; dy <= reach; ++dy)
         for (int dx = -reach; dx <= reach; ++dx) {
           // The disc touches the obstacle's square: nearest-point distance.
@@ -76,50 +83,54 @@ std::vector<uint8_t> costmap(const std::vector<bool>& free, int side, double rad
 }
 
 template <class F>
-void report(const char* name, int calls, F&& plan) {
+double median_ms(int calls, F&& plan, bool* found) {
   std::vector<double> ms;
-  int found = 0;
+  *found = true;
   for (int k = 0; k < calls; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
-    found += plan() ? 1 : 0;
+    *found = plan() && *found;
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                      .count());
   }
   std::sort(ms.begin(), ms.end());
-  std::printf("%s: median %.2f ms, p90 %.2f ms, min %.2f ms (%d of %d calls found a path)\n",
-              name, ms[ms.size() / 2], ms[ms.size() * 9 / 10], ms.front(), found, calls);
-}
-
-void compare(const char* map, std::vector<uint8_t> cost, int side) {
-  navfn::NavFn nav(side, side);
-  // NavfnROS plans from the goal back to the robot: the far corner to the
-  // near one, one cell in (navfn walls the map's border).
-  int start[2] = {side - 2, side - 2}, goal[2] = {1, 1};
-  cost[static_cast<size_t>(side + 1)] = 0;
-  cost[cost.size() - static_cast<size_t>(side) - 2] = 0;
-  const auto run = [&](bool astar) {
-    nav.setCostmap(cost.data(), true, true);
-    nav.setStart(start);
-    nav.setGoal(goal);
-    return astar ? nav.calcNavFnAstar() : nav.calcNavFnDijkstra(true);
-  };
-  char name[128];
-  std::snprintf(name, sizeof name, "navfn %s, Dijkstra", map);
-  report(name, 20, [&] { return run(false); });
-  std::snprintf(name, sizeof name, "navfn %s, A*", map);
-  report(name, 20, [&] { return run(true); });
+  return ms[ms.size() / 2];
 }
 
 }  // namespace
 
-int main() {
-  const int side = 1000;
-  // `astar1000`: blocks on 10 % of the cells, a point robot.
-  const auto dense = random_blocks(side, 42, 10);
-  compare("1000x1000, 10 % blocks, point robot", costmap(dense, side, 0.0), side);
-  // `baseline1000`: blocks on 2 %, the Jackal's 0.34 m at 0.05 m cells.
-  const auto sparse = random_blocks(side, 42, 50);
-  compare("1000x1000, 2 % blocks, 0.34 m footprint inflated", costmap(sparse, side, 0.34 / 0.05),
-          side);
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: navfn_compare DIR [CALLS]\n");
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const int calls = argc > 2 ? std::max(1, std::atoi(argv[2])) : 11;
+  std::ifstream tsv(dir + "/families.tsv");
+  std::string line;
+  std::getline(tsv, line);  // the header
+  while (std::getline(tsv, line)) {
+    std::istringstream f(line);
+    std::string name;
+    int start[2], goal[2];
+    if (!(f >> name >> start[0] >> start[1] >> goal[0] >> goal[1])) continue;
+    int side = 0;
+    // The updated map: navfn has no state to carry from the map before, so
+    // every call on it is a first call.
+    const auto cells = read_pgm(dir + "/" + name + "_updated.pgm", &side);
+    const auto cost = costmap(cells, side, 0.34 / 0.05);
+    navfn::NavFn nav(side, side);
+    // NavfnROS plans from the goal back to the robot.
+    const auto run = [&](bool astar) {
+      nav.setCostmap(cost.data(), true, true);
+      nav.setStart(goal);
+      nav.setGoal(start);
+      return astar ? nav.calcNavFnAstar() : nav.calcNavFnDijkstra(true);
+    };
+    bool found = false;
+    const double a = median_ms(calls, [&] { return run(true); }, &found);
+    std::printf("navfn %s astar %.3f %s\n", name.c_str(), a, found ? "found" : "none");
+    const double d = median_ms(calls, [&] { return run(false); }, &found);
+    std::printf("navfn %s dijkstra %.3f %s\n", name.c_str(), d, found ? "found" : "none");
+  }
   return 0;
 }

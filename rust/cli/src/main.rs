@@ -1,5 +1,6 @@
 //! `nbv`: the project's command-line tool.
 
+mod families;
 mod maps;
 mod sim;
 
@@ -68,6 +69,15 @@ enum Command {
     /// 2 % of the cells, a free floor (or, with --mixed, the grid-extraction
     /// benchmark's mixed free space); the same arguments give the same map.
     FineMap(maps::FineMapArgs),
+    /// Write the benchmark map families (1000 × 1000 cells at 0.05 m:
+    /// random blocks on 2, 5 and 10 % with a way through, a maze, offices,
+    /// large unknown regions), each also after an update of 1 % of its
+    /// cells, as map_server maps (PGM and YAML) and `families.tsv`.
+    Families(families::FamiliesArgs),
+    /// Time the baseline planner's whole call on the map families (first
+    /// call, repeated, first after an update) and, given navfn's times on
+    /// the same maps, print the ratios (`make bench-navfn`).
+    BenchFamilies(families::BenchFamiliesArgs),
 }
 
 /// What a `--params` TOML file holds.
@@ -207,6 +217,8 @@ fn main() -> ExitCode {
         Command::Plan(a) => maps::plan(&a),
         Command::Map(a) => maps::map(&a).map(|()| ExitCode::SUCCESS),
         Command::FineMap(a) => maps::fine_map(&a).map(|()| ExitCode::SUCCESS),
+        Command::Families(a) => families::families(&a).map(|()| ExitCode::SUCCESS),
+        Command::BenchFamilies(a) => families::bench(&a).map(|()| ExitCode::SUCCESS),
         Command::Episode(a) => sim::episode(&a).map(|()| ExitCode::SUCCESS),
         Command::Experiment(a) => sim::experiment(&a).map(|()| ExitCode::SUCCESS),
         Command::Merge(a) => sim::merge(&a).map(|()| ExitCode::SUCCESS),

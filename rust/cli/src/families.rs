@@ -1,0 +1,574 @@
+//! Benchmark maps in families, for `make bench-navfn`: 1000 × 1000 cells
+//! at 0.05 m each, written as map_server maps (PGM and YAML) that navfn's
+//! side of the comparison reads too, so both plan on the same cells.
+//!
+//! One map of a family says little about another (a jump-point search pays
+//! on sparse maps and much less where forced neighbours are everywhere), so
+//! the families span what robots meet: random 5 × 5 blocks on 2, 5 and 10 %
+//! of the cells with a way carved through them, a maze of one-cell walls,
+//! offices (rooms joined by doors a little wider than the robot) and a map
+//! with large unknown regions. Every map comes with the same map after an
+//! update that a mapper's next view could make — a 100 × 100 window at the
+//! centre (1 % of the cells) seen free — for the first call after an
+//! update. Everything is drawn from a seed: the same seed, the same maps.
+
+use anyhow::{bail, Context};
+use clap::Args;
+use nbv_core::{DenseGrid, GridGeometry};
+use nbv_core::{GlobalPlanner, Goal, Params, PlanRequest, Pose2, ThresholdPlanner};
+use rand::{Rng, RngExt};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Cells per side.
+pub const SIDE: usize = 1000;
+/// Cell size (m).
+pub const RESOLUTION: f64 = 0.05;
+const FREE: f32 = 0.05;
+const OCCUPIED: f32 = 0.97;
+/// Half the width of the way carved through the block maps (cells): 0.5 m,
+/// room for the Jackal's 0.34 m footprint radius.
+const CARVE_CELLS: f64 = 10.0;
+
+/// One map of a family, row-major from the bottom row (NaN = unknown).
+pub struct Family {
+    pub name: &'static str,
+    pub cells: Vec<f32>,
+    /// The same map after the update.
+    pub updated: Vec<f32>,
+    pub start: (usize, usize),
+    pub goal: (usize, usize),
+}
+
+/// Every family, drawn from `seed`.
+pub fn all(seed: u64) -> Vec<Family> {
+    let start = (10, 10);
+    let goal = (SIDE - 11, SIDE - 11);
+    let mut out = Vec::new();
+    for (k, (name, per)) in [("blocks2", 50), ("blocks5", 20), ("blocks10", 10)]
+        .into_iter()
+        .enumerate()
+    {
+        let mut rng = nbv_core::rrt::rng_for(seed, k as u64);
+        let mut cells = blocks(&mut rng, per);
+        carve(&mut rng, &mut cells, start, goal);
+        out.push(family(name, cells, start, goal));
+    }
+    let mut rng = nbv_core::rrt::rng_for(seed, 10);
+    out.push(family(
+        "maze",
+        maze(&mut rng),
+        (10, 10),
+        (SIDE - 11, SIDE - 11),
+    ));
+    let mut rng = nbv_core::rrt::rng_for(seed, 11);
+    out.push(family(
+        "office",
+        office(&mut rng),
+        (50, 50),
+        (SIDE - 51, SIDE - 51),
+    ));
+    let mut rng = nbv_core::rrt::rng_for(seed, 12);
+    let mut cells = blocks(&mut rng, 50);
+    carve(&mut rng, &mut cells, start, goal);
+    unknown_regions(&mut rng, &mut cells, &[start, goal]);
+    out.push(family("unknown", cells, start, goal));
+    out
+}
+
+fn family(
+    name: &'static str,
+    cells: Vec<f32>,
+    start: (usize, usize),
+    goal: (usize, usize),
+) -> Family {
+    let mut updated = cells.clone();
+    let (lo, hi) = (SIDE / 2 - 50, SIDE / 2 + 50);
+    for iy in lo..hi {
+        for ix in lo..hi {
+            updated[iy * SIDE + ix] = FREE;
+        }
+    }
+    Family {
+        name,
+        cells,
+        updated,
+        start,
+        goal,
+    }
+}
+
+/// Random 5 × 5 blocks until `1/per` of the cells are blocked.
+fn blocks(rng: &mut impl Rng, per: usize) -> Vec<f32> {
+    let mut cells = vec![FREE; SIDE * SIDE];
+    let target = SIDE * SIDE / per;
+    let mut blocked = 0;
+    while blocked < target {
+        let x0 = rng.random_range(0..SIDE - 5);
+        let y0 = rng.random_range(0..SIDE - 5);
+        for y in y0..y0 + 5 {
+            for x in x0..x0 + 5 {
+                if cells[y * SIDE + x] != OCCUPIED {
+                    cells[y * SIDE + x] = OCCUPIED;
+                    blocked += 1;
+                }
+            }
+        }
+    }
+    cells
+}
+
+/// Clears a way from `start` to `goal` through four random waypoints.
+fn carve(rng: &mut impl Rng, cells: &mut [f32], start: (usize, usize), goal: (usize, usize)) {
+    let mut points = vec![(start.0 as f64, start.1 as f64)];
+    for _ in 0..4 {
+        points.push((
+            rng.random_range(50.0..(SIDE - 50) as f64),
+            rng.random_range(50.0..(SIDE - 50) as f64),
+        ));
+    }
+    points.push((goal.0 as f64, goal.1 as f64));
+    for w in points.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let n = ((x1 - x0).hypot(y1 - y0) / 2.0).ceil() as usize + 1;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            disc(
+                cells,
+                x0 + t * (x1 - x0),
+                y0 + t * (y1 - y0),
+                CARVE_CELLS,
+                FREE,
+            );
+        }
+    }
+}
+
+fn disc(cells: &mut [f32], cx: f64, cy: f64, r: f64, value: f32) {
+    let (lo_x, hi_x) = ((cx - r).floor().max(0.0) as usize, (cx + r).ceil() as usize);
+    let (lo_y, hi_y) = ((cy - r).floor().max(0.0) as usize, (cy + r).ceil() as usize);
+    for y in lo_y..=hi_y.min(SIDE - 1) {
+        for x in lo_x..=hi_x.min(SIDE - 1) {
+            if (x as f64 - cx).hypot(y as f64 - cy) <= r {
+                cells[y * SIDE + x] = value;
+            }
+        }
+    }
+}
+
+/// A perfect maze (depth-first, from a random stack order) of 1 m
+/// corridors between walls one cell thick.
+fn maze(rng: &mut impl Rng) -> Vec<f32> {
+    const ROOM: usize = 20;
+    let n = SIDE / ROOM;
+    let mut cells = vec![FREE; SIDE * SIDE];
+    // Every wall first, then the passages the search opens.
+    for i in 0..SIDE {
+        for k in (0..SIDE).step_by(ROOM) {
+            cells[i * SIDE + k] = OCCUPIED;
+            cells[k * SIDE + i] = OCCUPIED;
+        }
+        cells[i * SIDE + SIDE - 1] = OCCUPIED;
+        cells[(SIDE - 1) * SIDE + i] = OCCUPIED;
+    }
+    let mut seen = vec![false; n * n];
+    let mut stack = vec![(0usize, 0usize)];
+    seen[0] = true;
+    while let Some(&(x, y)) = stack.last() {
+        let mut next: Vec<(usize, usize)> = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
+            .iter()
+            .map(|&(dx, dy)| (x as i64 + dx, y as i64 + dy))
+            .filter(|&(a, b)| a >= 0 && b >= 0 && (a as usize) < n && (b as usize) < n)
+            .map(|(a, b)| (a as usize, b as usize))
+            .filter(|&(a, b)| !seen[b * n + a])
+            .collect();
+        if next.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let (a, b) = next.swap_remove(rng.random_range(0..next.len()));
+        seen[b * n + a] = true;
+        // Open the wall between the two rooms (its corners stay).
+        if a != x {
+            let wx = x.max(a) * ROOM;
+            for wy in y * ROOM + 1..(y + 1) * ROOM {
+                cells[wy * SIDE + wx] = FREE;
+            }
+        } else {
+            let wy = y.max(b) * ROOM;
+            for wx in x * ROOM + 1..(x + 1) * ROOM {
+                cells[wy * SIDE + wx] = FREE;
+            }
+        }
+        stack.push((a, b));
+    }
+    cells
+}
+
+/// Ten by ten rooms of 5 m, walls 0.1 m thick, a 0.8 m door at a random
+/// place in every wall between two rooms.
+fn office(rng: &mut impl Rng) -> Vec<f32> {
+    const ROOM: usize = 100;
+    const WALL: usize = 2;
+    const DOOR: usize = 16;
+    let mut cells = vec![FREE; SIDE * SIDE];
+    for i in 0..SIDE {
+        for k in (0..=SIDE).step_by(ROOM) {
+            for t in 0..WALL {
+                let w = (k + t).min(SIDE - 1);
+                let w = if k == SIDE { SIDE - 1 - t } else { w };
+                cells[i * SIDE + w] = OCCUPIED;
+                cells[w * SIDE + i] = OCCUPIED;
+            }
+        }
+    }
+    let n = SIDE / ROOM;
+    for r in 0..n {
+        for k in 1..n {
+            // A door in the vertical wall at x = k·ROOM in row r, and one
+            // in the horizontal wall at y = k·ROOM in column r.
+            let along = r * ROOM + rng.random_range(WALL + 4..ROOM - DOOR - 4);
+            for d in along..along + DOOR {
+                for t in 0..WALL {
+                    cells[d * SIDE + k * ROOM + t] = FREE;
+                }
+            }
+            let along = r * ROOM + rng.random_range(WALL + 4..ROOM - DOOR - 4);
+            for d in along..along + DOOR {
+                for t in 0..WALL {
+                    cells[(k * ROOM + t) * SIDE + d] = FREE;
+                }
+            }
+        }
+    }
+    cells
+}
+
+/// Six rectangles of 7.5–15 m unknown, away from `keep`.
+fn unknown_regions(rng: &mut impl Rng, cells: &mut [f32], keep: &[(usize, usize)]) {
+    let mut placed = 0;
+    while placed < 6 {
+        let (w, h) = (rng.random_range(150..300), rng.random_range(150..300));
+        let (x0, y0) = (rng.random_range(0..SIDE - w), rng.random_range(0..SIDE - h));
+        let near = keep
+            .iter()
+            .any(|&(x, y)| x + 30 >= x0 && x <= x0 + w + 30 && y + 30 >= y0 && y <= y0 + h + 30);
+        if near {
+            continue;
+        }
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                cells[y * SIDE + x] = f32::NAN;
+            }
+        }
+        placed += 1;
+    }
+}
+
+/// map_server's trinary PGM: 0 occupied, 254 free, 205 unknown, the top
+/// row first.
+fn pgm(cells: &[f32]) -> Vec<u8> {
+    let mut out = format!("P5\n{SIDE} {SIDE}\n255\n").into_bytes();
+    for r in 0..SIDE {
+        let iy = SIDE - 1 - r;
+        out.extend(cells[iy * SIDE..(iy + 1) * SIDE].iter().map(|&p| {
+            if p.is_nan() {
+                205
+            } else if p >= 0.5 {
+                0
+            } else {
+                254
+            }
+        }));
+    }
+    out
+}
+
+/// Reads a PGM written by [`write`] back into cells.
+pub fn read_pgm(path: &Path) -> anyhow::Result<Vec<f32>> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let header = format!("P5\n{SIDE} {SIDE}\n255\n");
+    let Some(body) = bytes.strip_prefix(header.as_bytes()) else {
+        bail!(
+            "{}: not a {SIDE} × {SIDE} map of this generator",
+            path.display()
+        );
+    };
+    if body.len() != SIDE * SIDE {
+        bail!(
+            "{}: {} bytes of cells, expected {}",
+            path.display(),
+            body.len(),
+            SIDE * SIDE
+        );
+    }
+    let mut cells = vec![FREE; SIDE * SIDE];
+    for (r, row) in body.chunks(SIDE).enumerate() {
+        let iy = SIDE - 1 - r;
+        for (ix, &v) in row.iter().enumerate() {
+            cells[iy * SIDE + ix] = match v {
+                0 => OCCUPIED,
+                205 => f32::NAN,
+                _ => FREE,
+            };
+        }
+    }
+    Ok(cells)
+}
+
+/// Writes every family into `dir`: `NAME.pgm` and `NAME.yaml` (map_server),
+/// `NAME_updated.pgm` and `.yaml`, and `families.tsv` (name, start and goal
+/// cells) for the navfn side.
+pub fn write(dir: &Path, families: &[Family]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut tsv = String::from("name\tstart_x\tstart_y\tgoal_x\tgoal_y\n");
+    for f in families {
+        for (stem, cells) in [
+            (f.name.to_string(), &f.cells),
+            (format!("{}_updated", f.name), &f.updated),
+        ] {
+            std::fs::write(dir.join(format!("{stem}.pgm")), pgm(cells))?;
+            std::fs::write(
+                dir.join(format!("{stem}.yaml")),
+                format!(
+                    "image: {stem}.pgm\nresolution: {RESOLUTION}\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+                ),
+            )?;
+        }
+        let _ = writeln!(
+            tsv,
+            "{}\t{}\t{}\t{}\t{}",
+            f.name, f.start.0, f.start.1, f.goal.0, f.goal.1
+        );
+    }
+    std::fs::write(dir.join("families.tsv"), tsv)?;
+    Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct FamiliesArgs {
+    /// Where the maps go.
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// `nbv families`.
+pub fn families(a: &FamiliesArgs) -> anyhow::Result<()> {
+    let f = all(a.seed);
+    write(&a.out, &f)?;
+    println!("wrote {} families to {}", f.len(), a.out.display());
+    Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct BenchFamiliesArgs {
+    /// The maps of `nbv families`.
+    #[arg(long)]
+    maps: PathBuf,
+    /// navfn's times on the same maps (the lines of `navfn_compare`), for
+    /// the ratios.
+    #[arg(long)]
+    navfn: Option<PathBuf>,
+    /// Calls timed per case.
+    #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    calls: u32,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn elapsed_ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// `nbv bench-families`: the baseline planner's whole call on every family
+/// — a fresh planner's first call, a repeated call on the same map, and
+/// the first call on the updated map of a planner that planned on the
+/// map before — beside navfn's times, with the ratios.
+pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
+    let tsv = std::fs::read_to_string(a.maps.join("families.tsv")).with_context(|| {
+        format!(
+            "reading {}/families.tsv (run `nbv families` first)",
+            a.maps.display()
+        )
+    })?;
+    // navfn lines: "navfn NAME astar|dijkstra MS found|none".
+    let mut navfn: BTreeMap<(String, String), f64> = BTreeMap::new();
+    if let Some(path) = &a.navfn {
+        for line in std::fs::read_to_string(path)?.lines() {
+            let w: Vec<&str> = line.split_whitespace().collect();
+            if let ["navfn", name, how, ms, _] = w.as_slice() {
+                navfn.insert((name.to_string(), how.to_string()), ms.parse()?);
+            }
+        }
+    }
+    let g = GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: RESOLUTION,
+        width: SIDE,
+        height: SIDE,
+    };
+    let calls = a.calls as usize;
+    println!(
+        "| family | ours: first call | repeated | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for line in tsv.lines().skip(1) {
+        let w: Vec<&str> = line.split('\t').collect();
+        let [name, sx, sy, gx, gy] = w.as_slice() else {
+            bail!("families.tsv: bad line {line:?}");
+        };
+        let cell = |x: &str, y: &str| -> anyhow::Result<(f64, f64)> {
+            Ok(g.center(x.parse()?, y.parse()?))
+        };
+        let (start, goal) = (cell(sx, sy)?, cell(gx, gy)?);
+        let map = DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}.pgm")))?)
+            .map_err(anyhow::Error::msg)?;
+        let updated =
+            DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}_updated.pgm")))?)
+                .map_err(anyhow::Error::msg)?;
+        let req = PlanRequest {
+            start: Pose2::new(start.0, start.1, 0.0),
+            goal: Goal {
+                x: goal.0,
+                y: goal.1,
+                yaw: None,
+            },
+            map_stamp: 0,
+            tolerance_m: 0.0,
+        };
+        let fresh =
+            || ThresholdPlanner::new(Params::default()).expect("the default parameters are valid");
+        let mut first = Vec::new();
+        let mut after = Vec::new();
+        let mut parts = Vec::new();
+        let mut found = true;
+        for _ in 0..calls {
+            let mut p = fresh();
+            let t = Instant::now();
+            found &= p.plan(&map, &req).is_ok();
+            first.push(elapsed_ms(t));
+            let t = Instant::now();
+            found &= p
+                .plan(
+                    &updated,
+                    &PlanRequest {
+                        map_stamp: 1,
+                        ..req
+                    },
+                )
+                .is_ok();
+            after.push(elapsed_ms(t));
+            if let Some(r) = p.last_report() {
+                parts.push((r.timings.snapshot_ms, r.timings.astar_ms));
+            }
+        }
+        let mut p = fresh();
+        found &= p.plan(&map, &req).is_ok();
+        let repeated: Vec<f64> = (0..calls)
+            .map(|_| {
+                let t = Instant::now();
+                let _ = p.plan(&map, &req);
+                elapsed_ms(t)
+            })
+            .collect();
+        let (first, after, repeated) = (median(first), median(after), median(repeated));
+        let astar = navfn.get(&(name.to_string(), "astar".to_string())).copied();
+        let dijkstra = navfn
+            .get(&(name.to_string(), "dijkstra".to_string()))
+            .copied();
+        let ms = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1} ms"));
+        let ratio =
+            |n: Option<f64>, d: f64| n.map_or("—".to_string(), |n| format!("{:.1}×", n / d));
+        println!(
+            "| {name}{} | {first:.1} ms | {repeated:.1} ms | {after:.1} ms ({:.1} + {:.1}) | {} | {} | {} | {} |",
+            if found { "" } else { " (no path!)" },
+            median(parts.iter().map(|p| p.0).collect()),
+            median(parts.iter().map(|p| p.1).collect()),
+            ms(astar),
+            ms(dijkstra),
+            ratio(astar, after),
+            ratio(astar, repeated),
+        );
+    }
+    println!("(medians of {calls} calls each; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would)");
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_same_seed_draws_the_same_maps_and_the_files_read_back() {
+        let a = all(7);
+        let b = all(7);
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.name, y.name);
+            assert!(x
+                .cells
+                .iter()
+                .zip(&y.cells)
+                .all(|(p, q)| p.to_bits() == q.to_bits()));
+        }
+        let dir = std::env::temp_dir().join(format!("nbv-families-{}", std::process::id()));
+        write(&dir, &a[5..]).unwrap();
+        let back = read_pgm(&dir.join("unknown.pgm")).unwrap();
+        assert!(back
+            .iter()
+            .zip(&a[5].cells)
+            .all(|(p, q)| p.to_bits() == q.to_bits()));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn every_family_has_a_way_for_the_jackal_before_and_after_its_update() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: RESOLUTION,
+            width: SIDE,
+            height: SIDE,
+        };
+        for f in all(1) {
+            let (start, goal) = (g.center(f.start.0, f.start.1), g.center(f.goal.0, f.goal.1));
+            let req = PlanRequest {
+                start: Pose2::new(start.0, start.1, 0.0),
+                goal: Goal {
+                    x: goal.0,
+                    y: goal.1,
+                    yaw: None,
+                },
+                map_stamp: 0,
+                tolerance_m: 0.0,
+            };
+            for cells in [&f.cells, &f.updated] {
+                let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
+                let mut p = ThresholdPlanner::new(Params::default()).unwrap();
+                let plan = p.plan(&map, &req);
+                assert!(plan.is_ok(), "{}: {:?}", f.name, plan.err());
+            }
+        }
+    }
+
+    #[test]
+    fn an_update_changes_at_most_one_percent_of_the_cells() {
+        for f in all(1) {
+            let changed = f
+                .cells
+                .iter()
+                .zip(&f.updated)
+                .filter(|(p, q)| p.to_bits() != q.to_bits())
+                .count();
+            assert!(changed > 0, "{}: nothing changed", f.name);
+            assert!(changed <= SIDE * SIDE / 100, "{}: {changed} cells", f.name);
+        }
+    }
+}
