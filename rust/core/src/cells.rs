@@ -68,6 +68,40 @@ pub enum Thresholds {
     },
 }
 
+impl Thresholds {
+    /// (low, high, two thresholds) as [`class_code`] takes them.
+    fn limits(self) -> (f32, f32, bool) {
+        match self {
+            Thresholds::Uncertainty { p_l, p_h } => (p_l as f32, p_h as f32, true),
+            Thresholds::Single { threshold } => (threshold as f32, threshold as f32, false),
+        }
+    }
+
+    /// The class of one cell of occupancy `p` (None: unknown), by the rule
+    /// [`ClassGrid::classify`] applies to every cell.
+    pub fn class_of(self, p: Option<f32>) -> CellClass {
+        let (low, high, two) = self.limits();
+        CellClass::from_code(class_code(p.unwrap_or(f32::NAN), low, high, two))
+    }
+}
+
+/// A cell's class code as arithmetic on two comparisons, so that the
+/// classification loop has no branches and compiles to vector code (the
+/// loop was most of a 1000 × 1000 call): with o = (p ≥ high), f = (p ≤
+/// low), both false for NaN, the two-threshold class is known · (3 − 2o −
+/// f) ∈ {U 0, O 1, F 2, N 3}, and the single threshold's 2 − o ∈ {O 1, F 2}
+/// (unknown counts as free).
+#[inline]
+fn class_code(v: f32, low: f32, high: f32, two: bool) -> u8 {
+    let known = u8::from(!v.is_nan());
+    let o = u8::from(v >= high);
+    if two {
+        known * (3 - 2 * o - u8::from(v <= low))
+    } else {
+        2 - o
+    }
+}
+
 /// A snapshot of the map: each cell's class and the probability used in
 /// the entropy and visibility formulas (0.5 for unknown cells, Eq. 2).
 ///
@@ -126,16 +160,8 @@ impl ClassGrid {
         let geometry = map.geometry();
         geometry.validate()?;
         let (w, n) = (geometry.width, geometry.len());
-        // A cell's class is arithmetic on two comparisons, so that the loop
-        // below has no branches and compiles to vector code (the loop was
-        // most of a 1000 × 1000 call): with o = (p ≥ high), f = (p ≤ low),
-        // both false for NaN, the two-threshold class is
-        // known · (3 − 2o − f) ∈ {U 0, O 1, F 2, N 3}, and the single
-        // threshold's 2 − o ∈ {O 1, F 2} (unknown counts as free).
-        let (low, high, two) = match thresholds {
-            Thresholds::Uncertainty { p_l, p_h } => (p_l as f32, p_h as f32, true),
-            Thresholds::Single { threshold } => (threshold as f32, threshold as f32, false),
-        };
+        // Classes by `class_code`, branch-free.
+        let (low, high, two) = thresholds.limits();
         if classes.len() != n {
             classes = vec![CellClass::Unknown; n];
         }
@@ -162,14 +188,7 @@ impl ClassGrid {
             }
             for (p, class) in ps.iter_mut().zip(&mut classes[row]) {
                 let v = *p;
-                let known = u8::from(!v.is_nan());
-                let o = u8::from(v >= high);
-                let code = if two {
-                    known * (3 - 2 * o - u8::from(v <= low))
-                } else {
-                    2 - o
-                };
-                *class = CellClass::from_code(code);
+                *class = CellClass::from_code(class_code(v, low, high, two));
                 *p = if v.is_nan() { 0.5 } else { v };
             }
         }
@@ -260,6 +279,35 @@ mod tests {
         let base = ClassGrid::classify(&m, Thresholds::Single { threshold: 0.3 }).unwrap();
         assert_eq!(base.to_ascii(), "OFOFO\n");
         assert_eq!(nbv.prob(3), 0.5);
+    }
+
+    #[test]
+    fn one_cell_is_classed_as_the_whole_grid_classes_it() {
+        let values: Vec<f32> = (0..=100)
+            .map(|k| k as f32 / 100.0)
+            .chain([f32::NAN, 0.18, 0.75, 0.3])
+            .collect();
+        let g = crate::map::GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            resolution: 1.0,
+            width: values.len(),
+            height: 1,
+        };
+        let m = DenseGrid::from_cells(g, values.clone()).unwrap();
+        for t in [
+            Thresholds::Uncertainty {
+                p_l: 0.18,
+                p_h: 0.75,
+            },
+            Thresholds::Single { threshold: 0.3 },
+        ] {
+            let grid = ClassGrid::classify(&m, t).unwrap();
+            for (i, &v) in values.iter().enumerate() {
+                let p = (!v.is_nan()).then_some(v);
+                assert_eq!(t.class_of(p), grid.class(i), "{t:?} at {v}");
+            }
+        }
     }
 
     #[test]

@@ -28,7 +28,7 @@
 //! the world's grid, so that a map that grows (its origin moves by whole
 //! cells) keeps them; a change of resolution forgets them all.
 
-use crate::cells::{CellClass, ClassGrid};
+use crate::cells::{CellClass, ClassGrid, Thresholds};
 use crate::geometry::Pose2;
 use crate::map::{GridGeometry, OccupancyMap};
 use crate::params::Params;
@@ -79,12 +79,11 @@ fn cell(g: &GridGeometry, (kx, ky): (i64, i64)) -> Option<(usize, usize)> {
 /// The class of cell (ix, iy) in the map itself (the snapshot's classes
 /// have the robot's own footprint cleared).
 fn raw_class(map: &dyn OccupancyMap, params: &Params, ix: usize, iy: usize) -> CellClass {
-    match map.occupancy(ix, iy) {
-        None => CellClass::Unknown,
-        Some(p) if f64::from(p) >= params.p_h => CellClass::Obstacle,
-        Some(p) if f64::from(p) <= params.p_l => CellClass::Free,
-        Some(_) => CellClass::Uncertain,
+    Thresholds::Uncertainty {
+        p_l: params.p_l,
+        p_h: params.p_h,
     }
+    .class_of(map.occupancy(ix, iy))
 }
 
 impl Unresolved {
