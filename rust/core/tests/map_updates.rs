@@ -1,0 +1,118 @@
+//! A planner carries its allocations from one map to the next (the class
+//! grid, the bit grids of the footprint's dilation, A\*'s arrays): over a
+//! sequence of map updates it must still give, on every map, exactly the
+//! plan a fresh planner gives on that map.
+
+use nbv_core::rrt::rng_for;
+use nbv_core::{
+    DenseGrid, GlobalPlanner, Goal, GridGeometry, Params, PlanRequest, Pose2, ThresholdPlanner,
+};
+use rand::RngExt;
+
+const SIDE: usize = 160;
+
+fn geometry() -> GridGeometry {
+    GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: 0.05,
+        width: SIDE,
+        height: SIDE,
+    }
+}
+
+/// Random 3 × 3 blocks on about `share` of the cells, some of them
+/// uncertain and a few unknown patches, the corners kept free.
+fn random_map(rng: &mut impl rand::Rng, share: f64) -> Vec<f32> {
+    let mut cells = vec![0.05f32; SIDE * SIDE];
+    let blocks = (share * (SIDE * SIDE) as f64 / 9.0) as usize;
+    for _ in 0..blocks {
+        let (x0, y0) = (rng.random_range(0..SIDE - 3), rng.random_range(0..SIDE - 3));
+        let p = if rng.random_range(0.0..1.0) < 0.2 {
+            0.3
+        } else {
+            0.97
+        };
+        for y in y0..y0 + 3 {
+            for x in x0..x0 + 3 {
+                cells[y * SIDE + x] = p;
+            }
+        }
+    }
+    keep_corners(&mut cells);
+    cells
+}
+
+fn keep_corners(cells: &mut [f32]) {
+    for (cx, cy) in [(8, 8), (SIDE - 9, SIDE - 9)] {
+        for y in cy - 8..=cy + 8 {
+            for x in cx - 8..=cx + 8 {
+                cells[y * SIDE + x] = 0.05;
+            }
+        }
+    }
+}
+
+/// A mapper's update: a random window of at most 30 × 30 cells seen
+/// again, each of its cells free, occupied, uncertain or unknown.
+fn update(rng: &mut impl rand::Rng, cells: &mut [f32]) {
+    let (w, h) = (rng.random_range(1..30), rng.random_range(1..30));
+    let (x0, y0) = (rng.random_range(0..SIDE - w), rng.random_range(0..SIDE - h));
+    for y in y0..y0 + h {
+        for x in x0..x0 + w {
+            cells[y * SIDE + x] = match rng.random_range(0..40) {
+                0 => 0.97,
+                1 => 0.4,
+                2 => f32::NAN,
+                _ => 0.05,
+            };
+        }
+    }
+    keep_corners(cells);
+}
+
+#[test]
+fn over_random_map_updates_a_planner_plans_as_a_fresh_one_would() {
+    let g = geometry();
+    let (sx, sy) = g.center(8, 8);
+    let (gx, gy) = g.center(SIDE - 9, SIDE - 9);
+    let mut compared = 0;
+    let mut with_plan = 0;
+    for seed in 0..12u64 {
+        let mut rng = rng_for(seed, 0x3A9);
+        let mut cells = random_map(&mut rng, [0.004, 0.008, 0.016][seed as usize % 3]);
+        let mut carried = ThresholdPlanner::new(Params::default()).unwrap();
+        for step in 0..10u64 {
+            let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
+            // The robot moves on between maps, as in move_base.
+            let req = PlanRequest {
+                start: Pose2::new(sx + 0.01 * step as f64, sy, 0.3),
+                goal: Goal {
+                    x: gx,
+                    y: gy,
+                    yaw: None,
+                },
+                map_stamp: step,
+                tolerance_m: 0.0,
+            };
+            let ours = carried.plan(&map, &req);
+            let fresh = ThresholdPlanner::new(Params::default())
+                .unwrap()
+                .plan(&map, &req);
+            match (&ours, &fresh) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.plan, b.plan, "seed {seed}, map {step}");
+                    with_plan += 1;
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                _ => panic!("seed {seed}, map {step}: {ours:?} against a fresh {fresh:?}"),
+            }
+            compared += 1;
+            update(&mut rng, &mut cells);
+        }
+    }
+    assert_eq!(compared, 120);
+    // The maps must leave most calls a way, or the test compares errors.
+    assert!(with_plan >= 60, "{with_plan} of {compared} calls planned");
+    println!("{with_plan} of {compared} calls planned, the same plan each time");
+}
