@@ -78,6 +78,33 @@ pub fn all(seed: u64) -> Vec<Family> {
     out
 }
 
+/// The families' grid: `SIDE` × `SIDE` cells of `RESOLUTION` at the origin.
+fn geometry() -> GridGeometry {
+    GridGeometry {
+        origin_x: 0.0,
+        origin_y: 0.0,
+        resolution: RESOLUTION,
+        width: SIDE,
+        height: SIDE,
+    }
+}
+
+/// The request from cell `start` to cell `goal`.
+fn request(start: (usize, usize), goal: (usize, usize)) -> PlanRequest {
+    let g = geometry();
+    let (s, t) = (g.center(start.0, start.1), g.center(goal.0, goal.1));
+    PlanRequest {
+        start: Pose2::new(s.0, s.1, 0.0),
+        goal: Goal {
+            x: t.0,
+            y: t.1,
+            yaw: None,
+        },
+        map_stamp: 0,
+        tolerance_m: 0.0,
+    }
+}
+
 fn family(
     name: &'static str,
     cells: Vec<f32>,
@@ -408,13 +435,7 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
             }
         }
     }
-    let g = GridGeometry {
-        origin_x: 0.0,
-        origin_y: 0.0,
-        resolution: RESOLUTION,
-        width: SIDE,
-        height: SIDE,
-    };
+    let g = geometry();
     let calls = a.calls as usize;
     println!(
         "| family | ours: first call | repeated | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
@@ -425,25 +446,14 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         let [name, sx, sy, gx, gy] = w.as_slice() else {
             bail!("families.tsv: bad line {line:?}");
         };
-        let cell = |x: &str, y: &str| -> anyhow::Result<(f64, f64)> {
-            Ok(g.center(x.parse()?, y.parse()?))
-        };
-        let (start, goal) = (cell(sx, sy)?, cell(gx, gy)?);
+        let cell =
+            |x: &str, y: &str| -> anyhow::Result<(usize, usize)> { Ok((x.parse()?, y.parse()?)) };
+        let req = request(cell(sx, sy)?, cell(gx, gy)?);
         let map = DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}.pgm")))?)
             .map_err(anyhow::Error::msg)?;
         let updated =
             DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}_updated.pgm")))?)
                 .map_err(anyhow::Error::msg)?;
-        let req = PlanRequest {
-            start: Pose2::new(start.0, start.1, 0.0),
-            goal: Goal {
-                x: goal.0,
-                y: goal.1,
-                yaw: None,
-            },
-            map_stamp: 0,
-            tolerance_m: 0.0,
-        };
         let fresh =
             || ThresholdPlanner::new(Params::default()).expect("the default parameters are valid");
         let mut first = Vec::new();
@@ -530,27 +540,10 @@ mod tests {
 
     #[test]
     fn every_family_has_a_way_for_the_jackal_before_and_after_its_update() {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            resolution: RESOLUTION,
-            width: SIDE,
-            height: SIDE,
-        };
         for f in all(1) {
-            let (start, goal) = (g.center(f.start.0, f.start.1), g.center(f.goal.0, f.goal.1));
-            let req = PlanRequest {
-                start: Pose2::new(start.0, start.1, 0.0),
-                goal: Goal {
-                    x: goal.0,
-                    y: goal.1,
-                    yaw: None,
-                },
-                map_stamp: 0,
-                tolerance_m: 0.0,
-            };
+            let req = request(f.start, f.goal);
             for cells in [&f.cells, &f.updated] {
-                let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
+                let map = DenseGrid::from_cells(geometry(), cells.clone()).unwrap();
                 let mut p = ThresholdPlanner::new(Params::default()).unwrap();
                 let plan = p.plan(&map, &req);
                 assert!(plan.is_ok(), "{}: {:?}", f.name, plan.err());
