@@ -38,7 +38,7 @@ use crate::clearance::keep_clearance;
 use crate::geometry::{path_length, Pose2};
 use crate::hypotheses::HypothesisSettings;
 use crate::map::OccupancyMap;
-use crate::params::{ParamError, Params};
+use crate::params::{ParamError, Params, Variant};
 use crate::report::{
     edges, CandidateReport, CellsReport, HypothesisReport, NbvReport, Outcome, Report, Stage,
     Timings,
@@ -575,6 +575,11 @@ impl NbvPlanner {
         let t = Instant::now();
         let region = self.region(req);
         let settings = self.settings();
+        // nbv-opt moves a colliding route within its way before dropping
+        // it, by at most the distance within which a pose counts as on a
+        // hypothesis; the paper's planner drops it.
+        let keep_way =
+            (self.params.variant == Variant::Opt).then_some(self.params.relink_tolerance_m);
         let decision = stage2::decide(
             snap,
             &mut self.astar,
@@ -582,6 +587,7 @@ impl NbvPlanner {
             &region,
             &approach.routes_from(&robot),
             settings,
+            keep_way,
             deadline,
         );
         report.timings.decision_ms = elapsed_ms(t);

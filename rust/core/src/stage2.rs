@@ -4,7 +4,9 @@
 //!
 //! 1. A hypothesis all of whose footprint cells are F is safe: commit to it
 //!    (the shortest, if several are).
-//! 2. Otherwise drop the hypotheses with an O cell in some footprint.
+//! 2. Otherwise drop the hypotheses with an O cell in some footprint
+//!    (nbv-opt: only when no route within `relink_tolerance_m` of it has
+//!    none; one that has replaces it).
 //! 3. None left: check that the goal is reachable (A\* with U free, point
 //!    12); if not, abort; if so, follow the new path (Stage 3).
 //! 4. Some left: compute one or two new hypotheses from the NBV pose. They
@@ -15,7 +17,8 @@
 //! route from the NBV pose that relinking found (link branch, then the rest
 //! of the hypothesis).
 
-use crate::astar::{AStar, GoalRegion, SearchFailure};
+use crate::astar::{AStar, GoalRegion, Passable, SearchFailure};
+use crate::bitgrid::BitGrid;
 use crate::budget::Deadline;
 use crate::geometry::angle_diff;
 use crate::geometry::Pose2;
@@ -116,7 +119,12 @@ pub struct Decision {
 }
 
 /// Decides at the NBV pose. `routes[k]` starts at the NBV pose; its first
-/// pose is replaced by the robot's actual pose.
+/// pose is replaced by the robot's actual pose. With `keep_way` (nbv-opt),
+/// a hypothesis whose route collides is first replanned within that
+/// distance of it (`within_way`): an obstacle cell the
+/// view shows at a doorway's jamb moves the route within the doorway, and
+/// only obstacle cells that close the way drop it (docs/DESIGN.md §26).
+#[allow(clippy::too_many_arguments)]
 pub fn decide(
     snap: &Snapshot,
     astar: &mut AStar,
@@ -124,9 +132,10 @@ pub fn decide(
     goal: &GoalRegion,
     routes: &[Vec<Pose2>],
     settings: HypothesisSettings,
+    keep_way: Option<f64>,
     deadline: &Deadline,
 ) -> Decision {
-    let hyps: Vec<Hypothesis> = routes
+    let mut hyps: Vec<Hypothesis> = routes
         .iter()
         .map(|r| {
             let mut poses = r.clone();
@@ -136,7 +145,18 @@ pub fn decide(
             Hypothesis::from_poses(snap, poses)
         })
         .collect();
-    let status: Vec<Status> = hyps.iter().map(|h| Status::of(snap, h)).collect();
+    let mut status: Vec<Status> = hyps.iter().map(|h| Status::of(snap, h)).collect();
+    if let Some(half_width_m) = keep_way {
+        for (h, s) in hyps.iter_mut().zip(&mut status) {
+            if !s.collides {
+                continue;
+            }
+            if let Some(moved) = within_way(snap, astar, robot, goal, &h.poses, half_width_m) {
+                *s = Status::of(snap, &moved);
+                *h = moved;
+            }
+        }
+    }
 
     // 1. A safe hypothesis.
     if let Some((index, h)) = hyps
@@ -522,4 +542,43 @@ mod tests {
         turn.extend(line((0.0, 0.0), (2.0, 2.0), 10).into_iter().skip(1));
         assert!(leaves_forward(&turn, &nbv));
     }
+}
+
+/// nbv-opt: the shortest path from the robot to the goal that keeps to
+/// `way` — every pose within `half_width_m` of one of its poses (or of the
+/// robot) — with no obstacle cell in any footprint and uncertain cells
+/// tolerated, the rule Stage 2 judges a hypothesis by (docs/DESIGN.md
+/// §26). None when obstacle cells close that way.
+fn within_way(
+    snap: &Snapshot,
+    astar: &mut AStar,
+    robot: Pose2,
+    goal: &GoalRegion,
+    way: &[Pose2],
+    half_width_m: f64,
+) -> Option<Hypothesis> {
+    let g = snap.geometry();
+    let (rx, ry) = g.cell_of(robot.x, robot.y)?;
+    let mut near = BitGrid::new(g.width, g.height);
+    let reach = (half_width_m / g.resolution).ceil() as i64;
+    for p in way.iter().chain(std::iter::once(&robot)) {
+        let (cx, cy) = g.cell_of_signed(p.x, p.y);
+        for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
+            for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
+                let (x, y) = g.center(ix as usize, iy as usize);
+                if (x - p.x).hypot(y - p.y) <= half_width_m {
+                    near.set(ix as usize, iy as usize, true);
+                }
+            }
+        }
+    }
+    let mut rows = snap.passable_tolerating_uncertain().rows().clone();
+    rows.intersect(&near);
+    let path = astar
+        .search(g, &Passable::from_rows(rows), g.index(rx, ry), goal)
+        .ok()?;
+    Some(Hypothesis::from_poses(
+        snap,
+        poses_from_cells(snap, &path, robot, goal, None),
+    ))
 }

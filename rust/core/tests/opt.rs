@@ -294,3 +294,96 @@ fn nbv_opt_is_as_reproducible_as_the_paper() {
     };
     assert_eq!(plan(1), plan(2));
 }
+
+/// A doorway three cells wide (the footprint's width) whose left jamb the
+/// view has just shown one cell further in than the map had it: the route
+/// Stage 1 planned through the doorway's left half now collides, the doorway
+/// does not. Far to the right, a way round.
+const JAMB: &str = "
+    ##################
+    #................#
+    #.....G..........#
+    #................#
+    #................#
+    #####...######...#
+    #................#
+    #................#
+    #.....S..........#
+    #................#
+    ##################
+";
+
+#[test]
+fn stage_2_of_nbv_opt_moves_a_colliding_route_within_its_doorway() {
+    use nbv_core::astar::AStar;
+    use nbv_core::budget::Deadline;
+    use nbv_core::hypotheses::HypothesisSettings;
+    use nbv_core::stage2::{decide, Commitment};
+    let m = ascii(JAMB);
+    let params = Params::default();
+    let req = request(&m, 0);
+    let snap = snapshot(&m, &params, &req);
+    let goal = goal_region(&req, &params);
+    let (s, g) = (req.start, (req.goal.x, req.goal.y));
+    // Poses every half cell along straight legs through the given corners.
+    let route = |corners: &[(f64, f64)]| -> Vec<Pose2> {
+        let mut poses = Vec::new();
+        for w in corners.windows(2) {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            let n = ((x1 - x0).hypot(y1 - y0) / (0.5 * RES)).ceil() as usize;
+            let yaw = (y1 - y0).atan2(x1 - x0);
+            for k in 0..n {
+                let t = k as f64 / n as f64;
+                poses.push(Pose2::new(x0 + t * (x1 - x0), y0 + t * (y1 - y0), yaw));
+            }
+        }
+        let last = corners[corners.len() - 1];
+        poses.push(Pose2::new(last.0, last.1, 0.0));
+        poses
+    };
+    // Through the doorway one cell left of its middle, and round the right.
+    let left = s.x - RES;
+    let through = route(&[(s.x, s.y), (left, s.y), (left, g.1), g]);
+    let right = s.x + 9.0 * RES;
+    let round = route(&[(s.x, s.y), (right, s.y), (right, g.1), g]);
+    let decide_with = |keep_way| {
+        decide(
+            &snap,
+            &mut AStar::new(),
+            s,
+            &goal,
+            &[through.clone(), round.clone()],
+            HypothesisSettings::from_params(&params),
+            keep_way,
+            &Deadline::none(),
+        )
+    };
+    let route_of = |c: &Commitment| match c {
+        Commitment::Safe { route, .. }
+        | Commitment::Kept { route, .. }
+        | Commitment::NewPath { route } => route.clone(),
+        Commitment::Unreachable { failure } => panic!("unreachable: {failure:?}"),
+    };
+    // The paper's rule drops the route through the doorway: it goes round.
+    let paper = decide_with(None);
+    let paper_len = route_of(&paper.commitment).length_m;
+    assert!(
+        (paper_len - path_length(&round)).abs() < 0.5,
+        "{}",
+        paper.commitment.reason(paper.dropped)
+    );
+    // nbv-opt moves it within the doorway and keeps the short way.
+    let opt = decide_with(Some(params.relink_tolerance_m));
+    let kept = route_of(&opt.commitment);
+    assert!(
+        kept.length_m + 2.0 < paper_len,
+        "{}: {:.2} m against the way round, {paper_len:.2} m",
+        opt.commitment.reason(opt.dropped),
+        kept.length_m
+    );
+    let f = Footprint::new(params.footprint_radius_m, RES);
+    assert!(kept
+        .poses
+        .iter()
+        .all(|p| f.counts_at(&snap.classes, p.x, p.y).obstacle == 0));
+}
