@@ -503,6 +503,45 @@ fn advance(path: &[Pose2], from: usize, robot: &Pose2) -> usize {
     best.0
 }
 
+/// nbv-opt: the shortest path from the robot to the goal that keeps to
+/// `way` — every pose within `half_width_m` of one of its poses (or of the
+/// robot) — with no obstacle cell in any footprint and uncertain cells
+/// tolerated, the rule Stage 2 judges a hypothesis by (docs/DESIGN.md
+/// §26). None when obstacle cells close that way.
+fn within_way(
+    snap: &Snapshot,
+    astar: &mut AStar,
+    robot: Pose2,
+    goal: &GoalRegion,
+    way: &[Pose2],
+    half_width_m: f64,
+) -> Option<Hypothesis> {
+    let g = snap.geometry();
+    let (rx, ry) = g.cell_of(robot.x, robot.y)?;
+    let mut near = BitGrid::new(g.width, g.height);
+    let reach = (half_width_m / g.resolution).ceil() as i64;
+    for p in way.iter().chain(std::iter::once(&robot)) {
+        let (cx, cy) = g.cell_of_signed(p.x, p.y);
+        for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
+            for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
+                let (x, y) = g.center(ix as usize, iy as usize);
+                if (x - p.x).hypot(y - p.y) <= half_width_m {
+                    near.set(ix as usize, iy as usize, true);
+                }
+            }
+        }
+    }
+    let mut rows = snap.passable_tolerating_uncertain().rows().clone();
+    rows.intersect(&near);
+    let path = astar
+        .search(g, &Passable::from_rows(rows), g.index(rx, ry), goal)
+        .ok()?;
+    Some(Hypothesis::from_poses(
+        snap,
+        poses_from_cells(snap, &path, robot, goal, None),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -542,43 +581,4 @@ mod tests {
         turn.extend(line((0.0, 0.0), (2.0, 2.0), 10).into_iter().skip(1));
         assert!(leaves_forward(&turn, &nbv));
     }
-}
-
-/// nbv-opt: the shortest path from the robot to the goal that keeps to
-/// `way` — every pose within `half_width_m` of one of its poses (or of the
-/// robot) — with no obstacle cell in any footprint and uncertain cells
-/// tolerated, the rule Stage 2 judges a hypothesis by (docs/DESIGN.md
-/// §26). None when obstacle cells close that way.
-fn within_way(
-    snap: &Snapshot,
-    astar: &mut AStar,
-    robot: Pose2,
-    goal: &GoalRegion,
-    way: &[Pose2],
-    half_width_m: f64,
-) -> Option<Hypothesis> {
-    let g = snap.geometry();
-    let (rx, ry) = g.cell_of(robot.x, robot.y)?;
-    let mut near = BitGrid::new(g.width, g.height);
-    let reach = (half_width_m / g.resolution).ceil() as i64;
-    for p in way.iter().chain(std::iter::once(&robot)) {
-        let (cx, cy) = g.cell_of_signed(p.x, p.y);
-        for iy in (cy - reach).max(0)..=(cy + reach).min(g.height as i64 - 1) {
-            for ix in (cx - reach).max(0)..=(cx + reach).min(g.width as i64 - 1) {
-                let (x, y) = g.center(ix as usize, iy as usize);
-                if (x - p.x).hypot(y - p.y) <= half_width_m {
-                    near.set(ix as usize, iy as usize, true);
-                }
-            }
-        }
-    }
-    let mut rows = snap.passable_tolerating_uncertain().rows().clone();
-    rows.intersect(&near);
-    let path = astar
-        .search(g, &Passable::from_rows(rows), g.index(rx, ry), goal)
-        .ok()?;
-    Some(Hypothesis::from_poses(
-        snap,
-        poses_from_cells(snap, &path, robot, goal, None),
-    ))
 }

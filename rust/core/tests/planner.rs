@@ -885,14 +885,20 @@ fn a_cancelled_call_leaves_goal_stage_and_report_as_they_were() {
     stage1_on_gaps().0.plan(&m.grid, &other).unwrap();
     let full = t.elapsed();
     let mut cancelled = 0;
-    for k in 0..24 {
+    // On a loaded machine the raiser thread can be scheduled after a whole
+    // call: go on until a few cancels have landed (each attempt is one call).
+    for attempt in 0..240 {
+        if cancelled >= 3 && attempt >= 24 {
+            break;
+        }
+        let k = attempt % 24;
         let (mut p, ..) = stage1_on_gaps();
         let token = CancelToken::new();
         p.set_cancel(Some(token.clone()));
         let raiser = {
             let token = token.clone();
             std::thread::spawn(move || {
-                std::thread::sleep(full.mul_f64(f64::from(k) / 20.0));
+                std::thread::sleep(full.mul_f64(k as f64 / 20.0));
                 token.cancel();
             })
         };
