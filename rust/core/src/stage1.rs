@@ -517,8 +517,9 @@ impl OptCandidates<'_> {
                 (relinked, routes)
             }
             // No link found from there: the way to every other hypothesis
-            // is back along hypothesis 1 to the start. Stage 2 replans
-            // from the robot whatever it commits to.
+            // is back along hypothesis 1 to the start (Stage 2 judges the
+            // routes from the robot, and Stage 3 replans from wherever it
+            // commits to). Headings are compared wrapped (`angle_diff`).
             None => {
                 let back: Vec<Pose2> = h1.poses[..=j]
                     .iter()
