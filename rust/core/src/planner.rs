@@ -425,47 +425,39 @@ impl NbvPlanner {
             Stage1Result::NotWorth(_) => Outcome::NotWorth,
         };
         let (state, plan, reason) = match &s1.result {
-            Stage1Result::Nbv(choice) if choice.on_route => {
-                let best = match &choice.worth {
-                    Some(w) => format!(
-                        "best: expected saving {:.2} m, detour {:.2} m; P(hypothesis 1 blocked) = {:.2}",
-                        w.saving_m(),
-                        w.detour_m,
-                        w.blocked
-                    ),
-                    None => "no candidate shows hypothesis 1's uncertain cells".to_owned(),
-                };
-                let reason = format!(
-                    "Stage 1: no look off the way pays ({best}); along hypothesis 1 ({:.2} m) to where it comes into view from near, {:.2} m ahead, and decide there",
-                    shortest.length_m,
-                    path_length(&choice.segment)
-                );
-                let choice = (**choice).clone();
-                let to_nbv = Approach::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
-                let plan = to_nbv.plan().to_vec();
-                (State::ToNbv(Box::new(to_nbv)), plan, reason)
-            }
             Stage1Result::Nbv(choice) => {
-                let why = match &choice.worth {
-                    None => format!("NBV J = {:.3}", choice.score.j),
-                    Some(w) => format!(
-                        "the look pays: expected saving {:.2} m > detour {:.2} m",
-                        w.saving_m(),
-                        w.detour_m
-                    ),
+                let reason = if choice.on_route {
+                    let best = match &choice.worth {
+                        Some(w) => best_look(w),
+                        None => "no candidate shows hypothesis 1's uncertain cells".to_owned(),
+                    };
+                    format!(
+                        "Stage 1: no look off the way pays ({best}); along hypothesis 1 ({:.2} m) to where it comes into view from near, {:.2} m ahead, and decide there",
+                        shortest.length_m,
+                        path_length(&choice.segment)
+                    )
+                } else {
+                    let why = match &choice.worth {
+                        None => format!("NBV J = {:.3}", choice.score.j),
+                        Some(w) => format!(
+                            "the look pays: expected saving {:.2} m > detour {:.2} m",
+                            w.saving_m(),
+                            w.detour_m
+                        ),
+                    };
+                    let lengths: Vec<String> = s1
+                        .ranked()
+                        .iter()
+                        .map(|h| format!("{:.2} m", h.length_m))
+                        .collect();
+                    format!(
+                        "Stage 1: {} hypotheses ({}), {why} (candidate #{} of {}), through the NBV pose to the goal",
+                        count_word(lengths.len()),
+                        lengths.join(", "),
+                        choice.rank + 1,
+                        s1.candidates.len()
+                    )
                 };
-                let lengths: Vec<String> = s1
-                    .ranked()
-                    .iter()
-                    .map(|h| format!("{:.2} m", h.length_m))
-                    .collect();
-                let reason = format!(
-                    "Stage 1: {} hypotheses ({}), {why} (candidate #{} of {}), through the NBV pose to the goal",
-                    count_word(lengths.len()),
-                    lengths.join(", "),
-                    choice.rank + 1,
-                    s1.candidates.len()
-                );
                 let choice = (**choice).clone();
                 let to_nbv = Approach::new(s1, choice, req.goal.yaw, self.params.nbv_reached_driving);
                 let plan = to_nbv.plan().to_vec();
@@ -484,10 +476,8 @@ impl NbvPlanner {
             Stage1Result::NotWorth(w) => {
                 let reason = match w {
                     Some(w) => format!(
-                        "Stage 1: no look pays (best: expected saving {:.2} m, detour {:.2} m; P(hypothesis 1 blocked) = {:.2}), Stage 3 on hypothesis 1 ({:.2} m)",
-                        w.saving_m(),
-                        w.detour_m,
-                        w.blocked,
+                        "Stage 1: no look pays ({}), Stage 3 on hypothesis 1 ({:.2} m)",
+                        best_look(w),
                         shortest.length_m
                     ),
                     None => format!(
@@ -693,6 +683,16 @@ pub(crate) fn end_on_goal(
         plan.push(Pose2::new(goal.x, goal.y, yaw));
     }
     plan
+}
+
+/// nbv-opt's best look when none pays, as the reasons spell it.
+fn best_look(w: &crate::worth::Worth) -> String {
+    format!(
+        "best: expected saving {:.2} m, detour {:.2} m; P(hypothesis 1 blocked) = {:.2}",
+        w.saving_m(),
+        w.detour_m,
+        w.blocked
+    )
 }
 
 /// A small count as a word, as the reasons spell them.
