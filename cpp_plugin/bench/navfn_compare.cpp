@@ -112,12 +112,13 @@ int main(int argc, char** argv) {
     std::istringstream f(line);
     std::string name;
     int start[2], goal[2];
-    if (!(f >> name >> start[0] >> start[1] >> goal[0] >> goal[1])) continue;
+    double radius_cells = 0.0;
+    if (!(f >> name >> start[0] >> start[1] >> goal[0] >> goal[1] >> radius_cells)) continue;
     int side = 0;
     // The updated map: navfn has no state to carry from the map before, so
     // every call on it is a first call.
     const auto cells = read_pgm(dir + "/" + name + "_updated.pgm", &side);
-    const auto cost = costmap(cells, side, 0.34 / 0.05);
+    const auto cost = costmap(cells, side, radius_cells);
     navfn::NavFn nav(side, side);
     // NavfnROS plans from the goal back to the robot.
     const auto run = [&](bool astar) {

@@ -347,10 +347,12 @@ pub fn read_pgm(path: &Path) -> anyhow::Result<Vec<f32>> {
 
 /// Writes every family into `dir`: `NAME.pgm` and `NAME.yaml` (map_server),
 /// `NAME_updated.pgm` and `.yaml`, and `families.tsv` (name, start and goal
-/// cells) for the navfn side.
+/// cells, and the robot's footprint radius in cells: the planner's default,
+/// so that navfn's costmap is inflated by the radius ours plans with).
 pub fn write(dir: &Path, families: &[Family]) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let mut tsv = String::from("name\tstart_x\tstart_y\tgoal_x\tgoal_y\n");
+    let radius_cells = Params::default().footprint_radius_m / RESOLUTION;
+    let mut tsv = String::from("name\tstart_x\tstart_y\tgoal_x\tgoal_y\tradius_cells\n");
     for f in families {
         for (stem, cells) in [
             (f.name.to_string(), &f.cells),
@@ -366,7 +368,7 @@ pub fn write(dir: &Path, families: &[Family]) -> anyhow::Result<()> {
         }
         let _ = writeln!(
             tsv,
-            "{}\t{}\t{}\t{}\t{}",
+            "{}\t{}\t{}\t{}\t{}\t{radius_cells}",
             f.name, f.start.0, f.start.1, f.goal.0, f.goal.1
         );
     }
@@ -443,7 +445,7 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
     println!("|---|---|---|---|---|---|---|---|");
     for line in tsv.lines().skip(1) {
         let w: Vec<&str> = line.split('\t').collect();
-        let [name, sx, sy, gx, gy] = w.as_slice() else {
+        let [name, sx, sy, gx, gy, _radius] = w.as_slice() else {
             bail!("families.tsv: bad line {line:?}");
         };
         let cell =
