@@ -12,7 +12,9 @@ is "lost". Meanwhile the node samples the resident memory (VmRSS) of
 nodes' own XML-RPC getPid) every ~memory_period s, and takes every planning
 call's time from the planner's ~outcome topic (~outcome_topic).
 
-After ~seconds (and the goal then active) it writes one JSON line to ~out:
+After ~seconds (and the goal then active), and once at least ~min_goals
+goals have ended (a run judged on its goals must have some, however long
+one leg takes), it writes one JSON line to ~out:
 goals reached / aborted / lost, the worst and the median planning call per
 quarter of the run, and the memory of each watched node at the end of
 warm-up (the first half: the map grows until the robot has seen the world)
@@ -20,7 +22,7 @@ and at the end, with the map's size (its octomap_full message's bytes) at
 the same two times, so that a caller can check that memory stays flat —
 beyond what the map's own growth explains — and call times do not drift.
 
-Parameters: ~world (world TOML), ~seconds, ~seed, ~label (for the
+Parameters: ~world (world TOML), ~seconds, ~min_goals (0), ~seed, ~label (for the
 report), ~out, and those above. tests/soak_test.py runs the same (run())
 for a few minutes as a rostest.
 """
@@ -184,6 +186,7 @@ def run():
     with open(rospy.get_param("~world")) as f:
         world = toml.load(f)
     seconds = rospy.get_param("~seconds", 300.0)
+    min_goals = rospy.get_param("~min_goals", 0)
     rng = random.Random(rospy.get_param("~seed", 1))
     every = rospy.get_param("~unreachable_every", 5)
     margin = rospy.get_param("~margin", 0.8)
@@ -203,7 +206,7 @@ def run():
     goals = []
     t0 = time.time()
     n = 0
-    while time.time() - t0 < seconds and not rospy.is_shutdown():
+    while (time.time() - t0 < seconds or n < min_goals) and not rospy.is_shutdown():
         n += 1
         x, y, reachable = draw_goal(rng, world, soak.robot(), margin, min_leg, n % every == 0)
         goal = MoveBaseGoal()

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""rostest: a short endurance run (scripts/nbv_soak.py's, for ~seconds) on
-the real move_base and nbv_sim_node, judged as `make soak` judges its
-hour (scripts/soak_report.py): every goal reached or, when really
-unreachable, aborted; memory flat after warm-up; call times steady."""
+"""rostest: a short endurance run (scripts/nbv_soak.py's, for ~seconds and
+until ~min_goals goals have ended) on the real move_base and nbv_sim_node,
+judged as `make soak` judges its hour (scripts/soak_report.py): every goal
+reached or, when really unreachable, aborted; memory flat after warm-up;
+call times steady."""
 import os
 import sys
 import unittest
