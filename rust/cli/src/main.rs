@@ -170,6 +170,15 @@ fn demo(params: Params) -> Result<serde_json::Value> {
 }
 
 fn main() -> ExitCode {
+    // A closed pipe (`nbv bench-families | head`) ends the program quietly,
+    // as it ends any Unix filter: Rust ignores SIGPIPE, and every print to
+    // a closed stdout would then panic instead.
+    // SAFETY: done first, before any other thread exists; SIG_DFL is a
+    // valid disposition for SIGPIPE.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo { params } => load_params(&params).and_then(demo).map(|v| {
@@ -178,8 +187,8 @@ fn main() -> ExitCode {
         }),
         Command::Params => {
             // Each key with its one-line doc and range, from the core's list.
-            // Written to a locked stdout ignoring errors: a closed pipe
-            // (`nbv params | head`) ends the output, not the program.
+            // Written to a locked stdout, errors ignored (where SIGPIPE
+            // does not end the program on a closed pipe, the output ends).
             use std::io::Write;
             let mut out = std::io::stdout().lock();
             let fields = Params::fields();

@@ -405,3 +405,25 @@ fn shards_merge_into_the_whole_runs_files_byte_for_byte() {
         assert!(String::from_utf8_lossy(&o.stderr).contains("is not K/N"));
     }
 }
+
+/// A reader that closes the pipe early (`nbv … | head`) ends `nbv` by
+/// SIGPIPE, as it ends any filter, not by a panic on the next print.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_program_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let png = tmp("closed-pipe.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nbv"))
+        .args(["world", "--world", "open", "--png", png.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("nbv runs");
+    // The read end closes before nbv prints its line.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("nbv ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "nbv panicked: {stderr}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}, {stderr}", out.status);
+}
