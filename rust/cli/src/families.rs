@@ -14,7 +14,7 @@
 
 use anyhow::{bail, Context};
 use clap::Args;
-use nbv_core::{DenseGrid, GridGeometry};
+use nbv_core::{ClassGrid, DenseGrid, GridGeometry, OccupancyMap, Thresholds};
 use nbv_core::{GlobalPlanner, Goal, Params, PlanRequest, Pose2, ThresholdPlanner};
 use rand::{Rng, RngExt};
 use std::collections::BTreeMap;
@@ -419,7 +419,8 @@ fn elapsed_ms(t: Instant) -> f64 {
 /// `nbv bench-families`: the baseline planner's whole call on every family
 /// — a fresh planner's first call, a repeated call on the same map, and
 /// the first call on the updated map of a planner that planned on the
-/// map before — beside navfn's times, with the ratios.
+/// map before — beside navfn's times, with the ratios; then
+/// [`change_costs`].
 pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
     let tsv = std::fs::read_to_string(a.maps.join("families.tsv")).with_context(|| {
         format!(
@@ -511,6 +512,66 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         );
     }
     println!("(medians of {calls} calls each; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would)");
+    change_costs(&a.maps, &tsv, calls)
+}
+
+/// What carrying the snapshot over an update would start with: the map
+/// arrives whole (octomap_server sends whole maps), so the changed rows
+/// must be found by reading the new map and comparing it with the last one
+/// — timed beside classifying the whole new map on warm buffers, the pass
+/// a carried snapshot would save.
+fn change_costs(maps: &Path, tsv: &str, calls: usize) -> anyhow::Result<()> {
+    let g = geometry();
+    let thresholds = Thresholds::Single {
+        threshold: Params::default().baseline_threshold,
+    };
+    println!();
+    println!("| family | classify the updated map (warm buffers) | find the changed rows (read + compare with the last map) | rows changed |");
+    println!("|---|---|---|---|");
+    for line in tsv.lines().skip(1) {
+        let Some(name) = line.split('\t').next() else {
+            continue;
+        };
+        let last = read_pgm(&maps.join(format!("{name}.pgm")))?;
+        let updated =
+            DenseGrid::from_cells(g, read_pgm(&maps.join(format!("{name}_updated.pgm")))?)
+                .map_err(anyhow::Error::msg)?;
+        let mut classify = Vec::new();
+        let mut find = Vec::new();
+        let mut changed = 0;
+        let (mut classes, mut probs) = (Vec::new(), Vec::new());
+        let mut row = vec![0.0f32; g.width];
+        for _ in 0..calls {
+            let t = Instant::now();
+            let grid = ClassGrid::classify_into(&updated, thresholds, classes, probs)
+                .map_err(anyhow::Error::msg)?;
+            classify.push(elapsed_ms(t));
+            let (c, p) = grid.into_buffers();
+            classes = std::sync::Arc::try_unwrap(c).unwrap_or_default();
+            probs = p;
+            let t = Instant::now();
+            changed = 0;
+            for iy in 0..g.height {
+                updated.read_row(iy, &mut row);
+                let before = &last[iy * g.width..(iy + 1) * g.width];
+                // Bit for bit, so that unknown (NaN) equals unknown.
+                if row
+                    .iter()
+                    .zip(before)
+                    .any(|(a, b)| a.to_bits() != b.to_bits())
+                {
+                    changed += 1;
+                }
+            }
+            find.push(elapsed_ms(t));
+        }
+        println!(
+            "| {name} | {:.2} ms | {:.2} ms | {changed} of {} |",
+            median(classify),
+            median(find),
+            g.height
+        );
+    }
     Ok(())
 }
 

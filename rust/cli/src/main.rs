@@ -76,7 +76,8 @@ enum Command {
     Families(families::FamiliesArgs),
     /// Time the baseline planner's whole call on the map families (first
     /// call, repeated, first after an update) and, given navfn's times on
-    /// the same maps, print the ratios (`make bench-navfn`).
+    /// the same maps, print the ratios (`make bench-navfn`); then what
+    /// finding an update's changed rows costs beside classifying the map.
     BenchFamilies(families::BenchFamiliesArgs),
 }
 

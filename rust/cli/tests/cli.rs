@@ -425,5 +425,10 @@ fn a_closed_pipe_ends_the_program_without_a_panic() {
     let out = child.wait_with_output().expect("nbv ends");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "nbv panicked: {stderr}");
-    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}, {stderr}", out.status);
+    assert_eq!(
+        out.status.signal(),
+        Some(libc::SIGPIPE),
+        "{:?}, {stderr}",
+        out.status
+    );
 }
