@@ -14,6 +14,8 @@
 
 use anyhow::{bail, Context};
 use clap::Args;
+use nbv_core::budget::Deadline;
+use nbv_core::snapshot::{Buffers, Snapshot};
 use nbv_core::{ClassGrid, DenseGrid, GridGeometry, OccupancyMap, Thresholds};
 use nbv_core::{GlobalPlanner, Goal, Params, PlanRequest, Pose2, ThresholdPlanner};
 use rand::{Rng, RngExt};
@@ -515,23 +517,28 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
     change_costs(&a.maps, &tsv, calls)
 }
 
-/// What carrying the snapshot over an update would start with: the map
-/// arrives whole (octomap_server sends whole maps), so the changed rows
-/// must be found by reading the new map and comparing it with the last one
-/// — timed beside classifying the whole new map on warm buffers, the pass
-/// a carried snapshot would save.
+/// What carrying over an update saves. The map arrives whole
+/// (octomap_server sends whole maps), so carried classes would need the
+/// changed rows found by reading the new map and comparing it with the
+/// last one: timed beside classifying the whole new map on warm buffers.
+/// And the snapshot of the updated map (the baseline's, the Jackal at the
+/// start) with the last map's configuration space carried, beside the same
+/// with it forgotten (every row recomputed), on the same warm buffers.
 fn change_costs(maps: &Path, tsv: &str, calls: usize) -> anyhow::Result<()> {
     let g = geometry();
+    let params = Params::default();
     let thresholds = Thresholds::Single {
-        threshold: Params::default().baseline_threshold,
+        threshold: params.baseline_threshold,
     };
     println!();
-    println!("| family | classify the updated map (warm buffers) | find the changed rows (read + compare with the last map) | rows changed |");
-    println!("|---|---|---|---|");
+    println!("| family | classify the updated map (warm buffers) | find the changed rows (read + compare with the last map) | rows changed | snapshot after the update: configuration space carried | recomputed |");
+    println!("|---|---|---|---|---|---|");
     for line in tsv.lines().skip(1) {
-        let Some(name) = line.split('\t').next() else {
-            continue;
+        let w: Vec<&str> = line.split('\t').collect();
+        let [name, sx, sy, ..] = w.as_slice() else {
+            bail!("families.tsv: bad line {line:?}");
         };
+        let robot = Some(g.center(sx.parse()?, sy.parse()?));
         let last = read_pgm(&maps.join(format!("{name}.pgm")))?;
         let updated =
             DenseGrid::from_cells(g, read_pgm(&maps.join(format!("{name}_updated.pgm")))?)
@@ -565,11 +572,39 @@ fn change_costs(maps: &Path, tsv: &str, calls: usize) -> anyhow::Result<()> {
             }
             find.push(elapsed_ms(t));
         }
+        let before = DenseGrid::from_cells(g, last).map_err(anyhow::Error::msg)?;
+        let snapshot = |m: &DenseGrid, buffers: &mut Buffers| -> anyhow::Result<f64> {
+            let t = Instant::now();
+            let s = Snapshot::with_buffers(
+                m,
+                thresholds,
+                params.footprint_radius_m,
+                params.c_n,
+                robot,
+                &Deadline::none(),
+                buffers,
+            )
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            let ms = elapsed_ms(t);
+            buffers.recycle(s);
+            Ok(ms)
+        };
+        let mut buffers = Buffers::default();
+        let (mut carried, mut recomputed) = (Vec::new(), Vec::new());
+        for _ in 0..calls {
+            snapshot(&before, &mut buffers)?;
+            carried.push(snapshot(&updated, &mut buffers)?);
+            snapshot(&before, &mut buffers)?;
+            buffers.forget_space();
+            recomputed.push(snapshot(&updated, &mut buffers)?);
+        }
         println!(
-            "| {name} | {:.2} ms | {:.2} ms | {changed} of {} |",
+            "| {name} | {:.2} ms | {:.2} ms | {changed} of {} | {:.2} ms | {:.2} ms |",
             median(classify),
             median(find),
-            g.height
+            g.height,
+            median(carried),
+            median(recomputed),
         );
     }
     Ok(())

@@ -149,6 +149,24 @@ impl BitGrid {
         self.words.copy_from_slice(&other.words);
     }
 
+    /// Whether rows `iy` of `self` and of `other` (same width) hold the
+    /// same cells.
+    pub fn row_eq(&self, iy: usize, other: &BitGrid, other_iy: usize) -> bool {
+        debug_assert_eq!(self.width, other.width);
+        let words = self.stride / 64;
+        let a = (iy + 1) * words;
+        let b = (other_iy + 1) * words;
+        self.words[a..a + words] == other.words[b..b + words]
+    }
+
+    /// Rows `from..from + n` of `other` (same width) into rows `to..to + n`.
+    pub fn copy_rows(&mut self, to: usize, other: &BitGrid, from: usize, n: usize) {
+        debug_assert_eq!(self.width, other.width);
+        let words = self.stride / 64;
+        let (a, b) = ((to + 1) * words, (from + 1) * words);
+        self.words[a..a + n * words].copy_from_slice(&other.words[b..b + n * words]);
+    }
+
     /// Flips every cell (the padding stays clear).
     pub fn complement(&mut self) {
         let words = self.stride / 64;

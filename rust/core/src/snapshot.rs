@@ -37,9 +37,11 @@ pub struct Snapshot {
 }
 
 /// The large allocations of a snapshot, kept by a planner from one call to
-/// the next so that a call on a map of the last one's size allocates none:
-/// fresh memory costs about half a millisecond per megabyte to fault in,
-/// which on a 1000 × 1000 map was as much as the rest of the snapshot.
+/// the next so that a call on a map of the last one's size allocates none
+/// (fresh memory costs about half a millisecond per megabyte to fault in,
+/// which on a 1000 × 1000 map was as much as the rest of the snapshot),
+/// and the last call's configuration space, which the next call redoes
+/// only where the map changed (docs/DESIGN.md §23).
 #[derive(Debug, Default)]
 pub struct Buffers {
     /// Class grids of the last calls; the newest is still shared with the
@@ -47,6 +49,60 @@ pub struct Buffers {
     classes: Vec<Arc<Vec<CellClass>>>,
     probs: Vec<f32>,
     bits: Vec<BitGrid>,
+    /// The last call's configuration space, for the next call to redo only
+    /// the rows a change of the map reaches.
+    carried: Option<Carried>,
+}
+
+/// The configuration space of the last call (docs/DESIGN.md §23): the O
+/// and N masks it came from and what they gave — the poses clear of O
+/// cells and those A\* may use — before the robot's own disc is opened.
+/// A pose's validity depends only on the mask rows its footprint spans, so
+/// on the next call only the output rows within the footprint's reach of a
+/// changed mask row are recomputed; every other row is the carried one.
+#[derive(Debug)]
+struct Carried {
+    footprint_rows: Vec<(i32, i32, i32)>,
+    c_n: u32,
+    obstacle: BitGrid,
+    uncertain: BitGrid,
+    clear: BitGrid,
+    passable: BitGrid,
+}
+
+impl Carried {
+    /// Whether it was computed for this grid size, footprint and C_N.
+    fn fits(&self, w: usize, h: usize, footprint: &Footprint, c_n: u32) -> bool {
+        (self.obstacle.width(), self.obstacle.height()) == (w, h)
+            && self.c_n == c_n
+            && self.footprint_rows == footprint.row_spans()
+    }
+
+    /// The bands of output rows `[a, b)` to recompute for the new masks:
+    /// every row within `reach` of a row where either mask changed, merged.
+    /// None when they cover more than half the grid (then recomputing all
+    /// of it is as cheap and simpler).
+    fn changed_bands(
+        &self,
+        obstacle: &BitGrid,
+        uncertain: &BitGrid,
+        reach: usize,
+    ) -> Option<Vec<(usize, usize)>> {
+        let h = obstacle.height();
+        let mut bands: Vec<(usize, usize)> = Vec::new();
+        for y in 0..h {
+            if obstacle.row_eq(y, &self.obstacle, y) && uncertain.row_eq(y, &self.uncertain, y) {
+                continue;
+            }
+            let (a, b) = (y.saturating_sub(reach), (y + reach + 1).min(h));
+            match bands.last_mut() {
+                Some(last) if a <= last.1 => last.1 = b,
+                _ => bands.push((a, b)),
+            }
+        }
+        let rows: usize = bands.iter().map(|(a, b)| b - a).sum();
+        (2 * rows <= h).then_some(bands)
+    }
 }
 
 impl Buffers {
@@ -71,6 +127,15 @@ impl Buffers {
                 b
             }
             None => BitGrid::new(width, height),
+        }
+    }
+
+    /// Drops the carried configuration space, keeping the allocations: the
+    /// next snapshot computes every row (what a call cost before the space
+    /// was carried; `nbv bench-families` times both in one run).
+    pub fn forget_space(&mut self) {
+        if let Some(c) = self.carried.take() {
+            self.keep([c.obstacle, c.uncertain, c.clear, c.passable]);
         }
     }
 
@@ -192,9 +257,9 @@ impl Snapshot {
     }
 
     /// The poses clear of O cells, and those A\* may use: also at most
-    /// `c_n` N cells. Both come from dilating the O and N cells by the
-    /// footprint ([`BitGrid::dilate`]); N cells are counted only where the
-    /// dilation says the footprint holds one and `c_n` allows some.
+    /// `c_n` N cells ([`Self::validity_of_masks`]), from the classes' O and
+    /// N masks — recomputed only in the rows a change of the masks reaches
+    /// when `buffers` carries the last call's ([`Carried`]).
     fn validity(
         classes: &ClassGrid,
         footprint: &Footprint,
@@ -212,6 +277,88 @@ impl Snapshot {
             obstacle.fill_row_eq(y, row, CellClass::Obstacle as u8);
             uncertain.fill_row_eq(y, row, CellClass::Uncertain as u8);
         }
+        let carried = buffers
+            .carried
+            .take()
+            .filter(|c| c.fits(w, h, footprint, c_n));
+        let reach = footprint
+            .row_spans()
+            .iter()
+            .map(|&(dy, _, _)| dy.unsigned_abs() as usize)
+            .max()
+            .unwrap_or(0);
+        let bands = carried
+            .as_ref()
+            .and_then(|c| c.changed_bands(&obstacle, &uncertain, reach));
+        let result = match (&carried, bands) {
+            (Some(c), Some(bands)) => (|| {
+                let mut clear = buffers.bit_grid(w, h);
+                let mut passable = buffers.bit_grid(w, h);
+                clear.copy_from(&c.clear);
+                passable.copy_from(&c.passable);
+                // Each band from the mask rows its footprints span, as a
+                // grid of its own: rows outside it are never read.
+                let mut scratch = Buffers::default();
+                for (a, b) in bands {
+                    let (s0, s1) = (a.saturating_sub(reach), (b + reach).min(h));
+                    let mut o = BitGrid::new(w, s1 - s0);
+                    let mut u = BitGrid::new(w, s1 - s0);
+                    o.copy_rows(0, &obstacle, s0, s1 - s0);
+                    u.copy_rows(0, &uncertain, s0, s1 - s0);
+                    let (sc, sp) =
+                        Self::validity_of_masks(&o, &u, footprint, c_n, deadline, &mut scratch)?;
+                    clear.copy_rows(a, &sc, a - s0, b - a);
+                    passable.copy_rows(a, &sp, a - s0, b - a);
+                }
+                Ok((clear, passable))
+            })(),
+            _ => Self::validity_of_masks(&obstacle, &uncertain, footprint, c_n, deadline, buffers),
+        };
+        match &result {
+            Ok((clear, passable)) => {
+                let mut next = match carried {
+                    Some(mut c) => {
+                        buffers.keep([
+                            std::mem::replace(&mut c.obstacle, obstacle),
+                            std::mem::replace(&mut c.uncertain, uncertain),
+                        ]);
+                        c
+                    }
+                    None => Carried {
+                        footprint_rows: footprint.row_spans().to_vec(),
+                        c_n,
+                        obstacle,
+                        uncertain,
+                        clear: BitGrid::new(w, h),
+                        passable: BitGrid::new(w, h),
+                    },
+                };
+                next.clear.copy_from(clear);
+                next.passable.copy_from(passable);
+                buffers.carried = Some(next);
+            }
+            Err(_) => {
+                // The carried space still matches its own masks.
+                buffers.carried = carried;
+                buffers.keep([obstacle, uncertain]);
+            }
+        }
+        result
+    }
+
+    /// [`Self::validity`] from the O and N masks: both come from dilating
+    /// the O and N cells by the footprint ([`BitGrid::dilate`]); N cells
+    /// are counted only where the dilation says the footprint holds one
+    /// and `c_n` allows some.
+    fn validity_of_masks(
+        obstacle: &BitGrid,
+        uncertain: &BitGrid,
+        footprint: &Footprint,
+        c_n: u32,
+        deadline: &Deadline,
+        buffers: &mut Buffers,
+    ) -> Result<(BitGrid, BitGrid), OutOfTime> {
+        let (w, h) = (obstacle.width(), obstacle.height());
         let mut clear = buffers.bit_grid(w, h);
         let mut passable = buffers.bit_grid(w, h);
         let mut touched = buffers.bit_grid(w, h);
@@ -235,7 +382,7 @@ impl Snapshot {
             }
             Ok(())
         })();
-        buffers.keep([obstacle, uncertain, touched]);
+        buffers.keep([touched]);
         result.map(|()| (clear, passable))
     }
 

@@ -1,11 +1,15 @@
 //! A planner carries its allocations from one map to the next (the class
-//! grid, the bit grids of the footprint's dilation, A\*'s arrays): over a
+//! grid, the bit grids of the footprint's dilation, A\*'s arrays) and its
+//! configuration space, redoing only the rows a change reaches: over a
 //! sequence of map updates it must still give, on every map, exactly the
-//! plan a fresh planner gives on that map.
+//! configuration space and the plan a fresh planner gives on that map.
 
+use nbv_core::budget::Deadline;
 use nbv_core::rrt::rng_for;
+use nbv_core::snapshot::{Buffers, Snapshot};
 use nbv_core::{
     DenseGrid, GlobalPlanner, Goal, GridGeometry, Params, PlanRequest, Pose2, ThresholdPlanner,
+    Thresholds,
 };
 use rand::RngExt;
 
@@ -115,4 +119,61 @@ fn over_random_map_updates_a_planner_plans_as_a_fresh_one_would() {
     // The maps must leave most calls a way, or the test compares errors.
     assert!(with_plan >= 60, "{with_plan} of {compared} calls planned");
     println!("{with_plan} of {compared} calls planned, the same plan each time");
+}
+
+/// The configuration space itself, bit for bit: with two thresholds (so
+/// that N cells and C_N count), the robot somewhere new on every map (its
+/// own disc changes the masks too), and now and then a second footprint
+/// or C_N on the same buffers, which must not reuse the other's space.
+#[test]
+fn over_random_map_updates_the_carried_configuration_space_is_a_fresh_one() {
+    let g = geometry();
+    let thresholds = Thresholds::Uncertainty {
+        p_l: 0.18,
+        p_h: 0.75,
+    };
+    let mut compared = 0;
+    for seed in 0..8u64 {
+        let mut rng = rng_for(seed, 0x5C1);
+        let mut cells = random_map(&mut rng, [0.01, 0.03][seed as usize % 2]);
+        let mut buffers = Buffers::default();
+        for step in 0..12u64 {
+            let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
+            let robot = g.center(rng.random_range(5..SIDE - 5), rng.random_range(5..SIDE - 5));
+            let (radius, c_n) = if step % 5 == 4 { (0.2, 0) } else { (0.34, 2) };
+            let deadline = Deadline::none();
+            let ours = Snapshot::with_buffers(
+                &map,
+                thresholds,
+                radius,
+                c_n,
+                Some(robot),
+                &deadline,
+                &mut buffers,
+            )
+            .unwrap();
+            let fresh =
+                Snapshot::new(&map, thresholds, radius, c_n, Some(robot), &deadline).unwrap();
+            assert_eq!(
+                ours.classes.classes(),
+                fresh.classes.classes(),
+                "seed {seed}, map {step}"
+            );
+            assert!(
+                ours.clear == fresh.clear,
+                "seed {seed}, map {step}: clear poses differ"
+            );
+            assert!(
+                ours.passable == fresh.passable,
+                "seed {seed}, map {step}: A* validity differs"
+            );
+            buffers.recycle(ours);
+            // A small update (one window), or now and then several.
+            for _ in 0..[1, 1, 3][step as usize % 3] {
+                update(&mut rng, &mut cells);
+            }
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 96);
 }
