@@ -77,7 +77,9 @@ enum Command {
     /// Time the baseline planner's whole call on the map families (first
     /// call, repeated, first after an update) and, given navfn's times on
     /// the same maps, print the ratios (`make bench-navfn`); then what
-    /// finding an update's changed rows costs beside classifying the map.
+    /// finding an update's changed rows costs beside classifying the map,
+    /// and the snapshot with the last configuration space carried beside
+    /// the same recomputed.
     BenchFamilies(families::BenchFamiliesArgs),
 }
 
