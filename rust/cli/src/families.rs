@@ -409,6 +409,19 @@ pub struct BenchFamiliesArgs {
     calls: u32,
 }
 
+/// A cell (column, row).
+type Cell = (usize, usize);
+
+/// A line of families.tsv: the family's name, start and goal cells (the
+/// last column, the footprint radius in cells, is navfn's).
+fn tsv_line(line: &str) -> anyhow::Result<(&str, Cell, Cell)> {
+    let w: Vec<&str> = line.split('\t').collect();
+    let [name, sx, sy, gx, gy, _radius] = w.as_slice() else {
+        bail!("families.tsv: bad line {line:?}");
+    };
+    Ok((name, (sx.parse()?, sy.parse()?), (gx.parse()?, gy.parse()?)))
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -447,13 +460,8 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for line in tsv.lines().skip(1) {
-        let w: Vec<&str> = line.split('\t').collect();
-        let [name, sx, sy, gx, gy, _radius] = w.as_slice() else {
-            bail!("families.tsv: bad line {line:?}");
-        };
-        let cell =
-            |x: &str, y: &str| -> anyhow::Result<(usize, usize)> { Ok((x.parse()?, y.parse()?)) };
-        let req = request(cell(sx, sy)?, cell(gx, gy)?);
+        let (name, start, goal) = tsv_line(line)?;
+        let req = request(start, goal);
         let map = DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}.pgm")))?)
             .map_err(anyhow::Error::msg)?;
         let updated =
@@ -534,11 +542,8 @@ fn change_costs(maps: &Path, tsv: &str, calls: usize) -> anyhow::Result<()> {
     println!("| family | classify the updated map (warm buffers) | find the changed rows (read + compare with the last map) | rows changed | snapshot after the update: configuration space carried | recomputed |");
     println!("|---|---|---|---|---|---|");
     for line in tsv.lines().skip(1) {
-        let w: Vec<&str> = line.split('\t').collect();
-        let [name, sx, sy, ..] = w.as_slice() else {
-            bail!("families.tsv: bad line {line:?}");
-        };
-        let robot = Some(g.center(sx.parse()?, sy.parse()?));
+        let (name, start, _) = tsv_line(line)?;
+        let robot = Some(g.center(start.0, start.1));
         let last = read_pgm(&maps.join(format!("{name}.pgm")))?;
         let updated =
             DenseGrid::from_cells(g, read_pgm(&maps.join(format!("{name}_updated.pgm")))?)
