@@ -296,11 +296,13 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
         None if config.sets_budget => params.time_budget_ms,
         None => PLAN_BUDGET_MS,
     };
-    let tree = read_map(&a.map)?;
+    // Read as the plugin reads a map message: kept as its node stream.
+    let map = nbv_octomap::FullMap::read_file(&a.map, None)
+        .with_context(|| format!("cannot use {}", a.map.display()))?;
     let cfg = a.grid.extraction(config.grid)?;
     let t = Instant::now();
     let window = cfg.window_around(&[(a.start.x, a.start.y), (a.goal.x, a.goal.y)])?;
-    let grid = extract(&tree, window, &cfg)?;
+    let grid = map.extract(window, &cfg)?;
     let extract_ms = nbv_core::budget::elapsed_ms(t);
     let mut planner: Box<dyn GlobalPlanner> = match a.planner.as_str() {
         "baseline" => Box::new(ThresholdPlanner::new(params.clone())?),

@@ -10,8 +10,9 @@
 //! on ROS spinner threads while move_base calls `makePlan` on its planner
 //! thread. [`nbv_planner_set_map`] parses and validates the new map without
 //! holding any lock and then swaps it in under the map lock;
-//! [`nbv_planner_plan`] holds the map lock only while it extracts the
-//! planning grid, then plans under the planner lock. The read-back functions
+//! [`nbv_planner_plan`] holds the map lock only while it takes a shared
+//! reference to the map, extracts the planning grid from it, then plans
+//! under the planner lock. The read-back functions
 //! take the planner lock and return what the last [`nbv_planner_plan`]
 //! produced. The string of [`nbv_planner_reason`] stays valid until the next
 //! plan call on the handle. [`nbv_last_error`] is per thread: read it on the
@@ -33,12 +34,11 @@ use nbv_core::{
     GlobalPlanner, Goal, MapView, NbvPlanner, Outcome, Params, PlanError, PlanRequest, Pose2,
     Report, ThresholdPlanner, Trigger,
 };
-use nbv_octomap::grid::extract;
-use nbv_octomap::{GridExtraction, OcTree, OctomapError, GRID_SETTINGS};
+use nbv_octomap::{FullMap, GridExtraction, OcTree, OctomapError, GRID_SETTINGS};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 mod abi;
 mod mapper;

@@ -1,17 +1,16 @@
-//! The planner handle: parameters, the map (an OctoMap message, read into
-//! an OcTree), the grid settings, planning calls and the read-back of what
+//! The planner handle: parameters, the map (an OctoMap message, kept as its
+//! node stream: see nbv_octomap::full_map), the grid settings, planning calls and the read-back of what
 //! the last call produced, for the plugin and rviz.
 
 use super::*;
 
 struct MapState {
-    tree: OcTree,
+    map: FullMap,
     stamp: u64,
 }
 
 struct Inner {
     planner: Box<dyn GlobalPlanner>,
-    extraction: GridExtraction,
     /// Points (map frame) whose planning-grid cells count as obstacles on
     /// top of the OctoMap: a costmap's lethal cells, when the plugin is
     /// asked to honour them.
@@ -28,7 +27,13 @@ struct Inner {
 
 /// An opaque planner handle.
 pub struct NbvPlannerHandle {
-    map: Mutex<Option<MapState>>,
+    /// Shared with the plan call that reads it, so that a map arriving
+    /// meanwhile waits for nothing.
+    map: Mutex<Option<Arc<MapState>>>,
+    /// How the planning grid is read off the map. Not under the planner
+    /// lock, which a plan call holds throughout: a map arriving meanwhile
+    /// is prepared for these settings without waiting for the call.
+    grid: Mutex<GridExtraction>,
     /// Viewpoints of the maps set since the last plan call, oldest first.
     views: Mutex<Vec<MapView>>,
     inner: Mutex<Inner>,
@@ -122,7 +127,6 @@ fn new_handle(
         };
         let inner = Inner {
             planner,
-            extraction: GridExtraction::default(),
             extra_obstacles: Vec::new(),
             plan: Vec::new(),
             report: None,
@@ -132,6 +136,7 @@ fn new_handle(
         };
         out = Box::into_raw(Box::new(NbvPlannerHandle {
             map: Mutex::new(None),
+            grid: Mutex::new(GridExtraction::default()),
             views: Mutex::new(Vec::new()),
             resolution_change: Mutex::new((0.0, 0)),
             inner: Mutex::new(inner),
@@ -335,7 +340,10 @@ pub extern "C" fn nbv_grid_defaults() -> NbvGridSettings {
 }
 
 /// Sets how the planning grid is read off the map. Invalid settings are
-/// refused (status and nbv_last_error()) and the previous ones kept.
+/// refused (status and nbv_last_error()) and the previous ones kept. Each
+/// map set afterwards is prepared for these settings' obstacle band; a map
+/// set before, prepared for another band, gives the same grids, read more
+/// slowly (walked at every plan call) until the next map.
 ///
 /// # Safety
 /// `h` must be a live handle.
@@ -354,7 +362,7 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
         if let Err(e) = cfg.validate() {
             return fail(NbvStatus::InvalidArgument, e.to_string());
         }
-        lock(&h.inner).extraction = cfg;
+        *lock(&h.grid) = cfg;
         NbvStatus::Ok
     })
 }
@@ -366,7 +374,10 @@ pub unsafe extern "C" fn nbv_planner_set_grid(
 /// taken (NULL when unknown): Stage 2 of the NBV planner decides on the
 /// first map taken within the NBV tolerances. A map at a resolution other
 /// than the one in use is refused until it persists (5 maps in a row). On
-/// error the map in use does not change.
+/// error the map in use does not change. The map is kept as its node
+/// stream, and the columns of the grid settings' band are read off it here
+/// once (docs/DESIGN.md §23) rather than at each plan call: the
+/// work of a map lands on the thread that sets it.
 ///
 /// # Safety
 /// `h` must be a live handle, `id` a NUL-terminated string, `data` NULL
@@ -407,12 +418,12 @@ pub unsafe extern "C" fn nbv_planner_set_map(
             Ok(b) => b,
             Err(s) => return s,
         };
-        let tree = match OcTree::from_message(id, resolution, binary, bytes, None) {
-            Ok(t) => t,
+        let mut map = match FullMap::from_message(id, resolution, binary, bytes, None) {
+            Ok(m) => m,
             Err(e @ OctomapError::BinaryMap) => return fail(NbvStatus::BinaryMap, e.to_string()),
             Err(e) => return fail(NbvStatus::InvalidMap, e.to_string()),
         };
-        let in_use = lock(&h.map).as_ref().map(|m| m.tree.resolution());
+        let in_use = lock(&h.map).as_ref().map(|m| m.map.resolution());
         {
             let mut change = lock(&h.resolution_change);
             match in_use {
@@ -438,7 +449,12 @@ pub unsafe extern "C" fn nbv_planner_set_map(
                 _ => *change = (0.0, 0),
             }
         }
-        *lock(&h.map) = Some(MapState { tree, stamp });
+        // The band's columns read once here, on the map's thread, rather
+        // than at every plan call. Settings a plan call would refuse leave
+        // the map unprepared: that call then says what is wrong with them.
+        let grid = *lock(&h.grid);
+        let _ = map.prepare(&grid);
+        *lock(&h.map) = Some(Arc::new(MapState { map, stamp }));
         if let Some(pose) = view {
             let mut views = lock(&h.views);
             if views.len() >= MAX_PENDING_VIEWS {
@@ -532,22 +548,17 @@ pub unsafe extern "C" fn nbv_planner_plan(
             );
         }
         let mut inner = lock(&h.inner);
-        let window = match inner
-            .extraction
-            .window_around(&[(start.x, start.y), (goal.x, goal.y)])
-        {
+        let extraction = *lock(&h.grid);
+        let window = match extraction.window_around(&[(start.x, start.y), (goal.x, goal.y)]) {
             Ok(w) => w,
             Err(e) => return fail(NbvStatus::OffMap, e.to_string()),
         };
-        let (mut grid, stamp) = {
-            let map = lock(&h.map);
-            let Some(map) = map.as_ref() else {
-                return fail(NbvStatus::NoMap, "no map received yet");
-            };
-            match extract(&map.tree, window, &inner.extraction) {
-                Ok(g) => (g, map.stamp),
-                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
-            }
+        let Some(map) = lock(&h.map).clone() else {
+            return fail(NbvStatus::NoMap, "no map received yet");
+        };
+        let (mut grid, stamp) = match map.map.extract(window, &extraction) {
+            Ok(g) => (g, map.stamp),
+            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
         };
         // Extra obstacles: certainly occupied, for both planners' thresholds.
         let g = grid.geometry();

@@ -287,6 +287,71 @@ fn plans_on_a_full_octomap_message() {
     }
 }
 
+/// The classes of the last plan call's grid.
+unsafe fn class_codes(h: *mut NbvPlannerHandle) -> Vec<NbvCellClass> {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        let n = nbv_planner_class_grid(h, std::ptr::null_mut(), 0, std::ptr::null_mut());
+        let mut codes = vec![NbvCellClass::Unknown; n];
+        nbv_planner_class_grid(h, codes.as_mut_ptr(), n, std::ptr::null_mut());
+        codes
+    }
+}
+
+/// A map is prepared for the band of the grid settings it arrives under;
+/// settings changed after it still read it with their own band, and the
+/// next map is prepared for them.
+#[test]
+fn grid_settings_changed_after_a_map_read_it_with_their_band() {
+    let mut tree = OcTree::new(0.25).unwrap();
+    let mapper = nbv_octomap::RangeAwareMapper::default();
+    let cloud: Vec<[f32; 3]> = (0..40).map(|k| [3.0, -2.0 + 0.1 * k as f32, 0.4]).collect();
+    for _ in 0..3 {
+        mapper.insert(&mut tree, [0.0, 0.0, 0.4], &cloud).unwrap();
+    }
+    let data = tree.full_data().unwrap();
+    let start = NbvPose::default();
+    let goal = NbvPose {
+        x: 2.0,
+        y: 0.0,
+        yaw: 0.0,
+    };
+    unsafe {
+        let h = nbv_planner_new(NbvPlannerKind::Threshold, std::ptr::null());
+        let set = |h| set_map(h, c"OcTree".as_ptr(), false, data.as_ptr(), data.len());
+        let plan = |h| {
+            nbv_planner_reset(h);
+            nbv_planner_plan(h, start, goal, true, 0.0)
+        };
+        assert_eq!(set(h), NbvStatus::Ok);
+        assert_eq!(plan(h), NbvStatus::Ok, "{}", err());
+        let seen = class_codes(h);
+        let walls = |codes: &[NbvCellClass]| {
+            codes
+                .iter()
+                .filter(|c| **c == NbvCellClass::Obstacle)
+                .count()
+        };
+        assert!(walls(&seen) > 10);
+        // A band above everything the map holds: no wall, before and after
+        // the next map.
+        let mut high = nbv_grid_defaults();
+        nbv_grid_settings_set(&mut high, c"band_min_z_m".as_ptr(), 5.0);
+        nbv_grid_settings_set(&mut high, c"band_max_z_m".as_ptr(), 6.0);
+        assert_eq!(nbv_planner_set_grid(h, high), NbvStatus::Ok);
+        for _ in 0..2 {
+            assert_eq!(plan(h), NbvStatus::Ok, "{}", err());
+            assert_eq!(walls(&class_codes(h)), 0);
+            assert_eq!(set(h), NbvStatus::Ok);
+        }
+        // Back to the defaults on the map prepared for the high band.
+        assert_eq!(nbv_planner_set_grid(h, nbv_grid_defaults()), NbvStatus::Ok);
+        assert_eq!(plan(h), NbvStatus::Ok, "{}", err());
+        assert_eq!(class_codes(h), seen);
+        nbv_planner_free(h);
+    }
+}
+
 #[test]
 fn the_mapper_builds_full_maps_the_planner_reads() {
     unsafe {

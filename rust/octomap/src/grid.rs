@@ -9,7 +9,7 @@
 //! of the resolution), so each column is exactly one stack of voxels.
 
 use crate::error::{OctomapError, Result};
-use crate::tree::{probability, OcTree};
+use crate::tree::{key_at, probability, OcTree};
 use nbv_core::map::{DenseGrid, GridGeometry};
 use serde::{Deserialize, Serialize};
 
@@ -213,24 +213,25 @@ impl GridExtraction {
 pub type PlanningGrid = DenseGrid;
 
 /// The band's top (m, map frame): `band_max_z_m` above the ground, or with
-/// no upper limit the top of the tree's known space.
-fn band_top(tree: &OcTree, cfg: &GridExtraction) -> f64 {
+/// no upper limit the top of the map's known space (`known_top`, asked
+/// only then).
+fn band_top(known_top: impl FnOnce() -> f64, cfg: &GridExtraction) -> f64 {
     if cfg.band_max_z_m.is_finite() {
         cfg.ground_z_m + cfg.band_max_z_m
     } else {
-        tree.bounds().1[2].max(cfg.ground_z_m + cfg.band_min_z_m)
+        known_top().max(cfg.ground_z_m + cfg.band_min_z_m)
     }
 }
 
-/// The grid of columns covering `window`, aligned with the tree's voxels.
-fn window_geometry(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<GridGeometry> {
+/// The grid of columns covering `window`, aligned with the voxels of a map
+/// at resolution `res`.
+fn window_geometry(res: f64, window: [f64; 4], cfg: &GridExtraction) -> Result<GridGeometry> {
     cfg.validate()?;
     if !window.iter().all(|v| v.is_finite()) || window[0] >= window[2] || window[1] >= window[3] {
         return Err(OctomapError::InvalidInput(format!(
             "empty or non-finite window {window:?}"
         )));
     }
-    let res = tree.resolution();
     let ix0 = (window[0] / res).floor();
     let iy0 = (window[1] / res).floor();
     let width = ((window[2] / res).ceil() - ix0).max(1.0) as usize;
@@ -246,38 +247,92 @@ fn window_geometry(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Res
     Ok(geometry)
 }
 
-/// Extracts the planning grid over `window` = `[x_min, y_min, x_max, y_max]`.
-///
-/// One walk of the tree in the wrapper writes each column's largest
-/// log-odds straight into the grid, skipping every subtree outside the
-/// window and the band; the probabilities follow, one per column. Reading
-/// a leaf list first and rasterising it ([`extract_by_leaves`]) took about
-/// seven times as long on a 1000 × 1000 window at 0.05 m.
-pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<PlanningGrid> {
-    let geometry = window_geometry(tree, window, cfg)?;
-    let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
-    // The band's voxels: those whose centres (k + ½)·res lie in it.
+/// Where a window's columns lie in a map's keys: the first column's x and
+/// y keys, the grid's size, and the band's lowest and highest z keys.
+pub(crate) struct ColumnBox {
+    pub x0: u16,
+    pub y0: u16,
+    pub width: usize,
+    pub height: usize,
+    pub z0: u16,
+    pub z1: u16,
+}
+
+/// What a column walk left in the cells.
+pub(crate) enum Columns {
+    /// Each column's largest log-odds, −∞ where no voxel was observed.
+    LogOdds,
+    /// The planning grid's values already: probabilities, NaN for unknown.
+    Probabilities,
+}
+
+/// The band's voxels, as z keys (closed), of a map at resolution `res`
+/// whose known space tops out at `known_top` (m): those whose centres
+/// (k + ½)·res lie in the band; `None` when no voxel centre does.
+pub(crate) fn band_keys(
+    res: f64,
+    known_top: impl FnOnce() -> f64,
+    cfg: &GridExtraction,
+) -> Result<Option<(u16, u16)>> {
     let zlo = cfg.ground_z_m + cfg.band_min_z_m;
-    let zhi = band_top(tree, cfg);
+    let zhi = band_top(known_top, cfg);
     let eps = 1e-6 * res;
     let iz0 = ((zlo - eps) / res - 0.5).ceil();
     let iz1 = ((zhi + eps) / res - 0.5).floor();
-    let mut cells = vec![f32::NEG_INFINITY; geometry.len()];
-    if iz0 <= iz1 {
-        let (cx, cy) = geometry.center(0, 0);
-        let k0 = tree.key([cx, cy, (iz0 + 0.5) * res])?;
-        let k1 = tree.key([cx, cy, (iz1 + 0.5) * res])?;
-        // The far corner must be on the tree's keys too.
-        let (fx, fy) = geometry.center(width - 1, height - 1);
-        tree.key([fx, fy, (iz1 + 0.5) * res])?;
-        // Column maxima of the log-odds, then one conversion per column:
-        // p(l) is increasing, so the largest log-odds gives the largest p.
-        tree.column_max((k0[0], k0[1]), (width, height), (k0[2], k1[2]), &mut cells)?;
+    if iz0 > iz1 {
+        return Ok(None);
     }
+    let k0 = key_at(res, [0.0, 0.0, (iz0 + 0.5) * res])?;
+    let k1 = key_at(res, [0.0, 0.0, (iz1 + 0.5) * res])?;
+    Ok(Some((k0[2], k1[2])))
+}
+
+/// The planning grid over `window` from a map at resolution `res`, whose
+/// known space tops out at `known_top` (m), with `column_max` writing each
+/// column's value into the cells of a [`ColumnBox`] (all −∞ on the call)
+/// and saying which values it wrote. Both map forms share this, so they
+/// share every rule about windows, bands and keys.
+pub(crate) fn extract_columns(
+    res: f64,
+    known_top: impl FnOnce() -> f64,
+    window: [f64; 4],
+    cfg: &GridExtraction,
+    column_max: impl FnOnce(&ColumnBox, &mut [f32]) -> Result<Columns>,
+) -> Result<PlanningGrid> {
+    let geometry = window_geometry(res, window, cfg)?;
+    let (width, height) = (geometry.width, geometry.height);
+    let mut cells = vec![f32::NEG_INFINITY; geometry.len()];
+    let mut values = Columns::LogOdds;
+    if let Some((z0, z1)) = band_keys(res, known_top, cfg)? {
+        // The window's corners must be on the map's keys.
+        let (cx, cy) = geometry.center(0, 0);
+        let k0 = key_at(res, [cx, cy, 0.0])?;
+        let (fx, fy) = geometry.center(width - 1, height - 1);
+        key_at(res, [fx, fy, 0.0])?;
+        let b = ColumnBox {
+            x0: k0[0],
+            y0: k0[1],
+            width,
+            height,
+            z0,
+            z1,
+        };
+        values = column_max(&b, &mut cells)?;
+    }
+    if let Columns::LogOdds = values {
+        log_odds_to_probabilities(&mut cells);
+    }
+    DenseGrid::from_cells(geometry, cells).map_err(OctomapError::InvalidInput)
+}
+
+/// Column maxima of the log-odds to the planning grid's values, one
+/// conversion per column: p(l) is increasing, so the largest log-odds gives
+/// the largest p. No observed voxel (−∞): an unknown column, NaN for the
+/// planner.
+pub(crate) fn log_odds_to_probabilities(cells: &mut [f32]) {
     let mut last = (f32::NAN, f32::NAN);
-    for c in &mut cells {
+    for c in cells {
         if *c == f32::NEG_INFINITY {
-            // No observed voxel: an unknown column (NaN for the planner).
             *c = f32::NAN;
             continue;
         }
@@ -287,7 +342,27 @@ pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<
         }
         *c = last.1;
     }
-    DenseGrid::from_cells(geometry, cells).map_err(OctomapError::InvalidInput)
+}
+
+/// Extracts the planning grid over `window` = `[x_min, y_min, x_max, y_max]`.
+///
+/// One walk of the tree in the wrapper writes each column's largest
+/// log-odds straight into the grid, skipping every subtree outside the
+/// window and the band; the probabilities follow, one per column. Reading
+/// a leaf list first and rasterising it ([`extract_by_leaves`]) took about
+/// seven times as long on a 1000 × 1000 window at 0.05 m. A map kept as
+/// its node stream ([`crate::FullMap`]) gives the same grid faster.
+pub fn extract(tree: &OcTree, window: [f64; 4], cfg: &GridExtraction) -> Result<PlanningGrid> {
+    extract_columns(
+        tree.resolution(),
+        || tree.bounds().1[2],
+        window,
+        cfg,
+        |b, cells| {
+            tree.column_max((b.x0, b.y0), (b.width, b.height), (b.z0, b.z1), cells)?;
+            Ok(Columns::LogOdds)
+        },
+    )
 }
 
 /// The same grid as [`extract`] read from the tree's leaf list (OctoMap's
@@ -301,10 +376,10 @@ pub fn extract_by_leaves(
     window: [f64; 4],
     cfg: &GridExtraction,
 ) -> Result<PlanningGrid> {
-    let geometry = window_geometry(tree, window, cfg)?;
+    let geometry = window_geometry(tree.resolution(), window, cfg)?;
     let (res, width, height) = (geometry.resolution, geometry.width, geometry.height);
     let zlo = cfg.ground_z_m + cfg.band_min_z_m;
-    let zhi = band_top(tree, cfg);
+    let zhi = band_top(|| tree.bounds().1[2], cfg);
     let eps = 1e-6 * res;
     let [bx0, by0, bx1, by1] = geometry.bounds();
     let leaves = tree.leaves_in_box([bx0 + eps, by0 + eps, zlo], [bx1 - eps, by1 - eps, zhi])?;

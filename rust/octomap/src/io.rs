@@ -21,10 +21,23 @@ const BINARY_HEADER: &str = "# Octomap OcTree binary file";
 
 /// Checks a full-data stream and returns its node count.
 pub fn validate_full_data(data: &[u8]) -> Result<usize> {
+    read_full_data(data, |_, _| {}, |_, _| {})
+}
+
+/// Reads a full-data stream node by node, checking its structure: `node`
+/// gets each node's log-odds and child bits in stream order (depth first),
+/// `closed` each inner node's index with the index of the first node after
+/// its subtree. Returns the node count.
+pub(crate) fn read_full_data(
+    data: &[u8],
+    mut node: impl FnMut(f32, u8),
+    mut closed: impl FnMut(usize, usize),
+) -> Result<usize> {
     let mut pos = 0usize;
     let mut nodes = 0usize;
-    // Stack of (depth, remaining children to read) for the nodes being read.
-    let mut stack: Vec<(usize, u32)> = Vec::with_capacity(TREE_DEPTH + 1);
+    // Stack of (depth, remaining children to read, index) for the inner
+    // nodes being read.
+    let mut stack: Vec<(usize, u32, usize)> = Vec::with_capacity(TREE_DEPTH + 1);
     let mut depth = 0usize;
     loop {
         // Read one node at `depth`.
@@ -44,15 +57,17 @@ pub fn validate_full_data(data: &[u8]) -> Result<usize> {
             )));
         }
         let children = u32::from(chunk[4]).count_ones();
+        if children > 0 && depth >= TREE_DEPTH {
+            return Err(OctomapError::Corrupt(format!(
+                "node {} has children below the tree's {TREE_DEPTH} levels",
+                nodes + 1
+            )));
+        }
+        node(value, chunk[4]);
         pos += 5;
         nodes += 1;
         if children > 0 {
-            if depth >= TREE_DEPTH {
-                return Err(OctomapError::Corrupt(format!(
-                    "node {nodes} has children below the tree's {TREE_DEPTH} levels"
-                )));
-            }
-            stack.push((depth, children));
+            stack.push((depth, children, nodes - 1));
             depth += 1;
             continue;
         }
@@ -68,12 +83,13 @@ pub fn validate_full_data(data: &[u8]) -> Result<usize> {
                     }
                     return Ok(nodes);
                 }
-                Some((d, remaining)) => {
+                Some((d, remaining, index)) => {
                     *remaining -= 1;
                     if *remaining > 0 {
                         depth = *d + 1;
                         break;
                     }
+                    closed(*index, nodes);
                     stack.pop();
                 }
             }
@@ -190,40 +206,20 @@ impl OcTree {
         data: &[u8],
         expected: Option<f64>,
     ) -> Result<Self> {
-        if binary {
-            return Err(OctomapError::BinaryMap);
-        }
-        if id != "OcTree" {
-            return Err(OctomapError::UnsupportedTreeId(id.to_owned()));
-        }
-        check_resolution(resolution, expected)?;
+        check_message(id, resolution, binary, expected)?;
         Self::from_full_data(resolution, data)
     }
 
     /// A tree from the bytes of an `.ot` file.
     pub fn from_ot_bytes(bytes: &[u8], expected: Option<f64>) -> Result<Self> {
-        let (header, data) = parse_ot(bytes)?;
-        if header.id != "OcTree" {
-            return Err(OctomapError::UnsupportedTreeId(header.id));
-        }
-        check_resolution(header.resolution, expected)?;
-        let nodes = validate_full_data_or_empty(data)?;
-        if nodes != header.size {
-            return Err(OctomapError::Corrupt(format!(
-                "the header says {} nodes, the data holds {nodes}",
-                header.size
-            )));
-        }
+        let (header, data) = ot_data(bytes, expected)?;
+        check_size(&header, validate_full_data_or_empty(data)?)?;
         Self::from_full_data(header.resolution, data)
     }
 
     /// Reads an `.ot` file (a `.bt` file is refused as a binary map).
     pub fn read_file(path: &Path, expected: Option<f64>) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| OctomapError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_ot_bytes(&bytes, expected)
+        Self::from_ot_bytes(&read_bytes(path)?, expected)
     }
 
     /// Writes an `.ot` file (`binary`: a `.bt` file instead).
@@ -238,6 +234,51 @@ impl OcTree {
             message: e.to_string(),
         })
     }
+}
+
+/// What a message must be before its data is read: full, an `OcTree`, at
+/// a usable (or the `expected`) resolution.
+pub(crate) fn check_message(
+    id: &str,
+    resolution: f64,
+    binary: bool,
+    expected: Option<f64>,
+) -> Result<()> {
+    if binary {
+        return Err(OctomapError::BinaryMap);
+    }
+    if id != "OcTree" {
+        return Err(OctomapError::UnsupportedTreeId(id.to_owned()));
+    }
+    check_resolution(resolution, expected)
+}
+
+/// An `.ot` file's header, checked as a message is, and its data.
+pub(crate) fn ot_data(bytes: &[u8], expected: Option<f64>) -> Result<(OtHeader, &[u8])> {
+    let (header, data) = parse_ot(bytes)?;
+    if header.id != "OcTree" {
+        return Err(OctomapError::UnsupportedTreeId(header.id));
+    }
+    check_resolution(header.resolution, expected)?;
+    Ok((header, data))
+}
+
+/// The node count an `.ot` header states against the one its data holds.
+pub(crate) fn check_size(header: &OtHeader, nodes: usize) -> Result<()> {
+    if nodes != header.size {
+        return Err(OctomapError::Corrupt(format!(
+            "the header says {} nodes, the data holds {nodes}",
+            header.size
+        )));
+    }
+    Ok(())
+}
+
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| OctomapError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
 }
 
 fn validate_full_data_or_empty(data: &[u8]) -> Result<usize> {

@@ -67,7 +67,7 @@ pub(crate) struct ScanScratch {
 
 /// The key conversions of a tree of one resolution, as OctoMap does them.
 #[derive(Debug, Clone, Copy)]
-struct Keys {
+pub(crate) struct Keys {
     resolution: f64,
     factor: f64,
 }
@@ -87,9 +87,16 @@ pub(crate) fn floor_exact(y: f64) -> i64 {
 }
 
 impl Keys {
+    pub(crate) fn new(resolution: f64) -> Self {
+        Self {
+            resolution,
+            factor: 1.0 / resolution,
+        }
+    }
+
     /// `coordToKeyChecked(double)`: a float coordinate, promoted. A
     /// coordinate a key cannot hold (NaN among them) has none.
-    fn key(&self, c: f32) -> Option<u16> {
+    pub(crate) fn key(&self, c: f32) -> Option<u16> {
         let y = self.factor * f64::from(c);
         // floor(y) + MAX_VAL in 0..2·MAX_VAL.
         let max = f64::from(MAX_VAL);
@@ -234,10 +241,7 @@ pub(crate) fn compute_update(
     points: &[[f32; 3]],
     max_range_m: f64,
 ) -> (Vec<Key>, Vec<Key>) {
-    let keys = Keys {
-        resolution,
-        factor: 1.0 / resolution,
-    };
+    let keys = Keys::new(resolution);
     // OctoMap takes the origin as a float point3d.
     let origin = [origin[0] as f32, origin[1] as f32, origin[2] as f32];
     // Each ray's end: the point (marked occupied), or the point where a

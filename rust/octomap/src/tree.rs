@@ -133,6 +133,36 @@ fn range_limit(resolution: f64) -> f64 {
     resolution * 32767.0
 }
 
+/// The key of point `p` in a tree of `resolution`, computed as
+/// [`OcTree::key`] does (the same range check, then OctoMap's
+/// `coordToKeyChecked` on the point's single-precision coordinates), for
+/// maps kept without a tree.
+pub(crate) fn key_at(resolution: f64, p: [f64; 3]) -> Result<Key> {
+    check_point(resolution, p)?;
+    let keys = crate::scan::Keys::new(resolution);
+    match (
+        keys.key(p[0] as f32),
+        keys.key(p[1] as f32),
+        keys.key(p[2] as f32),
+    ) {
+        (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+        _ => Err(OctomapError::InvalidInput(format!(
+            "point {p:?} is outside the tree's key range"
+        ))),
+    }
+}
+
+fn check_point(resolution: f64, p: [f64; 3]) -> Result<()> {
+    let limit = range_limit(resolution);
+    if p.iter().all(|v| v.is_finite() && v.abs() < limit) {
+        Ok(())
+    } else {
+        Err(OctomapError::InvalidInput(format!(
+            "point {p:?} is not finite or outside the tree's ±{limit:.0} m range"
+        )))
+    }
+}
+
 impl OcTree {
     /// An empty tree with the paper's sensor model.
     pub fn new(resolution: f64) -> Result<Self> {
@@ -232,14 +262,7 @@ impl OcTree {
     }
 
     fn check_point(&self, p: [f64; 3]) -> Result<()> {
-        let limit = range_limit(self.resolution());
-        if p.iter().all(|v| v.is_finite() && v.abs() < limit) {
-            Ok(())
-        } else {
-            Err(OctomapError::InvalidInput(format!(
-                "point {p:?} is not finite or outside the tree's ±{limit:.0} m range"
-            )))
-        }
+        check_point(self.resolution(), p)
     }
 
     pub fn key(&self, p: [f64; 3]) -> Result<Key> {
@@ -585,5 +608,37 @@ impl Drop for OcTree {
     fn drop(&mut self) {
         // SAFETY: we own the tree.
         unsafe { sys::nbv_octree_free(self.raw.as_ptr()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `key_at` gives OctoMap's own keys, and refuses the points it refuses:
+    /// voxel faces, points a hair off them, and the ends of the key range.
+    #[test]
+    fn keys_computed_without_a_tree_are_octomaps() {
+        for res in [0.05, 0.1, 0.25, 0.08, 0.3] {
+            let t = OcTree::new(res).unwrap();
+            let mut s = 7u64;
+            let mut points = Vec::new();
+            for i in -40i32..40 {
+                let face = f64::from(i) * res;
+                points.extend([face, face + 1e-9, face - 1e-9, face + 0.5 * res]);
+            }
+            for _ in 0..2000 {
+                s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                let v = ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 32770.0 * res;
+                points.push(v);
+            }
+            let limit = range_limit(res);
+            points.extend([limit, -limit, limit * (1.0 - 1e-12), -limit * (1.0 - 1e-12)]);
+            points.extend([f64::NAN, f64::INFINITY]);
+            for (n, &v) in points.iter().enumerate() {
+                let p = [v, points[(n * 7) % points.len()], 0.5 * res];
+                assert_eq!(t.key(p).ok(), key_at(res, p).ok(), "res {res}, {p:?}");
+            }
+        }
     }
 }

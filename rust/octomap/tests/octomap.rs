@@ -388,6 +388,185 @@ fn the_tree_walk_gives_the_grid_the_leaf_list_gives() {
     assert!(pruned > 30, "only {pruned} trees had pruned leaves");
 }
 
+/// The grid of a map kept as its node stream is the tree's grid, bit for
+/// bit, and where the tree's extraction refuses a window the stream's
+/// refuses it with the same error: random trees with pruned leaves, windows
+/// inside, across and beyond the map, bands of any thickness (none at all,
+/// and without an upper limit), an empty map, and windows off the keys.
+#[test]
+fn the_node_stream_gives_the_grid_the_tree_gives() {
+    use nbv_octomap::FullMap;
+    let bits =
+        |g: &nbv_core::DenseGrid| -> Vec<u32> { g.cells().iter().map(|c| c.to_bits()).collect() };
+    let mut compared = 0;
+    let mut observed = 0;
+    let mut tiled = 0;
+    for case in 0..60u64 {
+        let res = [0.05, 0.25, 0.1][case as usize % 3];
+        let mut t = random_tree(res, case + 101);
+        let map =
+            FullMap::from_message("OcTree", res, false, &t.full_data().unwrap(), None).unwrap();
+        assert_eq!(map.node_count(), t.size(), "case {case}");
+        assert_eq!(map.resolution(), res);
+        let u = |k: u64| ((case * 13 + k) * 2_654_435_761 % 1000) as f64 / 1000.0;
+        for w in 0..6u64 {
+            let span = [10.0, 40.0, 80.0][w as usize % 3] * res;
+            let window = [
+                -span + u(w * 8 + 1) * span,
+                -span + u(w * 8 + 2) * span,
+                u(w * 8 + 3) * span + 0.3 * res,
+                u(w * 8 + 4) * span + 0.3 * res,
+            ];
+            let low = -3.0 * res + u(w * 8 + 5) * 8.0 * res;
+            let cfg = GridExtraction {
+                ground_z_m: u(w * 8 + 6) * res - 0.5 * res,
+                band_min_z_m: low,
+                band_max_z_m: match (case + w) % 4 {
+                    0 => f64::INFINITY,
+                    // Thinner than a voxel: may hold no voxel centre at all.
+                    1 => low + 0.3 * res,
+                    _ => low + res + u(w * 8 + 7) * 8.0 * res,
+                },
+                ..GridExtraction::default()
+            };
+            let a = extract(&t, window, &cfg).unwrap();
+            let b = map.extract(window, &cfg).unwrap();
+            assert_eq!(a.geometry(), b.geometry(), "case {case}/{w}");
+            assert_eq!(bits(&a), bits(&b), "case {case}/{w}: {window:?} {cfg:?}");
+            // Prepared for this band: copied from the tiles. Prepared for
+            // another: walked again.
+            let mut prepared = map.clone();
+            if prepared.prepare(&cfg).unwrap() {
+                assert!(prepared.prepared_for(&cfg));
+                tiled += 1;
+            }
+            let c = prepared.extract(window, &cfg).unwrap();
+            assert_eq!(
+                bits(&a),
+                bits(&c),
+                "case {case}/{w} prepared: {window:?} {cfg:?}"
+            );
+            let other = GridExtraction {
+                band_min_z_m: cfg.band_min_z_m + 2.0 * res,
+                band_max_z_m: cfg.band_min_z_m + 4.0 * res,
+                ..cfg
+            };
+            prepared.prepare(&other).unwrap();
+            assert!(!prepared.prepared_for(&cfg));
+            let d = prepared.extract(window, &cfg).unwrap();
+            assert_eq!(bits(&a), bits(&d), "case {case}/{w} other band");
+            compared += 1;
+            observed += usize::from(a.cells().iter().any(|c| !c.is_nan()));
+        }
+        // Off the keys: the same refusal.
+        let far = res * 40000.0;
+        for window in [[far, 0.0, far + 1.0, 1.0], [-1.0, -far - 1.0, 1.0, -far]] {
+            let cfg = GridExtraction::default();
+            assert_eq!(
+                extract(&t, window, &cfg).unwrap_err(),
+                map.extract(window, &cfg).unwrap_err(),
+                "case {case}: {window:?}"
+            );
+        }
+    }
+    assert_eq!(compared, 360);
+    assert!(observed > 200, "only {observed} windows saw a voxel");
+    assert!(tiled > 250, "only {tiled} bands prepared");
+    // A leaf wider than the tiles may hold (one node covering a quarter of
+    // the tree above the ground): not prepared, walked, the same grid.
+    let huge = [[0u8, 0, 0, 0, 0x10], [0, 0, 0, 0x40, 0]].concat();
+    let t = OcTree::from_message("OcTree", 0.05, false, &huge, None).unwrap();
+    let mut map = FullMap::from_message("OcTree", 0.05, false, &huge, None).unwrap();
+    let cfg = GridExtraction::default();
+    assert!(!map.prepare(&cfg).unwrap());
+    let window = [-3.0, -3.0, 3.0, 3.0];
+    let a = extract(&t, window, &cfg).unwrap();
+    assert_eq!(bits(&a), bits(&map.extract(window, &cfg).unwrap()));
+    assert_eq!(a.cells().iter().filter(|c| !c.is_nan()).count(), 60 * 60);
+    // An empty map: every column unknown, as from an empty tree.
+    let empty = FullMap::from_message("OcTree", 0.05, false, &[], None).unwrap();
+    let tree = OcTree::new(0.05).unwrap();
+    for max in [0.8, f64::INFINITY] {
+        let cfg = GridExtraction {
+            band_max_z_m: max,
+            ..GridExtraction::default()
+        };
+        let a = extract(&tree, [-1.0, -1.0, 1.0, 1.0], &cfg).unwrap();
+        let b = empty.extract([-1.0, -1.0, 1.0, 1.0], &cfg).unwrap();
+        assert_eq!(bits(&a), bits(&b));
+    }
+}
+
+/// The node-stream reader refuses every input the tree reader refuses,
+/// with the same error, and reads `.ot` files as the tree reader does.
+#[test]
+fn the_node_stream_refuses_what_the_tree_refuses() {
+    use nbv_octomap::FullMap;
+    let mut t = mapped(&wall(3.1, 1.0), 1);
+    let data = t.full_data().unwrap();
+    let ot = t.ot_bytes().unwrap();
+    let mut long = data.clone();
+    long.extend_from_slice(&[0, 0, 0, 0, 0]);
+    let mut nan = data.clone();
+    nan[..4].copy_from_slice(&f32::NAN.to_le_bytes());
+    let deep = [[0u8, 0, 0, 0, 1]; 20].concat();
+    // id, resolution, binary, data, expected resolution.
+    type Message<'a> = (&'a str, f64, bool, &'a [u8], Option<f64>);
+    let messages: Vec<Message> = vec![
+        ("OcTree", 0.25, true, &data, None),
+        ("ColorOcTree", 0.25, false, &data, None),
+        ("OcTree", 0.25, false, &data[..1], None),
+        ("OcTree", 0.25, false, &data[..5], None),
+        ("OcTree", 0.25, false, &data[..data.len() / 2], None),
+        ("OcTree", 0.25, false, &data[..data.len() - 1], None),
+        ("OcTree", 0.25, false, &long, None),
+        ("OcTree", 0.25, false, &nan, None),
+        ("OcTree", 0.25, false, &deep, None),
+        ("OcTree", 0.1, false, &data, Some(0.25)),
+        ("OcTree", -1.0, false, &data, None),
+        ("OcTree", f64::NAN, false, &data, None),
+    ];
+    for (id, res, binary, bytes, expected) in messages {
+        let tree = OcTree::from_message(id, res, binary, bytes, expected).unwrap_err();
+        let stream = FullMap::from_message(id, res, binary, bytes, expected).unwrap_err();
+        assert_eq!(tree, stream, "{id} {res} {binary} {} bytes", bytes.len());
+    }
+    let text = String::from_utf8_lossy(&ot).into_owned();
+    let size_line = text
+        .lines()
+        .find(|l| l.starts_with("size "))
+        .unwrap()
+        .to_owned();
+    let wrong = text.replacen(&size_line, "size 3", 1);
+    for file in [
+        t.bt_bytes().unwrap(),
+        ot[..ot.len() - 3].to_vec(),
+        ot[..20].to_vec(),
+        wrong.into_bytes(),
+        b"hello\nworld\n".to_vec(),
+    ] {
+        assert_eq!(
+            OcTree::from_ot_bytes(&file, None).unwrap_err(),
+            FullMap::from_ot_bytes(&file, None).unwrap_err()
+        );
+    }
+    assert_eq!(
+        OcTree::from_ot_bytes(&ot, Some(0.1)).unwrap_err(),
+        FullMap::from_ot_bytes(&ot, Some(0.1)).unwrap_err()
+    );
+    let map = FullMap::from_ot_bytes(&ot, Some(0.25)).unwrap();
+    assert_eq!(map.node_count(), t.size());
+    let window = [-1.0, -2.0, 6.0, 2.0];
+    let a = extract(&t, window, &GridExtraction::default()).unwrap();
+    let b = map.extract(window, &GridExtraction::default()).unwrap();
+    assert_eq!(a.cells().len(), b.cells().len());
+    assert!(a
+        .cells()
+        .iter()
+        .zip(b.cells())
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
 /// Sorted copies, for comparing key sets whose order is unspecified.
 fn sorted(mut keys: Vec<nbv_octomap::Key>) -> Vec<nbv_octomap::Key> {
     keys.sort_unstable();

@@ -19,14 +19,19 @@
 //!   layers, 5 × 5-cell obstacles on 2 % of the columns, free space pruned
 //!   as a mapped scene is — uniform blocks of 4 × 4 × 4 voxels, every other
 //!   four rows split into blocks 2 voxels wide (1.25 M leaves, a 7.1 MB
-//!   `.ot`). `walk` is [`extract`], `leaves` the leaf-list reference
-//!   [`extract_by_leaves`]; the time to read the `.ot` is printed.
+//!   `.ot`). `walk` is [`extract`] on OctoMap's tree, `stream` the same
+//!   grid from the map kept as its node stream ([`FullMap::extract`]),
+//!   `tiles` from that map prepared for the band ([`FullMap::prepare`],
+//!   timed as `prepare`), `leaves` the leaf-list reference
+//!   [`extract_by_leaves`]; `read-tree` and `read-stream` read the `.ot`
+//!   bytes into each form. The plugin reads and prepares every map it
+//!   receives, then extracts at each plan call.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nbv_core::{OccupancyMap, Pose2};
 use nbv_octomap::grid::{extract, extract_by_leaves};
 use nbv_octomap::mapping::downsample;
-use nbv_octomap::{GridExtraction, RangeAwareMapper};
+use nbv_octomap::{FullMap, GridExtraction, RangeAwareMapper};
 use nbv_sim::{map_views, CameraModel, World};
 use std::hint::black_box;
 
@@ -151,8 +156,37 @@ fn bench_fine(c: &mut Criterion) {
     group.bench_function("walk", |b| {
         b.iter(|| black_box(extract(&tree, window, &cfg).unwrap()))
     });
+    let map = FullMap::from_ot_bytes(&bytes, None).unwrap();
+    assert_eq!(
+        map.extract(window, &cfg).unwrap().cells().len(),
+        grid.cells().len()
+    );
+    group.bench_function("stream", |b| {
+        b.iter(|| black_box(map.extract(window, &cfg).unwrap()))
+    });
+    let mut prepared = map.clone();
+    assert!(prepared.prepare(&cfg).unwrap());
+    group.bench_function("tiles", |b| {
+        b.iter(|| black_box(prepared.extract(window, &cfg).unwrap()))
+    });
+    group.bench_function("prepare", |b| {
+        b.iter(|| black_box(prepared.prepare(&cfg).unwrap()))
+    });
     group.bench_function("leaves", |b| {
         b.iter(|| black_box(extract_by_leaves(&tree, window, &cfg).unwrap()))
+    });
+    group.sample_size(10);
+    group.bench_function("read-tree", |b| {
+        b.iter(|| {
+            black_box(
+                nbv_octomap::OcTree::from_ot_bytes(&bytes, None)
+                    .unwrap()
+                    .size(),
+            )
+        })
+    });
+    group.bench_function("read-stream", |b| {
+        b.iter(|| black_box(FullMap::from_ot_bytes(&bytes, None).unwrap().node_count()))
     });
     group.finish();
 }
