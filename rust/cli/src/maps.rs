@@ -296,10 +296,16 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
         None if config.sets_budget => params.time_budget_ms,
         None => PLAN_BUDGET_MS,
     };
-    // Read as the plugin reads a map message: kept as its node stream.
-    let map = nbv_octomap::FullMap::read_file(&a.map, None)
+    // Read as the plugin reads a map message: kept as its node stream, the
+    // band's columns prepared once, the planning window copied from them.
+    let t = Instant::now();
+    let mut map = nbv_octomap::FullMap::read_file(&a.map, None)
         .with_context(|| format!("cannot use {}", a.map.display()))?;
+    let read_ms = nbv_core::budget::elapsed_ms(t);
     let cfg = a.grid.extraction(config.grid)?;
+    let t = Instant::now();
+    map.prepare(&cfg)?;
+    let prepare_ms = nbv_core::budget::elapsed_ms(t);
     let t = Instant::now();
     let window = cfg.window_around(&[(a.start.x, a.start.y), (a.goal.x, a.goal.y)])?;
     let grid = map.extract(window, &cfg)?;
@@ -325,6 +331,8 @@ pub fn plan(a: &PlanArgs) -> Result<ExitCode> {
     let report = planner.last_report();
     let mut out = decision_json(&result, report);
     out["planner"] = json!(a.planner);
+    out["timing_ms"]["read_map"] = json!(read_ms);
+    out["timing_ms"]["prepare_map"] = json!(prepare_ms);
     out["timing_ms"]["extract_grid"] = json!(extract_ms);
     let text = serde_json::to_string_pretty(&out)?;
     println!("{text}");

@@ -90,6 +90,8 @@ fn the_open_world_from_the_right_gives_two_hypotheses_and_an_nbv() {
         "objective",
         "relink",
         "total",
+        "read_map",
+        "prepare_map",
         "extract_grid",
     ] {
         assert!(j["timing_ms"][k].as_f64().is_some(), "timing {k}");
