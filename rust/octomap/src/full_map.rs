@@ -2,15 +2,17 @@
 //! arrive whole (docs/DESIGN.md §23, "Grid extraction").
 //!
 //! octomap_server sends the planner a complete tree with every map update.
-//! Building OctoMap's own tree from it allocates every node on its own, and
-//! the planning grid's walk then chases those pointers: on a 1000 × 1000
-//! window at 0.05 m the read took about six times as long as the walk, and
-//! the walk alone several times the planner's call. The planner only ever
-//! reads column maxima of the obstacle band, so the stream is kept as it
-//! came — one log-odds value and one byte of child bits per node, depth
-//! first — in three flat arrays, with each inner node's end in the stream
-//! so that a subtree outside the window or the band is stepped over
-//! whole. The grid's walk then reads memory in order.
+//! OctoMap's reader allocates every node on its own, and the planning
+//! grid's walk then chases those pointers: on a 1000 × 1000 map at 0.05 m
+//! the read took about 125 ms and each walk 25 ms, several times the
+//! planner's own call. The planner only ever reads column maxima of the
+//! obstacle band, so the stream is kept as it came — one log-odds value
+//! and one byte of child bits per node, depth first — in one flat array,
+//! each inner node with the index where its subtree ends, so that a
+//! subtree outside the window or the band is stepped over whole. And since
+//! a map serves every plan call until the next one arrives, the band's
+//! columns can be read once per map ([`FullMap::prepare`]) into tiles that
+//! each extraction copies.
 
 use crate::error::{OctomapError, Result};
 use crate::grid::{
