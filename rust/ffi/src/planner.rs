@@ -1,6 +1,7 @@
-//! The planner handle: parameters, the map (an OctoMap message, kept as its
-//! node stream: see nbv_octomap::full_map), the grid settings, planning calls and the read-back of what
-//! the last call produced, for the plugin and rviz.
+//! The planner handle: parameters, the map (an OctoMap message, kept as
+//! its node stream: see nbv_octomap::full_map), the grid settings,
+//! planning calls and the read-back of what the last call produced, for
+//! the plugin and rviz.
 
 use super::*;
 
@@ -553,12 +554,16 @@ pub unsafe extern "C" fn nbv_planner_plan(
             Ok(w) => w,
             Err(e) => return fail(NbvStatus::OffMap, e.to_string()),
         };
-        let Some(map) = lock(&h.map).clone() else {
-            return fail(NbvStatus::NoMap, "no map received yet");
-        };
-        let (mut grid, stamp) = match map.map.extract(window, &extraction) {
-            Ok(g) => (g, map.stamp),
-            Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+        // The map is shared only while its grid is copied out: a map
+        // replaced meanwhile is freed before the planning starts.
+        let (mut grid, stamp) = {
+            let Some(map) = lock(&h.map).clone() else {
+                return fail(NbvStatus::NoMap, "no map received yet");
+            };
+            match map.map.extract(window, &extraction) {
+                Ok(g) => (g, map.stamp),
+                Err(e) => return fail(NbvStatus::InvalidArgument, e.to_string()),
+            }
         };
         // Extra obstacles: certainly occupied, for both planners' thresholds.
         let g = grid.geometry();

@@ -201,8 +201,8 @@ impl FullMap {
     /// each extraction with that band copies them instead of walking the
     /// stream: the plugin does this when a map arrives, on the subscriber's
     /// thread, and plans on the map until the next one. False (nothing
-    /// kept) when the band holds no voxel or the map's columns would take
-    /// more than [`MAX_TILES`] tiles.
+    /// kept) when the band holds no voxel centre or the map's columns would
+    /// take more than [`MAX_TILES`] tiles.
     pub fn prepare(&mut self, cfg: &GridExtraction) -> Result<bool> {
         self.tiles = None;
         cfg.validate()?;
@@ -259,7 +259,11 @@ impl FullMap {
             return true;
         }
         if node.children == 0 {
-            // A leaf wider than a tile covers whole tiles.
+            // A leaf wider than a tile covers whole tiles (refused at once
+            // when they alone are too many: a tree of a few huge leaves).
+            if ((size / TILE) as usize).pow(2) > MAX_TILES {
+                return false;
+            }
             for ty in by / TILE..(by + size) / TILE {
                 for tx in bx / TILE..(bx + size) / TILE {
                     let Some(mut w) = tile(tiles, tx, ty, band) else {

@@ -483,6 +483,41 @@ fn the_node_stream_gives_the_grid_the_tree_gives() {
     let a = extract(&t, window, &cfg).unwrap();
     assert_eq!(bits(&a), bits(&map.extract(window, &cfg).unwrap()));
     assert_eq!(a.cells().iter().filter(|c| !c.is_nan()).count(), 60 * 60);
+    // One leaf of 4 096 × 4 096 columns fills exactly the tiles a map may
+    // keep; of two, the second finds none left.
+    let node = |children: u8| [0u8, 0, 0, 0x40, children];
+    let one = [node(0x10), node(0x01), node(0x01), node(0x01), node(0)].concat();
+    let t = OcTree::from_message("OcTree", 0.05, false, &one, None).unwrap();
+    let mut map = FullMap::from_message("OcTree", 0.05, false, &one, None).unwrap();
+    assert!(map.prepare(&cfg).unwrap());
+    // Across the leaf's edge at x = y = −1 433.6 m.
+    let window = [-1630.0, -1630.0, -1420.0, -1420.0];
+    let a = extract(&t, window, &cfg).unwrap();
+    assert_eq!(bits(&a), bits(&map.extract(window, &cfg).unwrap()));
+    assert_eq!(
+        a.cells().iter().filter(|c| !c.is_nan()).count(),
+        3928 * 3928
+    );
+    let two = [
+        node(0x10),
+        node(0x01),
+        node(0x01),
+        node(0x03),
+        node(0),
+        node(0),
+    ]
+    .concat();
+    let t = OcTree::from_message("OcTree", 0.05, false, &two, None).unwrap();
+    let mut map = FullMap::from_message("OcTree", 0.05, false, &two, None).unwrap();
+    assert!(!map.prepare(&cfg).unwrap());
+    for window in [
+        [-1400.0, -1630.0, -1390.0, -1620.0],
+        [-1630.0, -1630.0, -1620.0, -1620.0],
+    ] {
+        let a = extract(&t, window, &cfg).unwrap();
+        assert_eq!(bits(&a), bits(&map.extract(window, &cfg).unwrap()));
+        assert!(a.cells().iter().all(|c| !c.is_nan()));
+    }
     // An empty map: every column unknown, as from an empty tree.
     let empty = FullMap::from_message("OcTree", 0.05, false, &[], None).unwrap();
     let tree = OcTree::new(0.05).unwrap();
