@@ -30,6 +30,9 @@ pub struct FullMap {
     nodes: Vec<Node>,
     /// The band's columns over the whole map, when prepared.
     tiles: Option<Tiles>,
+    /// The top of the known space, found by the first band without an
+    /// upper limit that needs it (a walk), then kept.
+    top: std::sync::OnceLock<f64>,
 }
 
 /// The planning grid's values of one band over the whole map, in tiles of
@@ -126,6 +129,7 @@ impl FullMap {
             resolution,
             nodes: list,
             tiles: None,
+            top: std::sync::OnceLock::new(),
         })
     }
 
@@ -142,12 +146,14 @@ impl FullMap {
     /// The top of the known space (m): the highest leaf's upper face, as
     /// OctoMap's bounds give it (0 for an empty map).
     fn top_m(&self) -> f64 {
-        if self.node_count() == 0 {
-            return 0.0;
-        }
-        let mut top = 0u32;
-        self.walk_tops(0, 0, ROOT_SIZE, &mut top);
-        (i64::from(top) - 32768) as f64 * self.resolution
+        *self.top.get_or_init(|| {
+            if self.node_count() == 0 {
+                return 0.0;
+            }
+            let mut top = 0u32;
+            self.walk_tops(0, 0, ROOT_SIZE, &mut top);
+            (i64::from(top) - 32768) as f64 * self.resolution
+        })
     }
 
     /// Raises `top` to the upper face (in keys) of every leaf under node

@@ -213,8 +213,10 @@ impl OcTree {
     /// A tree from the bytes of an `.ot` file.
     pub fn from_ot_bytes(bytes: &[u8], expected: Option<f64>) -> Result<Self> {
         let (header, data) = ot_data(bytes, expected)?;
-        check_size(&header, validate_full_data_or_empty(data)?)?;
-        Self::from_full_data(header.resolution, data)
+        // from_full_data validates the data; its tree's size is the count.
+        let tree = Self::from_full_data(header.resolution, data)?;
+        check_size(&header, tree.size())?;
+        Ok(tree)
     }
 
     /// Reads an `.ot` file (a `.bt` file is refused as a binary map).
