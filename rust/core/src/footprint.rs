@@ -36,6 +36,12 @@ pub struct Footprint {
     /// widest first. A disc touches a contiguous run of squares in every row.
     rows_by_width: Vec<(i32, i32, i32)>,
     reach: i32,
+    /// For each step (dx, dy) to one of the 8 neighbouring cells (index
+    /// `(dx + 1) * 3 + dy + 1`), the offsets from the new pose of the cells
+    /// its footprint holds and the old pose's does not: along a path of
+    /// neighbouring cells only these are new, an edge of the disc instead
+    /// of all of it (about 2·√|c(p)| cells of |c(p)|).
+    entering: [Vec<(i32, i32)>; 9],
 }
 
 /// Per-class cell counts inside one footprint.
@@ -102,11 +108,35 @@ impl Footprint {
         );
         debug_assert!(rows.iter().all(|r| r.1 == -r.2));
         rows.sort_by_key(|r| (-(r.2 - r.1), r.0.abs(), r.0));
+        let side = 2 * reach + 1;
+        let mut inside = vec![false; (side * side) as usize];
+        for &(dx, dy) in &offsets {
+            inside[((dy + reach) * side + dx + reach) as usize] = true;
+        }
+        let holds = |dx: i32, dy: i32| {
+            dx.abs() <= reach
+                && dy.abs() <= reach
+                && inside[((dy + reach) * side + dx + reach) as usize]
+        };
+        let entering = std::array::from_fn(|k| {
+            let (sx, sy) = (k as i32 / 3 - 1, k as i32 % 3 - 1);
+            if (sx, sy) == (0, 0) {
+                return Vec::new();
+            }
+            // Cell (new pose + o) lies in the old pose's footprint when
+            // o + step is one of its offsets.
+            offsets
+                .iter()
+                .copied()
+                .filter(|&(dx, dy)| !holds(dx + sx, dy + sy))
+                .collect()
+        });
         Self {
             radius_m,
             offsets,
             rows_by_width: rows,
             reach,
+            entering,
         }
     }
 
@@ -200,6 +230,46 @@ impl Footprint {
                     f(None);
                 }
             }
+        }
+    }
+
+    /// Calls `f` with every cell of the footprints of the poses at `points`
+    /// (the cells [`Footprint::for_each_at`] gives for each), a cell once
+    /// or more. Where a point is the centre of a cell next to the last
+    /// point's cell, only the cells that step brings into the footprint
+    /// are visited: the others were visited for the last point. A path of
+    /// neighbouring cells thus costs an edge of the disc per pose, not the
+    /// whole disc.
+    pub fn for_each_along(
+        &self,
+        g: &GridGeometry,
+        points: impl IntoIterator<Item = (f64, f64)>,
+        mut f: impl FnMut(Option<usize>),
+    ) {
+        let mut last: Option<(usize, usize)> = None;
+        for (x, y) in points {
+            let here = g
+                .cell_of(x, y)
+                .filter(|&(ix, iy)| g.center(ix, iy) == (x, y));
+            match (last, here) {
+                (Some((lx, ly)), Some((ix, iy)))
+                    if lx.abs_diff(ix) <= 1 && ly.abs_diff(iy) <= 1 =>
+                {
+                    let k = (ix as i64 - lx as i64 + 1) * 3 + (iy as i64 - ly as i64 + 1);
+                    for &(dx, dy) in &self.entering[k as usize] {
+                        let cx = ix as i64 + i64::from(dx);
+                        let cy = iy as i64 + i64::from(dy);
+                        if cx >= 0 && cy >= 0 && (cx as usize) < g.width && (cy as usize) < g.height
+                        {
+                            f(Some(g.index(cx as usize, cy as usize)));
+                        } else {
+                            f(None);
+                        }
+                    }
+                }
+                _ => self.for_each_at(g, x, y, &mut f),
+            }
+            last = here;
         }
     }
 

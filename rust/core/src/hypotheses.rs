@@ -108,13 +108,16 @@ pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>)
 /// Distinct U and N cells in the footprints of `poses`, sorted. Marked in
 /// a bit grid and read back in order: a long path over unknown space
 /// touches hundreds of thousands of footprint cells, and sorting them took
-/// longer than the search that found the path.
+/// longer than the search that found the path. The footprints are walked
+/// step by step ([`crate::footprint::Footprint::for_each_along`]): on a
+/// 1000-cell maze path the whole disc at every pose was a third of the
+/// baseline's call.
 pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     let g = snap.geometry();
     let mut seen = BitGrid::new(g.width, g.height);
     let mut any = false;
-    for p in poses {
-        snap.footprint.for_each_at(g, p.x, p.y, |c| {
+    snap.footprint
+        .for_each_along(g, poses.iter().map(|p| (p.x, p.y)), |c| {
             if let Some(i) = c {
                 if matches!(
                     snap.classes.class(i),
@@ -126,7 +129,6 @@ pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
                 }
             }
         });
-    }
     if !any {
         return Vec::new();
     }
