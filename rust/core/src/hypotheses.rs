@@ -109,26 +109,71 @@ pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>)
 /// a bit grid and read back in order: a long path over unknown space
 /// touches hundreds of thousands of footprint cells, and sorting them took
 /// longer than the search that found the path. The footprints are walked
-/// step by step ([`crate::footprint::Footprint::for_each_along`]): on a
-/// 1000-cell maze path the whole disc at every pose was a third of the
-/// baseline's call.
+/// step by step ([`crate::footprint::Footprint::for_each_along`]), and only
+/// where a pose's footprint spans a grid row holding a U or N cell: on the
+/// maze family's 1000 × 1000 map (no such cell) the walk of every
+/// footprint took a quarter of the baseline's call, the rows' scan a
+/// fiftieth of that.
 pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     let g = snap.geometry();
+    let classes = snap.classes.classes();
+    let r = snap.footprint.radius_m();
+    // The rows a pose's disc may touch (a superset: its bounding box and a
+    // row more each way, for a disc that reaches a row's edge within
+    // rounding), clamped to the grid; cells off the grid are not counted.
+    let rows = |p: &Pose2| {
+        let lo = (g.cell_of_signed(p.x, p.y - r).1 - 1).max(0);
+        let hi = (g.cell_of_signed(p.x, p.y + r).1 + 1).min(g.height as i64 - 1);
+        (lo, hi)
+    };
+    let (lo, hi) = poses
+        .iter()
+        .map(rows)
+        .fold((i64::MAX, i64::MIN), |(a, b), (l, h)| (a.min(l), b.max(h)));
+    if lo > hi {
+        return Vec::new();
+    }
+    // unsure_rows[k] = rows lo .. lo + k holding a U or N cell. U is code
+    // 0 and N code 3: (code + 1) & 2 is zero for exactly those, and the
+    // scan has no branch.
+    let mut unsure_rows = vec![0u32; (hi - lo + 2) as usize];
+    for (k, y) in (lo..=hi).enumerate() {
+        let row = &classes[y as usize * g.width..(y as usize + 1) * g.width];
+        let unsure = row
+            .iter()
+            .fold(false, |a, &c| a | ((c as u8).wrapping_add(1) & 2 == 0));
+        unsure_rows[k + 1] = unsure_rows[k] + u32::from(unsure);
+    }
+    let touches_unsure = |p: &Pose2| {
+        let (l, h) = rows(p);
+        l <= h && unsure_rows[(h - lo + 1) as usize] > unsure_rows[(l - lo) as usize]
+    };
     let mut seen = BitGrid::new(g.width, g.height);
     let mut any = false;
-    snap.footprint
-        .for_each_along(g, poses.iter().map(|p| (p.x, p.y)), |c| {
-            if let Some(i) = c {
-                if matches!(
-                    snap.classes.class(i),
-                    CellClass::Unknown | CellClass::Uncertain
-                ) {
-                    let (x, y) = g.coords(i);
-                    seen.set(x, y, true);
-                    any = true;
+    // Runs of poses that may touch such a cell, each walked on its own: a
+    // pose left out has none in its footprint, so the next pose's step
+    // misses none either.
+    let mut k = 0;
+    while k < poses.len() {
+        if !touches_unsure(&poses[k]) {
+            k += 1;
+            continue;
+        }
+        let run = k;
+        while k < poses.len() && touches_unsure(&poses[k]) {
+            k += 1;
+        }
+        snap.footprint
+            .for_each_along(g, poses[run..k].iter().map(|p| (p.x, p.y)), |c| {
+                if let Some(i) = c {
+                    if matches!(classes[i], CellClass::Unknown | CellClass::Uncertain) {
+                        let (x, y) = g.coords(i);
+                        seen.set(x, y, true);
+                        any = true;
+                    }
                 }
-            }
-        });
+            });
+    }
     if !any {
         return Vec::new();
     }

@@ -274,8 +274,12 @@ impl Snapshot {
         let mut uncertain = buffers.bit_grid(w, h);
         for y in 0..h {
             let row = &cells[y * w..(y + 1) * w];
-            obstacle.fill_row_eq(y, row, CellClass::Obstacle as u8);
-            uncertain.fill_row_eq(y, row, CellClass::Uncertain as u8);
+            BitGrid::fill_row_eq(
+                [&mut obstacle, &mut uncertain],
+                y,
+                row,
+                [CellClass::Obstacle as u8, CellClass::Uncertain as u8],
+            );
         }
         let carried = buffers
             .carried
