@@ -171,25 +171,47 @@ impl ClassGrid {
         for iy in 0..geometry.height {
             let row = iy * w..(iy + 1) * w;
             let ps = &mut probs[row.clone()];
-            map.read_row(iy, ps);
+            // A dense map's row is read where it lies; any other map's is
+            // copied into the probabilities first and rewritten in place.
+            let dense = map.row(iy).filter(|src| src.len() == w);
+            if dense.is_none() {
+                map.read_row(iy, ps);
+            }
+            let src = dense.unwrap_or(ps);
             // Two comparisons, both false for NaN (unknown is valid), and no
             // early exit, so that the scan vectorises.
             #[allow(clippy::manual_range_contains)]
-            let bad = ps.iter().fold(false, |bad, &v| bad | (v < 0.0) | (v > 1.0));
+            let bad = src
+                .iter()
+                .fold(false, |bad, &v| bad | (v < 0.0) | (v > 1.0));
             if bad {
-                let ix = ps
+                let ix = src
                     .iter()
                     .position(|&v| !(v.is_nan() || (0.0..=1.0).contains(&v)));
                 let ix = ix.unwrap_or_default();
                 return Err(format!(
                     "cell ({ix}, {iy}) has occupancy {}, outside [0, 1]",
-                    ps[ix]
+                    src[ix]
                 ));
             }
-            for (p, class) in ps.iter_mut().zip(&mut classes[row]) {
-                let v = *p;
-                *class = CellClass::from_code(class_code(v, low, high, two));
-                *p = if v.is_nan() { 0.5 } else { v };
+            let cell = |v: f32| {
+                (
+                    CellClass::from_code(class_code(v, low, high, two)),
+                    if v.is_nan() { 0.5 } else { v },
+                )
+            };
+            let out = ps.iter_mut().zip(&mut classes[row]);
+            match dense {
+                Some(src) => {
+                    for ((p, class), &v) in out.zip(src) {
+                        (*class, *p) = cell(v);
+                    }
+                }
+                None => {
+                    for (p, class) in out {
+                        (*class, *p) = cell(*p);
+                    }
+                }
             }
         }
         Ok(Self {
@@ -279,6 +301,41 @@ mod tests {
         let base = ClassGrid::classify(&m, Thresholds::Single { threshold: 0.3 }).unwrap();
         assert_eq!(base.to_ascii(), "OFOFO\n");
         assert_eq!(nbv.prob(3), 0.5);
+    }
+
+    /// A map that answers cell by cell only (no stored rows).
+    struct CellByCell(DenseGrid);
+
+    impl OccupancyMap for CellByCell {
+        fn geometry(&self) -> crate::map::GridGeometry {
+            self.0.geometry()
+        }
+        fn occupancy(&self, ix: usize, iy: usize) -> Option<f32> {
+            self.0.occupancy(ix, iy)
+        }
+    }
+
+    #[test]
+    fn a_map_read_cell_by_cell_is_classed_as_its_stored_rows_are() {
+        let m = DenseGrid::from_ascii("#.~?o\n.?o#~\n", 0.5).unwrap().grid;
+        let t = Thresholds::Uncertainty {
+            p_l: 0.18,
+            p_h: 0.75,
+        };
+        let dense = ClassGrid::classify(&m, t).unwrap();
+        let cells = ClassGrid::classify(&CellByCell(m.clone()), t).unwrap();
+        assert_eq!(dense.classes(), cells.classes());
+        assert_eq!(dense.probs, cells.probs);
+        assert_eq!(dense.to_ascii(), "OFNUN\nFUNON\n");
+        // Buffers of another size are replaced, those of the size reused.
+        let (classes, probs) = dense.into_buffers();
+        let again = ClassGrid::classify_into(&m, t, Arc::unwrap_or_clone(classes), probs).unwrap();
+        assert_eq!(again.classes(), cells.classes());
+        let mut bad = m.clone();
+        bad.set(3, 1, 1.5);
+        let e = ClassGrid::classify(&bad, t).unwrap_err();
+        assert_eq!(e, ClassGrid::classify(&CellByCell(bad), t).unwrap_err());
+        assert!(e.contains("(3, 1)") && e.contains("1.5"), "{e}");
     }
 
     #[test]

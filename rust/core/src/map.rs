@@ -140,6 +140,14 @@ pub trait OccupancyMap {
             *o = self.occupancy(ix, iy).unwrap_or(f32::NAN);
         }
     }
+
+    /// Row `iy` where it is stored, for maps stored densely: a planning
+    /// call then reads it without copying it first (on a 1000 × 1000 map
+    /// the copy was a fifth of the classification). None (the default)
+    /// means "read it with [`OccupancyMap::read_row`]".
+    fn row(&self, _iy: usize) -> Option<&[f32]> {
+        None
+    }
 }
 
 /// A dense grid of probabilities; NaN marks unknown cells.
@@ -303,6 +311,11 @@ impl OccupancyMap for DenseGrid {
     fn read_row(&self, iy: usize, out: &mut [f32]) {
         let start = iy * self.geometry.width;
         out.copy_from_slice(&self.cells[start..start + out.len()]);
+    }
+
+    fn row(&self, iy: usize) -> Option<&[f32]> {
+        let w = self.geometry.width;
+        self.cells.get(iy * w..(iy + 1) * w)
     }
 }
 
