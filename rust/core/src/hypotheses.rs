@@ -134,15 +134,19 @@ pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
         return Vec::new();
     }
     // unsure_rows[k] = rows lo .. lo + k holding a U or N cell. U is code
-    // 0 and N code 3: (code + 1) & 2 is zero for exactly those, and the
-    // scan has no branch.
+    // 0 and N code 3: (code + 1) & 2 is zero for exactly those, so the
+    // bytes' (code + 1) & 2 ^ 2 or-ed together are non-zero iff the row
+    // holds one (a scan without branches, in vector registers).
     let mut unsure_rows = vec![0u32; (hi - lo + 2) as usize];
     for (k, y) in (lo..=hi).enumerate() {
         let row = &classes[y as usize * g.width..(y as usize + 1) * g.width];
         let unsure = row
             .iter()
-            .fold(false, |a, &c| a | ((c as u8).wrapping_add(1) & 2 == 0));
-        unsure_rows[k + 1] = unsure_rows[k] + u32::from(unsure);
+            .fold(0u8, |a, &c| a | (((c as u8).wrapping_add(1) & 2) ^ 2));
+        unsure_rows[k + 1] = unsure_rows[k] + u32::from(unsure != 0);
+    }
+    if unsure_rows[unsure_rows.len() - 1] == 0 {
+        return Vec::new();
     }
     let touches_unsure = |p: &Pose2| {
         let (l, h) = rows(p);
