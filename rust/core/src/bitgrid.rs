@@ -187,7 +187,7 @@ impl BitGrid {
     /// gathered into a byte by one multiplication each, a code's cells are
     /// those two bytes (or their complements) and-ed, and each grid gets
     /// one 64-bit store. Built this way, both masks together take less
-    /// than a third of what a byte-equality test per mask took. The row's
+    /// about a third of what a byte-equality test per mask took. The row's
     /// cells must be clear.
     pub fn fill_row_eq<const K: usize, T: Copy + Into<u8>>(
         grids: [&mut BitGrid; K],
@@ -205,20 +205,19 @@ impl BitGrid {
         }
         let mut put = |x0: usize, cells: [u8; 64], n: usize| {
             debug_assert!(cells.iter().all(|&c| c < 4));
-            let mut bits = [0u64; K];
+            // The cells' low and high code bits, one bit per cell.
+            let (mut lo, mut hi) = (0u64, 0u64);
             for j in 0..8 {
                 let x = u64::from_le_bytes(std::array::from_fn(|i| cells[8 * j + i]));
-                let (lo, hi) = (gather(x), gather(x >> 1));
-                for (b, &c) in bits.iter_mut().zip(&wanted) {
-                    let lo = if c & 1 == 1 { lo } else { !lo & 0xff };
-                    let hi = if c & 2 == 2 { hi } else { !hi & 0xff };
-                    *b |= (lo & hi) << (8 * j);
-                }
+                lo |= gather(x) << (8 * j);
+                hi |= gather(x >> 1) << (8 * j);
             }
             // Past the row's end the zero bytes may match code 0.
             let keep = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
-            for (grid, b) in grids.iter_mut().zip(bits) {
-                let b = b & keep;
+            for (grid, &c) in grids.iter_mut().zip(&wanted) {
+                let lo = if c & 1 == 1 { lo } else { !lo };
+                let hi = if c & 2 == 2 { hi } else { !hi };
+                let b = lo & hi & keep;
                 if b != 0 {
                     let p = (iy + 1) * grid.stride + 1 + x0;
                     let (w, s) = (p / 64, p % 64);
