@@ -186,7 +186,7 @@ impl BitGrid {
     /// words; of each word the low and the high bit of every byte are
     /// gathered into a byte by one multiplication each, a code's cells are
     /// those two bytes (or their complements) and-ed, and each grid gets
-    /// one 64-bit store. Built this way, both masks together take less
+    /// one 64-bit store. Built this way, both masks together take
     /// about a third of what a byte-equality test per mask took. The row's
     /// cells must be clear.
     pub fn fill_row_eq<const K: usize, T: Copy + Into<u8>>(
