@@ -3,8 +3,9 @@
 # same maps, one after the other on this machine: `nbv families` writes the
 # map families (1000 × 1000 cells at 0.05 m), cpp_plugin/bench/navfn_compare.cpp
 # (built against the navigation stack, installed or built from source by
-# build-navigation.sh) times navfn on them, and `nbv bench-families` times
-# the core on the same files and prints the table with the ratios. Then the
+# build-navigation.sh) times navfn on them, called by `nbv bench-families`
+# on each family just before it times the core on the same files; it
+# prints the table with the ratios. Then the
 # core's `astar1000` and `baseline1000` criterion benchmarks.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -33,7 +34,10 @@ g++ -O2 -std=c++14 -Wall -Wextra -Werror -isystem "$INCLUDE" \
 cargo build --release --locked -p nbv-cli
 MAPS="$ROOT/target/families"
 "$ROOT/target/release/nbv" families --out "$MAPS"
-"$OUT" "$MAPS" 11 | tee "$MAPS/navfn.txt"
 uptime
-"$ROOT/target/release/nbv" bench-families --maps "$MAPS" --navfn "$MAPS/navfn.txt" --calls 11
+# navfn runs on each family just before the planner does, nine rounds:
+# each ratio compares times taken seconds apart (this machine's speed
+# moves by half within minutes).
+"$ROOT/target/release/nbv" bench-families --maps "$MAPS" --navfn-bin "$OUT" --calls 11 --rounds 9
+uptime
 cargo bench -p nbv-core --bench planner -- "astar1000|baseline1000"

@@ -11,7 +11,10 @@
 // a point: the robot's size comes from the costmap's inflation, which
 // costmap_2d maintains between calls and is not timed.
 //
-//   navfn_compare DIR [CALLS]
+//   navfn_compare DIR [CALLS [NAME]]
+//
+// NAME times that family only (`nbv bench-families --navfn-bin` runs it
+// on each family just before timing the planner on the same one).
 
 #include <navfn/navfn.h>
 
@@ -100,11 +103,13 @@ double median_ms(int calls, F&& plan, bool* found) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: navfn_compare DIR [CALLS]\n");
+    std::fprintf(stderr, "usage: navfn_compare DIR [CALLS [NAME]]\n");
     return 2;
   }
   const std::string dir = argv[1];
   const int calls = argc > 2 ? std::max(1, std::atoi(argv[2])) : 11;
+  const std::string only = argc > 3 ? argv[3] : "";
+  bool any = false;
   std::ifstream tsv(dir + "/families.tsv");
   std::string line;
   std::getline(tsv, line);  // the header
@@ -114,6 +119,8 @@ int main(int argc, char** argv) {
     int start[2], goal[2];
     double radius_cells = 0.0;
     if (!(f >> name >> start[0] >> start[1] >> goal[0] >> goal[1] >> radius_cells)) continue;
+    if (!only.empty() && name != only) continue;
+    any = true;
     int side = 0;
     // The updated map: navfn has no state to carry from the map before, so
     // every call on it is a first call.
@@ -132,6 +139,11 @@ int main(int argc, char** argv) {
     std::printf("navfn %s astar %.3f %s\n", name.c_str(), a, found ? "found" : "none");
     const double d = median_ms(calls, [&] { return run(false); }, &found);
     std::printf("navfn %s dijkstra %.3f %s\n", name.c_str(), d, found ? "found" : "none");
+  }
+  if (!any) {
+    std::fprintf(stderr, "%s/families.tsv: no family %s\n", dir.c_str(),
+                 only.empty() ? "at all" : only.c_str());
+    return 1;
   }
   return 0;
 }

@@ -401,12 +401,23 @@ pub struct BenchFamiliesArgs {
     #[arg(long)]
     maps: PathBuf,
     /// navfn's times on the same maps (the lines of `navfn_compare`), for
-    /// the ratios.
-    #[arg(long)]
+    /// the ratios. Times taken minutes apart on a shared machine can
+    /// differ by half: prefer `--navfn-bin`.
+    #[arg(long, conflicts_with = "navfn_bin")]
     navfn: Option<PathBuf>,
+    /// The `navfn_compare` program: run on each family just before the
+    /// planner is timed on it, every round, so that each ratio compares
+    /// times taken seconds apart.
+    #[arg(long)]
+    navfn_bin: Option<PathBuf>,
     /// Calls timed per case.
     #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u32).range(1..=1000))]
     calls: u32,
+    /// Rounds over the families (navfn, then the planner, on each in
+    /// turn); the table gives the median of the rounds and the range of
+    /// the ratios.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+    rounds: u32,
 }
 
 /// A cell (column, row).
@@ -431,6 +442,79 @@ fn elapsed_ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// The planner's times on one family (medians of the calls).
+struct Ours {
+    first: f64,
+    repeated: f64,
+    after: f64,
+    /// The call after the update: snapshot and A\* (its report's timings).
+    parts: (f64, f64),
+    found: bool,
+}
+
+/// A fresh planner's first call on `map`, the first call on `updated` of
+/// a planner that planned on `map`, and a repeated call on `map`.
+fn time_ours(map: &DenseGrid, updated: &DenseGrid, req: PlanRequest, calls: usize) -> Ours {
+    let fresh =
+        || ThresholdPlanner::new(Params::default()).expect("the default parameters are valid");
+    let mut first = Vec::new();
+    let mut after = Vec::new();
+    let mut parts = Vec::new();
+    let mut found = true;
+    for _ in 0..calls {
+        let mut p = fresh();
+        let t = Instant::now();
+        found &= p.plan(map, &req).is_ok();
+        first.push(elapsed_ms(t));
+        let t = Instant::now();
+        found &= p
+            .plan(
+                updated,
+                &PlanRequest {
+                    map_stamp: 1,
+                    ..req
+                },
+            )
+            .is_ok();
+        after.push(elapsed_ms(t));
+        if let Some(r) = p.last_report() {
+            parts.push((r.timings.snapshot_ms, r.timings.astar_ms));
+        }
+    }
+    let mut p = fresh();
+    found &= p.plan(map, &req).is_ok();
+    let repeated: Vec<f64> = (0..calls)
+        .map(|_| {
+            let t = Instant::now();
+            let _ = p.plan(map, &req);
+            elapsed_ms(t)
+        })
+        .collect();
+    Ours {
+        first: median(first),
+        repeated: median(repeated),
+        after: median(after),
+        parts: (
+            median(parts.iter().map(|p| p.0).collect()),
+            median(parts.iter().map(|p| p.1).collect()),
+        ),
+        found,
+    }
+}
+
+/// navfn's lines ("navfn NAME astar|dijkstra MS found|none") by name and
+/// method.
+fn navfn_lines(text: &str) -> anyhow::Result<BTreeMap<(String, String), f64>> {
+    let mut out = BTreeMap::new();
+    for line in text.lines() {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        if let ["navfn", name, how, ms, _] = w.as_slice() {
+            out.insert((name.to_string(), how.to_string()), ms.parse()?);
+        }
+    }
+    Ok(out)
+}
+
 /// `nbv bench-families`: the baseline planner's whole call on every family
 /// — a fresh planner's first call, a repeated call on the same map, and
 /// the first call on the updated map of a planner that planned on the
@@ -443,18 +527,16 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
             a.maps.display()
         )
     })?;
-    // navfn lines: "navfn NAME astar|dijkstra MS found|none".
-    let mut navfn: BTreeMap<(String, String), f64> = BTreeMap::new();
-    if let Some(path) = &a.navfn {
-        for line in std::fs::read_to_string(path)?.lines() {
-            let w: Vec<&str> = line.split_whitespace().collect();
-            if let ["navfn", name, how, ms, _] = w.as_slice() {
-                navfn.insert((name.to_string(), how.to_string()), ms.parse()?);
-            }
-        }
-    }
+    let fixed = match &a.navfn {
+        Some(path) => navfn_lines(
+            &std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?,
+        )?,
+        None => BTreeMap::new(),
+    };
     let g = geometry();
     let calls = a.calls as usize;
+    let rounds = a.rounds as usize;
     println!(
         "| family | ours: first call | repeated | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
     );
@@ -467,61 +549,88 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         let updated =
             DenseGrid::from_cells(g, read_pgm(&a.maps.join(format!("{name}_updated.pgm")))?)
                 .map_err(anyhow::Error::msg)?;
-        let fresh =
-            || ThresholdPlanner::new(Params::default()).expect("the default parameters are valid");
-        let mut first = Vec::new();
-        let mut after = Vec::new();
-        let mut parts = Vec::new();
-        let mut found = true;
-        for _ in 0..calls {
-            let mut p = fresh();
-            let t = Instant::now();
-            found &= p.plan(&map, &req).is_ok();
-            first.push(elapsed_ms(t));
-            let t = Instant::now();
-            found &= p
-                .plan(
-                    &updated,
-                    &PlanRequest {
-                        map_stamp: 1,
-                        ..req
-                    },
-                )
-                .is_ok();
-            after.push(elapsed_ms(t));
-            if let Some(r) = p.last_report() {
-                parts.push((r.timings.snapshot_ms, r.timings.astar_ms));
-            }
+        let mut ours = Vec::new();
+        let mut navfn = Vec::new();
+        for _ in 0..rounds {
+            let lines = match &a.navfn_bin {
+                Some(bin) => {
+                    let out = std::process::Command::new(bin)
+                        .arg(&a.maps)
+                        .arg(calls.to_string())
+                        .arg(name)
+                        .output()
+                        .with_context(|| format!("running {}", bin.display()))?;
+                    if !out.status.success() {
+                        bail!(
+                            "{} failed on {name}: {}",
+                            bin.display(),
+                            String::from_utf8_lossy(&out.stderr).trim()
+                        );
+                    }
+                    navfn_lines(&String::from_utf8_lossy(&out.stdout))?
+                }
+                None => fixed.clone(),
+            };
+            let get = |how: &str| lines.get(&(name.to_string(), how.to_string())).copied();
+            navfn.push((get("astar"), get("dijkstra")));
+            ours.push(time_ours(&map, &updated, req, calls));
         }
-        let mut p = fresh();
-        found &= p.plan(&map, &req).is_ok();
-        let repeated: Vec<f64> = (0..calls)
-            .map(|_| {
-                let t = Instant::now();
-                let _ = p.plan(&map, &req);
-                elapsed_ms(t)
+        let mid = |f: &dyn Fn(&Ours) -> f64| median(ours.iter().map(f).collect());
+        let found = ours.iter().all(|o| o.found);
+        let astar: Option<Vec<f64>> = navfn.iter().map(|n| n.0).collect();
+        let dijkstra: Option<Vec<f64>> = navfn.iter().map(|n| n.1).collect();
+        let ms = |v: &Option<Vec<f64>>| {
+            v.as_ref().map_or("—".to_string(), |v| {
+                format!("{:.1} ms", median(v.clone()))
             })
-            .collect();
-        let (first, after, repeated) = (median(first), median(after), median(repeated));
-        let astar = navfn.get(&(name.to_string(), "astar".to_string())).copied();
-        let dijkstra = navfn
-            .get(&(name.to_string(), "dijkstra".to_string()))
-            .copied();
-        let ms = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1} ms"));
-        let ratio =
-            |n: Option<f64>, d: f64| n.map_or("—".to_string(), |n| format!("{:.1}×", n / d));
+        };
+        // Each round's ratio from times taken seconds apart; the median,
+        // and the range when there are several rounds.
+        let ratio = |ours_ms: &dyn Fn(&Ours) -> f64| {
+            let Some(astar) = &astar else {
+                return "—".to_string();
+            };
+            let r: Vec<f64> = astar
+                .iter()
+                .zip(&ours)
+                .map(|(n, o)| n / ours_ms(o))
+                .collect();
+            let (lo, hi) = r
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            if r.len() > 1 {
+                format!("{:.1}× ({lo:.1}–{hi:.1})", median(r))
+            } else {
+                format!("{:.1}×", r[0])
+            }
+        };
         println!(
-            "| {name}{} | {first:.1} ms | {repeated:.1} ms | {after:.1} ms ({:.1} + {:.1}) | {} | {} | {} | {} |",
+            "| {name}{} | {:.1} ms | {:.1} ms | {:.1} ms ({:.1} + {:.1}) | {} | {} | {} | {} |",
             if found { "" } else { " (no path!)" },
-            median(parts.iter().map(|p| p.0).collect()),
-            median(parts.iter().map(|p| p.1).collect()),
-            ms(astar),
-            ms(dijkstra),
-            ratio(astar, after),
-            ratio(astar, repeated),
+            mid(&|o| o.first),
+            mid(&|o| o.repeated),
+            mid(&|o| o.after),
+            mid(&|o| o.parts.0),
+            mid(&|o| o.parts.1),
+            ms(&astar),
+            ms(&dijkstra),
+            ratio(&|o| o.after),
+            ratio(&|o| o.repeated),
         );
     }
-    println!("(medians of {calls} calls each; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would)");
+    println!(
+        "(medians of {calls} calls each{}; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would{})",
+        if rounds > 1 {
+            format!(", then of {rounds} rounds; ratios: the rounds' median (range)")
+        } else {
+            String::new()
+        },
+        if a.navfn_bin.is_some() {
+            ", timed on each family just before the planner"
+        } else {
+            ""
+        }
+    );
     change_costs(&a.maps, &tsv, calls)
 }
 
