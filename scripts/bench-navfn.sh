@@ -40,4 +40,14 @@ uptime
 # moves by half within minutes).
 "$ROOT/target/release/nbv" bench-families --maps "$MAPS" --navfn-bin "$OUT" --calls 11 --rounds 9
 uptime
+# The same with what the shipped move_base configuration adds to the
+# paper's parameters on the baseline's path: the elastic band that keeps
+# clearance, and the plugins' time budget (read from config/nbv_planner.yaml,
+# not restated here).
+SHIPPED="$MAPS/shipped.toml"
+awk -F': *' '/^(plan_clearance_m|time_budget_ms):/ { print $1 " = " $2 }' \
+  config/nbv_planner.yaml > "$SHIPPED"
+"$ROOT/target/release/nbv" bench-families --maps "$MAPS" --navfn-bin "$OUT" --calls 11 --rounds 3 \
+  --params "$SHIPPED" | sed -n '1,10p'
+uptime
 cargo bench -p nbv-core --bench planner -- "astar1000|baseline1000"

@@ -418,6 +418,11 @@ pub struct BenchFamiliesArgs {
     /// the ratios.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
     rounds: u32,
+    /// Planner parameters (TOML, as `nbv plan --params`); the paper's
+    /// without. `make bench-navfn` also runs the families with the shipped
+    /// move_base configuration's `plan_clearance_m` and `time_budget_ms`.
+    #[arg(long)]
+    params: Option<PathBuf>,
 }
 
 /// A cell (column, row).
@@ -454,15 +459,20 @@ struct Ours {
 
 /// A fresh planner's first call on `map`, the first call on `updated` of
 /// a planner that planned on `map`, and a repeated call on `map`.
-fn time_ours(map: &DenseGrid, updated: &DenseGrid, req: PlanRequest, calls: usize) -> Ours {
-    let fresh =
-        || ThresholdPlanner::new(Params::default()).expect("the default parameters are valid");
+fn time_ours(
+    params: &Params,
+    map: &DenseGrid,
+    updated: &DenseGrid,
+    req: PlanRequest,
+    calls: usize,
+) -> anyhow::Result<Ours> {
+    let fresh = || ThresholdPlanner::new(params.clone()).map_err(anyhow::Error::msg);
     let mut first = Vec::new();
     let mut after = Vec::new();
     let mut parts = Vec::new();
     let mut found = true;
     for _ in 0..calls {
-        let mut p = fresh();
+        let mut p = fresh()?;
         let t = Instant::now();
         found &= p.plan(map, &req).is_ok();
         first.push(elapsed_ms(t));
@@ -481,7 +491,7 @@ fn time_ours(map: &DenseGrid, updated: &DenseGrid, req: PlanRequest, calls: usiz
             parts.push((r.timings.snapshot_ms, r.timings.astar_ms));
         }
     }
-    let mut p = fresh();
+    let mut p = fresh()?;
     found &= p.plan(map, &req).is_ok();
     let repeated: Vec<f64> = (0..calls)
         .map(|_| {
@@ -490,7 +500,7 @@ fn time_ours(map: &DenseGrid, updated: &DenseGrid, req: PlanRequest, calls: usiz
             elapsed_ms(t)
         })
         .collect();
-    Ours {
+    Ok(Ours {
         first: median(first),
         repeated: median(repeated),
         after: median(after),
@@ -499,7 +509,7 @@ fn time_ours(map: &DenseGrid, updated: &DenseGrid, req: PlanRequest, calls: usiz
             median(parts.iter().map(|p| p.1).collect()),
         ),
         found,
-    }
+    })
 }
 
 /// navfn's lines ("navfn NAME astar|dijkstra MS found|none") by name and
@@ -534,9 +544,20 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         )?,
         None => BTreeMap::new(),
     };
+    let params = crate::load_config(&a.params)?.params;
     let g = geometry();
     let calls = a.calls as usize;
     let rounds = a.rounds as usize;
+    if a.params.is_some() {
+        println!(
+            "(parameters of {}: plan_clearance_m {}, time_budget_ms {})",
+            a.params
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string()),
+            params.plan_clearance_m,
+            params.time_budget_ms
+        );
+    }
     println!(
         "| family | ours: first call | repeated | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
     );
@@ -573,7 +594,7 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
             };
             let get = |how: &str| lines.get(&(name.to_string(), how.to_string())).copied();
             navfn.push((get("astar"), get("dijkstra")));
-            ours.push(time_ours(&map, &updated, req, calls));
+            ours.push(time_ours(&params, &map, &updated, req, calls)?);
         }
         let mid = |f: &dyn Fn(&Ours) -> f64| median(ours.iter().map(f).collect());
         let found = ours.iter().all(|o| o.found);
