@@ -34,6 +34,7 @@ use crate::cells::CellClass;
 use crate::footprint::FootprintCounts;
 use crate::geometry::Pose2;
 use crate::snapshot::Snapshot;
+use rayon::prelude::*;
 
 /// Rounds of the elastic band. Each moves a pose by at most half its
 /// shortfall, so after 16 rounds a pose that can reach its distance has
@@ -99,20 +100,23 @@ pub fn keep_clearance(
         .map(|(&o, a)| nearest(&a.obstacles, o).min(wanted))
         .collect();
     let mut at = origin.clone();
-    let mut next = at.clone();
     // Only a pose that moved, or whose neighbour moved, can move again.
     let mut moved = vec![true; at.len()];
-    let mut moves = vec![false; at.len()];
     for _ in 0..ROUNDS {
         if until.reached() {
             break;
         }
-        let mut any = false;
-        for i in 1..at.len() - 1 {
-            next[i] = at[i];
-            moves[i] = false;
+        // Each pose's move reads only the last round's positions, so the
+        // poses are moved in parallel and the plan is the same on any
+        // number of threads: on a long plan past many obstacle cells (a
+        // maze's 14 000 poses, 50 cells each) the rounds are most of a
+        // call, and rayon's threads are already the core's for scoring.
+        let step = |i: usize| -> Option<(f64, f64)> {
+            if i == 0 || i + 1 == at.len() {
+                return None;
+            }
             if weight[i] <= 0.0 || !(moved[i - 1] || moved[i] || moved[i + 1]) {
-                continue;
+                return None;
             }
             let (x, y) = at[i];
             let obstacles = &around[i].obstacles;
@@ -130,24 +134,30 @@ pub fn keep_clearance(
                 nx = ox + (nx - ox) * most / off;
                 ny = oy + (ny - oy) * most / off;
             }
-            // Obstacle cells from the list; uncertain and unknown ones
+            if (nx - x).hypot(ny - y) <= NO_MOVE_M {
+                return None;
+            }
+            // The nearest obstacle cell and whether the footprint touches
+            // one, in one pass over the list; uncertain and unknown cells
             // need counting only where some lie near.
-            let counted = || {
-                !obstacles.iter().any(|&c| touched(snap, c, (nx, ny)))
-                    && (around[i].unsure_m - (nx - ox).hypot(ny - oy) > untouched
-                        || still_valid(snap, &before[i], nx, ny))
-            };
-            if (nx - x).hypot(ny - y) > NO_MOVE_M
-                && nearest(obstacles, (nx, ny)) >= floor[i]
-                && counted()
-            {
-                next[i] = (nx, ny);
-                moves[i] = true;
+            let (near2, touches) = obstacles.iter().fold((f64::INFINITY, false), |(m, t), &c| {
+                (m.min(squared(c, (nx, ny))), t || touched(snap, c, (nx, ny)))
+            });
+            (near2.sqrt() >= floor[i]
+                && !touches
+                && (around[i].unsure_m - (nx - ox).hypot(ny - oy) > untouched
+                    || still_valid(snap, &before[i], nx, ny)))
+            .then_some((nx, ny))
+        };
+        let moves: Vec<Option<(f64, f64)>> = (0..at.len()).into_par_iter().map(step).collect();
+        let mut any = false;
+        for ((p, m), now) in at.iter_mut().zip(&mut moved).zip(&moves) {
+            *m = now.is_some();
+            if let Some(q) = now {
+                *p = *q;
                 any = true;
             }
         }
-        std::mem::swap(&mut at, &mut next);
-        std::mem::swap(&mut moved, &mut moves);
         if !any {
             break;
         }
@@ -212,12 +222,18 @@ fn touched(snap: &Snapshot, (cx, cy): (f64, f64), (x, y): (f64, f64)) -> bool {
 }
 
 /// Distance from `(x, y)` to the nearest of the cell centres `cells`.
-fn nearest(cells: &[(f64, f64)], (x, y): (f64, f64)) -> f64 {
+fn nearest(cells: &[(f64, f64)], p: (f64, f64)) -> f64 {
     cells
         .iter()
-        .map(|&(cx, cy)| (x - cx) * (x - cx) + (y - cy) * (y - cy))
+        .map(|&c| squared(c, p))
         .fold(f64::INFINITY, f64::min)
         .sqrt()
+}
+
+/// Squared distance between two points.
+#[inline]
+fn squared((cx, cy): (f64, f64), (x, y): (f64, f64)) -> f64 {
+    (x - cx) * (x - cx) + (y - cy) * (y - cy)
 }
 
 /// Whether a pose moved to `(x, y)` is as valid as it was with the
@@ -253,56 +269,59 @@ fn surroundings(snap: &Snapshot, plan: &[Pose2], radius_m: f64) -> Vec<Surroundi
     let classes = snap.classes.classes();
     let [x0, y0, x1, y1] = g.bounds();
     let r2 = radius_m * radius_m;
-    let mut out = Vec::with_capacity(plan.len());
-    for group in plan.chunks(SHARED) {
-        let (lo_x, hi_x, lo_y, hi_y) = group.iter().fold(
-            (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(a, b, c, d), p| (a.min(p.x), b.max(p.x), c.min(p.y), d.max(p.y)),
-        );
-        let (lx, ly) = g.cell_of_signed(lo_x - radius_m, lo_y - radius_m);
-        let (hx, hy) = g.cell_of_signed(hi_x + radius_m, hi_y + radius_m);
-        let mut here: Vec<Surroundings> = group
-            .iter()
-            .map(|p| {
-                // The cells just off the grid are unknown.
-                let edge =
-                    (p.x - x0).min(x1 - p.x).min(p.y - y0).min(y1 - p.y) + 0.5 * g.resolution;
-                Surroundings {
-                    obstacles: Vec::new(),
-                    unsure_m: edge.min(radius_m),
-                }
-            })
-            .collect();
-        let mut unsure2: Vec<f64> = here.iter().map(|h| h.unsure_m * h.unsure_m).collect();
-        for iy in ly.max(0)..=hy.min(g.height as i64 - 1) {
-            let row = iy as usize * g.width;
-            for ix in lx.max(0)..=hx.min(g.width as i64 - 1) {
-                let class = classes[row + ix as usize];
-                if class == CellClass::Free {
-                    continue;
-                }
-                let (cx, cy) = g.center(ix as usize, iy as usize);
-                for ((p, h), u2) in group.iter().zip(&mut here).zip(&mut unsure2) {
-                    let d2 = (cx - p.x) * (cx - p.x) + (cy - p.y) * (cy - p.y);
-                    if class != CellClass::Obstacle {
-                        *u2 = u2.min(d2);
-                    } else if d2 <= r2 {
-                        h.obstacles.push((cx, cy));
+    // Each group reads the grid by itself: in parallel, in order.
+    let groups: Vec<Vec<Surroundings>> = plan
+        .par_chunks(SHARED)
+        .map(|group| {
+            let (lo_x, hi_x, lo_y, hi_y) = group.iter().fold(
+                (
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ),
+                |(a, b, c, d), p| (a.min(p.x), b.max(p.x), c.min(p.y), d.max(p.y)),
+            );
+            let (lx, ly) = g.cell_of_signed(lo_x - radius_m, lo_y - radius_m);
+            let (hx, hy) = g.cell_of_signed(hi_x + radius_m, hi_y + radius_m);
+            let mut here: Vec<Surroundings> = group
+                .iter()
+                .map(|p| {
+                    // The cells just off the grid are unknown.
+                    let edge =
+                        (p.x - x0).min(x1 - p.x).min(p.y - y0).min(y1 - p.y) + 0.5 * g.resolution;
+                    Surroundings {
+                        obstacles: Vec::new(),
+                        unsure_m: edge.min(radius_m),
+                    }
+                })
+                .collect();
+            let mut unsure2: Vec<f64> = here.iter().map(|h| h.unsure_m * h.unsure_m).collect();
+            for iy in ly.max(0)..=hy.min(g.height as i64 - 1) {
+                let row = iy as usize * g.width;
+                for ix in lx.max(0)..=hx.min(g.width as i64 - 1) {
+                    let class = classes[row + ix as usize];
+                    if class == CellClass::Free {
+                        continue;
+                    }
+                    let (cx, cy) = g.center(ix as usize, iy as usize);
+                    for ((p, h), u2) in group.iter().zip(&mut here).zip(&mut unsure2) {
+                        let d2 = (cx - p.x) * (cx - p.x) + (cy - p.y) * (cy - p.y);
+                        if class != CellClass::Obstacle {
+                            *u2 = u2.min(d2);
+                        } else if d2 <= r2 {
+                            h.obstacles.push((cx, cy));
+                        }
                     }
                 }
             }
-        }
-        for (h, u2) in here.iter_mut().zip(unsure2) {
-            h.unsure_m = u2.sqrt();
-        }
-        out.extend(here);
-    }
-    out
+            for (h, u2) in here.iter_mut().zip(unsure2) {
+                h.unsure_m = u2.sqrt();
+            }
+            here
+        })
+        .collect();
+    groups.into_iter().flatten().collect()
 }
 
 /// How far each pose may move, as a fraction of the clearance: 0 at the
@@ -432,6 +451,51 @@ mod tests {
         }
         // Away from the wall, so still heading along it in the middle.
         assert!(kept[mid].yaw.abs() < 0.05, "{}", kept[mid].yaw);
+    }
+
+    #[test]
+    fn the_band_moves_the_plan_alike_on_one_thread_and_on_four() {
+        // A 30 m corridor with jambs on both sides every metre or so, so
+        // that most of its 600 poses move in most rounds and the rounds
+        // are long enough to be shared among threads.
+        let w = 300;
+        let jambs = |row: usize| -> String {
+            (0..w)
+                .map(|x| if (x + 7 * row) % 11 == 0 { '#' } else { '.' })
+                .collect()
+        };
+        let wall = "#".repeat(w);
+        let mid: String = (0..w)
+            .map(|x| match x {
+                0 => 'A',
+                _ if x == w - 1 => 'B',
+                _ => '.',
+            })
+            .collect();
+        let art = [
+            wall.clone(),
+            jambs(1),
+            ".".repeat(w),
+            mid,
+            ".".repeat(w),
+            jambs(5),
+            wall,
+        ]
+        .join("\n");
+        let (s, m) = snap(&art, 0.15);
+        let plan = line(m[&'A'], m[&'B']);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| keep_clearance(&s, plan.clone(), &[], 0.1, &Until::never()))
+        };
+        let one = run(1);
+        assert_ne!(one, plan, "the band moved nothing: no test");
+        for _ in 0..3 {
+            assert_eq!(one, run(4));
+        }
     }
 
     #[test]
