@@ -461,7 +461,13 @@ mod tests {
         let w = 300;
         let jambs = |row: usize| -> String {
             (0..w)
-                .map(|x| if (x + 7 * row) % 11 == 0 { '#' } else { '.' })
+                .map(|x| {
+                    if (x + 7 * row).is_multiple_of(11) {
+                        '#'
+                    } else {
+                        '.'
+                    }
+                })
                 .collect()
         };
         let wall = "#".repeat(w);
