@@ -111,9 +111,9 @@ pub fn with_headings(pts: &[(f64, f64)], first_yaw: f64, final_yaw: Option<f64>)
 /// longer than the search that found the path. The footprints are walked
 /// step by step ([`crate::footprint::Footprint::for_each_along`]), and only
 /// where a pose's footprint spans a grid row holding a U or N cell: on the
-/// maze family's 1000 × 1000 map (no such cell) the walk of every
-/// footprint took a quarter of the baseline's call, the rows' scan a
-/// fiftieth of that.
+/// maze family's 1000 × 1000 map (no such cell) walking every footprint
+/// was a quarter of the baseline's call; the rows' scan that replaces it
+/// there, under a twentieth (perf's share of the function).
 pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     let g = snap.geometry();
     let classes = snap.classes.classes();
