@@ -447,6 +447,9 @@ fn elapsed_ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// Calls on the map after a planner's first and before the update's.
+const WARM_CALLS: usize = 2;
+
 /// The planner's times on one family (medians of the calls).
 struct Ours {
     first: f64,
@@ -458,7 +461,8 @@ struct Ours {
 }
 
 /// A fresh planner's first call on `map`, the first call on `updated` of
-/// a planner that planned on `map`, and a repeated call on `map`.
+/// a planner that planned on `map` (three times), and a repeated call on
+/// `map`.
 fn time_ours(
     params: &Params,
     map: &DenseGrid,
@@ -476,6 +480,13 @@ fn time_ours(
         let t = Instant::now();
         found &= p.plan(map, &req).is_ok();
         first.push(elapsed_ms(t));
+        // In move_base the planner has made many calls when a map update
+        // arrives; a planner's second call still allocates (it keeps two
+        // class grids, the newest shared with the last report), so the
+        // call after the update is its fourth, as in the steady state.
+        for _ in 0..WARM_CALLS {
+            found &= p.plan(map, &req).is_ok();
+        }
         let t = Instant::now();
         found &= p
             .plan(
@@ -528,7 +539,7 @@ fn navfn_lines(text: &str) -> anyhow::Result<BTreeMap<(String, String), f64>> {
 /// `nbv bench-families`: the baseline planner's whole call on every family
 /// — a fresh planner's first call, a repeated call on the same map, and
 /// the first call on the updated map of a planner that planned on the
-/// map before — beside navfn's times, with the ratios; then
+/// map before (three calls: in the steady state of move_base) — beside navfn's times, with the ratios; then
 /// [`change_costs`].
 pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
     let tsv = std::fs::read_to_string(a.maps.join("families.tsv")).with_context(|| {
@@ -640,12 +651,13 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         );
     }
     println!(
-        "(medians of {calls} calls each{}; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would{})",
+        "(medians of {calls} calls each{}; after an update: the call of a planner that made {} on the map before; navfn: setCostmap, propagation and path, on the map inflated as costmap_2d would{})",
         if rounds > 1 {
             format!(", then of {rounds} rounds; ratios: the rounds' median (range)")
         } else {
             String::new()
         },
+        WARM_CALLS + 1,
         if a.navfn_bin.is_some() {
             ", timed on each family just before the planner"
         } else {
