@@ -190,7 +190,7 @@ impl BitGrid {
     /// about a third of what a byte-equality test per mask took. The row's
     /// cells must be clear.
     pub fn fill_row_eq<const K: usize, T: Copy + Into<u8>>(
-        grids: [&mut BitGrid; K],
+        mut grids: [&mut BitGrid; K],
         iy: usize,
         codes: &[T],
         wanted: [u8; K],
@@ -199,7 +199,6 @@ impl BitGrid {
         // Bit k of the result: bit 0 of byte k of `x`.
         let gather = |x: u64| (x & ONES).wrapping_mul(0x0102_0408_1020_4080) >> 56;
         debug_assert!(wanted.iter().all(|&c| c < 4));
-        let mut grids = grids;
         for g in grids.iter() {
             debug_assert_eq!(codes.len(), g.width);
         }

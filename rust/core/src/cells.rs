@@ -327,7 +327,7 @@ mod tests {
         assert_eq!(dense.classes(), cells.classes());
         assert_eq!(dense.probs, cells.probs);
         assert_eq!(dense.to_ascii(), "OFNUN\nFUNON\n");
-        // Buffers of another size are replaced, those of the size reused.
+        // The last call's buffers reused.
         let (classes, probs) = dense.into_buffers();
         let again = ClassGrid::classify_into(&m, t, Arc::unwrap_or_clone(classes), probs).unwrap();
         assert_eq!(again.classes(), cells.classes());

@@ -157,18 +157,12 @@ pub fn unsure_cells_along(snap: &Snapshot, poses: &[Pose2]) -> Vec<usize> {
     // Runs of poses that may touch such a cell, each walked on its own: a
     // pose left out has none in its footprint, so the next pose's step
     // misses none either.
-    let mut k = 0;
-    while k < poses.len() {
-        if !touches_unsure(&poses[k]) {
-            k += 1;
-            continue;
-        }
-        let run = k;
-        while k < poses.len() && touches_unsure(&poses[k]) {
-            k += 1;
-        }
+    for run in poses
+        .split(|p| !touches_unsure(p))
+        .filter(|r| !r.is_empty())
+    {
         snap.footprint
-            .for_each_along(g, poses[run..k].iter().map(|p| (p.x, p.y)), |c| {
+            .for_each_along(g, run.iter().map(|p| (p.x, p.y)), |c| {
                 if let Some(i) = c {
                     if matches!(classes[i], CellClass::Unknown | CellClass::Uncertain) {
                         let (x, y) = g.coords(i);
