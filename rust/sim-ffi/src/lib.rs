@@ -25,7 +25,9 @@ use std::ffi::c_char;
 /// A simulated robot in a world, with its camera.
 pub struct NbvSimHandle {
     /// The world file's world moved by the run's offset against the map
-    /// grid: where its boxes lie in the map frame.
+    /// grid: where its boxes lie in the map frame. Without its edge
+    /// (`World::without_edge`): the mapper's map goes on past the world's
+    /// bounds, and so does the floor the robot drives on.
     world: World,
     offset: (f64, f64),
     model: RobotModel,
@@ -130,7 +132,7 @@ pub unsafe extern "C" fn nbv_sim_new(
             camera.focal_px(),
         );
         out = Box::into_raw(Box::new(NbvSimHandle {
-            world: world.translated(offset.0, offset.1),
+            world: world.translated(offset.0, offset.1).without_edge(),
             offset,
             model,
             sensor: Sensor::new(
@@ -290,7 +292,7 @@ pub unsafe extern "C" fn nbv_sim_camera(
 }
 
 /// How many steps were refused so far because the robot's body would have
-/// touched a box or left the world (a simulated bumper).
+/// touched a box (a simulated bumper; the world's bounds are no wall here).
 ///
 /// # Safety
 /// `h` a live handle; `count` writable.
@@ -440,9 +442,32 @@ mod tests {
     }
 
     #[test]
-    fn the_jackals_rectangle_stops_at_the_worlds_edge_and_counts_the_contacts() {
+    fn the_jackals_rectangle_stops_at_a_box_and_drives_on_past_the_worlds_edge() {
         unsafe {
-            // Facing the Open world's southern edge (y = -8), 0.5 m from it.
+            let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
+            let mut contacts = 0;
+            // Facing the Open world's box [3, 3.5] × [-2, -1.5] from 0.8 m south.
+            let start = NbvPose {
+                x: 3.25,
+                y: -2.8,
+                yaw: std::f64::consts::FRAC_PI_2,
+            };
+            let h = nbv_sim_new(c"open".as_ptr(), c"none".as_ptr(), 1, start, true, true);
+            assert!(!h.is_null());
+            for _ in 0..60 {
+                nbv_sim_step(h, 0.5, 0.0, 0.05, &mut p, &mut v, &mut w);
+            }
+            // The front edge (0.255 m ahead) stops short of the box's face
+            // (moved with the world by half a cell): a disc of the
+            // inscribed radius would have gone 0.04 m further.
+            let face = -2.0 + 0.125 - 0.255;
+            assert!(p.y < face && p.y > face - 0.05, "{p:?}");
+            assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
+            assert!(contacts > 10, "{contacts}");
+            nbv_sim_free(h);
+            // Facing the world's southern bound (y = -8), 0.5 m from it: the
+            // camera sees ground beyond it, the mapper maps it free, and the
+            // robot drives on.
             let start = NbvPose {
                 x: 3.0,
                 y: -7.5,
@@ -450,18 +475,12 @@ mod tests {
             };
             let h = nbv_sim_new(c"open".as_ptr(), c"none".as_ptr(), 1, start, true, true);
             assert!(!h.is_null());
-            let (mut p, mut v, mut w) = (NbvPose::default(), 0.0, 0.0);
             for _ in 0..40 {
                 nbv_sim_step(h, 0.5, 0.0, 0.05, &mut p, &mut v, &mut w);
             }
-            // The front edge (0.255 m ahead) stops short of the edge (moved
-            // with the world by half a cell): a disc of the inscribed
-            // radius would have gone 0.04 m further.
-            let edge = -8.0 + 0.125 + 0.255;
-            assert!(p.y > edge && p.y < edge + 0.05, "{p:?}");
-            let mut contacts = 0;
+            assert!(p.y < -8.0 - 0.3, "{p:?}");
             assert_eq!(nbv_sim_contacts(h, &mut contacts), NbvStatus::Ok);
-            assert!(contacts > 10, "{contacts}");
+            assert_eq!(contacts, 0);
             nbv_sim_free(h);
         }
     }

@@ -248,6 +248,24 @@ impl World {
         w
     }
 
+    /// The same world without its edge: the ground and the boxes, and no
+    /// rectangle the robot may not leave. The bounds frame an episode's
+    /// map grid, which ends there; a mapper that keeps what the camera sees
+    /// (the ground beyond the bounds, seen free) has no such end, and a
+    /// planner on its map may lead the robot past them. A body stopped by
+    /// an edge no sensor sees is pinned there with its local planner
+    /// seeing free space all round, a wall real robots never meet.
+    pub fn without_edge(&self) -> Self {
+        let mut w = self.clone();
+        w.bounds = [
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+        ];
+        w
+    }
+
     /// The built-in Open world.
     pub fn open() -> Self {
         Self::load("open", 0.0).expect("the built-in open world is valid")
