@@ -36,7 +36,7 @@ use crate::budget::{elapsed_ms, CancelToken, Deadline, OutOfTime};
 use crate::cells::{CellClass, Thresholds};
 use crate::clearance::keep_clearance;
 use crate::geometry::{path_length, Pose2};
-use crate::hypotheses::HypothesisSettings;
+use crate::hypotheses::{Hypothesis, HypothesisSettings};
 use crate::map::OccupancyMap;
 use crate::params::{ParamError, Params, Variant};
 use crate::report::{
@@ -46,7 +46,7 @@ use crate::report::{
 use crate::snapshot::{Buffers, Snapshot, SnapshotError};
 use crate::stage1::{self, Stage1, Stage1Result};
 use crate::stage2::{self, Approach, Commitment, Step, Tolerances};
-use crate::stage3;
+use crate::stage3::{self, Way};
 use crate::unresolved::Unresolved;
 use std::sync::Arc;
 use std::time::Instant;
@@ -303,6 +303,8 @@ pub struct NbvPlanner {
     cancel: Option<CancelToken>,
     /// The cells no look resolves (kept across goals: they are the map's).
     unresolved: Unresolved,
+    /// nbv-opt: the way Stage 3 keeps to until its block is seen from near.
+    way: Option<Way>,
 }
 
 impl NbvPlanner {
@@ -364,6 +366,7 @@ impl NbvPlanner {
             report: None,
             cancel: None,
             unresolved: Unresolved::default(),
+            way: None,
         })
     }
 
@@ -507,6 +510,7 @@ impl NbvPlanner {
             )
         };
         if matches!(state, State::Replanning(_)) {
+            self.way = self.keeps_way().then(|| Way::new(plan.clone()));
             // Heading to the goal: the plan ends with the goal's yaw, if any.
             if let (Some(last), Some(yaw)) = (plan.last_mut(), req.goal.yaw) {
                 last.yaw = yaw;
@@ -570,12 +574,13 @@ impl NbvPlanner {
         // hypothesis; the paper's planner drops it.
         let keep_way =
             (self.params.variant == Variant::Opt).then_some(self.params.relink_tolerance_m);
+        let routes = approach.routes_from(&robot);
         let decision = stage2::decide(
             snap,
             &mut self.astar,
             robot,
             &region,
-            &approach.routes_from(&robot),
+            &routes,
             settings,
             keep_way,
             deadline,
@@ -583,12 +588,46 @@ impl NbvPlanner {
         report.timings.decision_ms = elapsed_ms(t);
         report.outcome = Outcome::Committed;
         report.trigger = Some(trigger);
-        let reason = format!(
+        let mut reason = format!(
             "Stage 2 ({}{}): {}",
             trigger.text(),
             approach.nearest_view_note(),
             decision.commitment.reason(decision.dropped)
         );
+        // nbv-opt: a hypothesis dropped on cells seen only from afar is
+        // kept as Stage 3 keeps its way, until they are seen from near.
+        let held = match &decision.commitment {
+            Commitment::Kept { route, .. } | Commitment::NewPath { route } if self.keeps_way() => {
+                routes
+                    .iter()
+                    .filter_map(|r| {
+                        let mut way = Way::new(r.clone());
+                        way.hold(snap, robot, route.length_m, &self.params)
+                            .map(|h| (way, h))
+                    })
+                    .min_by(|a, b| a.1.way_m.total_cmp(&b.1.way_m))
+            }
+            _ => None,
+        };
+        if let Some((way, hold)) = held {
+            reason = format!(
+                "{reason}; {}",
+                hold.reason(match &decision.commitment {
+                    Commitment::Kept { route, .. } | Commitment::NewPath { route } =>
+                        route.length_m,
+                    _ => f64::NAN,
+                })
+            );
+            self.state = State::Replanning(Some(Box::new(approach.stage1)));
+            report.stage = Stage::Replanning;
+            report.reason = reason;
+            report.hypotheses = vec![HypothesisReport::from(&Hypothesis::from_poses(
+                snap,
+                hold.plan.clone(),
+            ))];
+            self.way = Some(way);
+            return Ok(Some(hold.plan));
+        }
         self.state = State::Replanning(Some(Box::new(approach.stage1)));
         report.stage = Stage::Replanning;
         report.reason = reason.clone();
@@ -603,11 +642,18 @@ impl NbvPlanner {
             Commitment::Unreachable { .. } => return Err(PlanError::Unreachable(reason)),
         };
         report.hypotheses = vec![HypothesisReport::from(&route)];
+        self.way = self.keeps_way().then(|| Way::new(route.poses.clone()));
         let mut plan = route.poses;
         if let (Some(last), Some(yaw)) = (plan.last_mut(), req.goal.yaw) {
             last.yaw = yaw;
         }
         Ok(Some(plan))
+    }
+
+    /// Whether Stage 3 keeps to its way until it sees a block from near
+    /// (nbv-opt; the paper's Stage 3 takes A\*'s path every call).
+    fn keeps_way(&self) -> bool {
+        self.params.variant == Variant::Opt
     }
 
     fn tolerances(&self) -> Tolerances {
@@ -632,6 +678,21 @@ impl NbvPlanner {
         report.timings.astar_ms = elapsed_ms(t);
         let path = path.map_err(|f| search_error(f, &req.goal))?;
         report.outcome = Outcome::Replanned;
+        if let Some(hold) = self
+            .way
+            .as_mut()
+            .and_then(|w| w.hold(snap, req.start, path.length_m, &self.params))
+        {
+            report.reason = format!("Stage 3: {}", hold.reason(path.length_m));
+            report.hypotheses = vec![HypothesisReport::from(&Hypothesis::from_poses(
+                snap,
+                hold.plan.clone(),
+            ))];
+            return Ok(hold.plan);
+        }
+        if self.keeps_way() {
+            self.way = Some(Way::new(path.poses.clone()));
+        }
         report.reason = format!(
             "Stage 3: A* replanned ({:.2} m, {} U/N cells)",
             path.length_m,
@@ -759,6 +820,7 @@ impl NbvPlanner {
         if self.goal != Some(req.goal) {
             self.goal = Some(req.goal);
             self.state = State::Fresh;
+            self.way = None;
             self.epoch += 1;
         }
         let mut report = Report::new(self.stage(), "");
@@ -842,12 +904,14 @@ impl GlobalPlanner for NbvPlanner {
                 self.state.clone(),
                 self.epoch,
                 self.report.clone(),
+                self.way.clone(),
             )
         });
         let result = self.plan_within(map, req, &deadline);
         if deadline.cancelled() {
-            if let Some((goal, state, epoch, report)) = before {
-                (self.goal, self.state, self.epoch, self.report) = (goal, state, epoch, report);
+            if let Some((goal, state, epoch, report, way)) = before {
+                (self.goal, self.state, self.epoch, self.report, self.way) =
+                    (goal, state, epoch, report, way);
             }
             return Err(PlanError::Cancelled);
         }
@@ -865,6 +929,7 @@ impl GlobalPlanner for NbvPlanner {
     fn reset(&mut self) {
         self.goal = None;
         self.state = State::Fresh;
+        self.way = None;
         self.report = None;
     }
 

@@ -485,7 +485,7 @@ const PROGRESS_WINDOW_M: f64 = 2.0;
 
 /// The index of the pose of `path` nearest to `robot`, among those from
 /// `from` on within [`PROGRESS_WINDOW_M`] of path length.
-fn advance(path: &[Pose2], from: usize, robot: &Pose2) -> usize {
+pub(crate) fn advance(path: &[Pose2], from: usize, robot: &Pose2) -> usize {
     let mut best = (from, f64::INFINITY);
     let mut along = 0.0;
     for i in from..path.len() {

@@ -338,6 +338,31 @@ pub fn decision_pose(
     })
 }
 
+/// The last pose of `poses[from..upto]` from which a look settles every
+/// one of `cells` (in the image within the resolve range, and in sight):
+/// where a robot driving along `poses` sees them from as near as it will
+/// before it reaches them. None when no pose in the range does.
+pub fn nearest_view(
+    snap: &Snapshot,
+    poses: &[Pose2],
+    from: usize,
+    upto: usize,
+    cells: &[usize],
+    camera: &CameraParams,
+    resolve_range_m: f64,
+) -> Option<usize> {
+    let model = resolving(camera, resolve_range_m);
+    let g = snap.geometry();
+    (from..upto.min(poses.len())).rev().find(|&j| {
+        let p = &poses[j];
+        let cam = Camera::at(p, &model);
+        cells.iter().all(|&c| {
+            let (x, y) = g.center_of_index(c);
+            cam.sees_ground(x, y) && in_sight(snap, p.x, p.y, c)
+        })
+    })
+}
+
 /// v(p) for every candidate pose: the weight of the blockers a look from
 /// it settles. Order = input order; a candidate not reached by `until`
 /// (the call's time budget) shows nothing.
