@@ -52,8 +52,10 @@ pub struct Hold {
     pub way_m: f64,
     /// Where the first footprint that the map now closes stands.
     pub block: Pose2,
-    /// How far ahead along the way the robot sees that block's cells from
-    /// as near as it will (m).
+    /// The pose on the way from which the robot sees that block's cells
+    /// from as near as it will.
+    pub near_view: Pose2,
+    /// How far ahead along the way that pose is (m).
     pub near_view_m: f64,
 }
 
@@ -96,6 +98,10 @@ impl Way {
         }
         let g = snap.geometry();
         self.progress = advance(&self.poses, self.progress, &robot);
+        if robot.distance(&self.poses[self.progress]) > params.relink_tolerance_m {
+            // Not near the way where it was: anywhere along it (or off it).
+            self.progress = nearest(&self.poses, &robot);
+        }
         let from = self.progress;
         let valid = |p: &Pose2| {
             g.cell_of(p.x, p.y)
@@ -149,7 +155,15 @@ impl Way {
             plan,
             way_m,
             block,
+            near_view: self.poses[j],
             near_view_m,
         })
     }
+}
+
+/// The index of the pose of `poses` nearest to `p`.
+fn nearest(poses: &[Pose2], p: &Pose2) -> usize {
+    (0..poses.len())
+        .min_by(|&a, &b| p.distance(&poses[a]).total_cmp(&p.distance(&poses[b])))
+        .unwrap_or(0)
 }

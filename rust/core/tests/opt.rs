@@ -387,3 +387,103 @@ fn stage_2_of_nbv_opt_moves_a_colliding_route_within_its_doorway() {
         .iter()
         .all(|p| f.counts_at(&snap.classes, p.x, p.y).obstacle == 0));
 }
+
+/// A wall with a doorway (five cells) 4 m ahead of S, and a gap far to the
+/// right as the way round. `X` marks the doorway's middle cell, free or
+/// misread as an obstacle from afar.
+const DOOR: &str = "
+    ##################################
+    #................................#
+    #.........G......................#
+    #................................#
+    #................................#
+    ###########..X..###########.....##
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #................................#
+    #..........S.....................#
+    #................................#
+    ##################################
+";
+
+#[test]
+fn stage_3_of_nbv_opt_keeps_its_way_until_it_sees_the_block_from_near() {
+    use nbv_core::stage3::Way;
+    let open = ascii(&DOOR.replace('X', "."));
+    // Two cells either side of the misread one: closed to the footprint.
+    let shut = ascii(&DOOR.replace('X', "#"));
+    let req = request(&open, 0);
+    let later = |m: &AsciiMap, stamp: u64, at: Pose2| PlanRequest {
+        start: at,
+        ..request(m, stamp)
+    };
+    let mut opt = planner(Variant::Opt);
+    let mut paper = planner(Variant::Paper);
+    let first = opt.plan(&open.grid, &req).unwrap().plan;
+    paper.plan(&open.grid, &req).unwrap();
+    // A known map: straight to Stage 3, through the doorway.
+    assert_eq!(opt.last_report().unwrap().outcome, Outcome::Certain);
+    let through = path_length(&first);
+    // The doorway now reads closed, 4 m off: the paper's Stage 3 goes round
+    // at once; nbv-opt keeps to the doorway.
+    let s = req.start;
+    let round = paper.plan(&shut.grid, &later(&shut, 1, s)).unwrap().plan;
+    assert!(
+        path_length(&round) > through + 4.0,
+        "{:.2} against {through:.2}",
+        path_length(&round)
+    );
+    let kept = opt.plan(&shut.grid, &later(&shut, 1, s)).unwrap().plan;
+    let reason = &opt.last_report().unwrap().reason;
+    assert!(reason.contains("keeping to the way"), "{reason}");
+    assert!((path_length(&kept) - through).abs() < 0.3, "{reason}");
+    // At the pose from which it sees those cells from as near as it will,
+    // A* decides, and goes round.
+    let params = Params::default();
+    let snap = snapshot(&shut, &params, &req);
+    let hold = Way::new(first.clone()).hold(&snap, s, path_length(&round), &params);
+    let hold = hold.expect("held");
+    let decided = opt
+        .plan(&shut.grid, &later(&shut, 2, hold.near_view))
+        .unwrap()
+        .plan;
+    let reason = &opt.last_report().unwrap().reason;
+    assert!(reason.starts_with("Stage 3: A* replanned"), "{reason}");
+    assert!(path_length(&decided) > path_length(&kept) + 3.0, "{reason}");
+
+    // The rule itself, on the shut map from S.
+    let way_m = path_length(&first);
+    assert!(
+        hold.near_view_m > 1.5 && hold.near_view_m < 4.0,
+        "{}",
+        hold.near_view_m
+    );
+    // Not when A*'s way is no longer than the way by more than a cell (a
+    // shift within it), nor when driving to the near view costs more than
+    // the switch.
+    let by = |extra: f64| {
+        Way::new(first.clone())
+            .hold(&snap, s, way_m + extra, &params)
+            .is_some()
+    };
+    assert!(!by(0.5 * RES));
+    assert!(!by(0.9 * hold.near_view_m));
+    assert!(by(1.1 * hold.near_view_m));
+    // Nor on a way the map leaves open.
+    let snap_open = snapshot(&open, &params, &req);
+    assert!(Way::new(first)
+        .hold(&snap_open, s, way_m + 10.0, &params)
+        .is_none());
+}
