@@ -1,7 +1,9 @@
 //! Stage 3 (Sec. IV-C): a typical online planner. Every call plans a new
 //! shortest path with A\* under the assumption that unknown cells are free,
 //! until the goal region is reached or proven unreachable (no path with
-//! unknown and uncertain cells free: [`Snapshot::search`]).
+//! unknown and uncertain cells free: [`Snapshot::search`]). nbv-opt keeps
+//! to the way it is on while the cells that close it are seen only from
+//! afar ([`Way`]); the paper's planner takes A\*'s path every call.
 
 use crate::astar::{AStar, GoalRegion, SearchFailure};
 use crate::cells::CellClass;
@@ -34,8 +36,8 @@ pub fn replan(
 
 /// nbv-opt: the way Stage 3 is on — the route Stage 2 committed to, or the
 /// last one A\* gave — kept while the cells that now close it are seen only
-/// from afar (docs/DESIGN.md §26, "Stage 3 keeps its way until it sees the
-/// block from near").
+/// from afar (docs/DESIGN.md §26, "A way is left where its block is seen
+/// from near").
 #[derive(Debug, Clone)]
 pub struct Way {
     poses: Vec<Pose2>,
