@@ -259,3 +259,30 @@ fn the_downsampling_gives_each_voxel_the_centroid_of_its_points_bit_for_bit() {
         }
     }
 }
+
+/// nbv-opt from the Room world's right start, on a run whose view from
+/// 2.4 m off closes the near doorway (at this run's offset the free cell
+/// beside the left wall's face lies 3 cm from it, and noise puts hits in
+/// it): it keeps to the doorway until it sees it from near and drives in.
+/// Taking A\*'s way round at once, as the paper's Stage 3 does, this run
+/// went round the structure (23.0 m).
+#[test]
+fn nbv_opt_keeps_to_a_doorway_that_a_far_view_closes() {
+    let world = World::load("room", 0.0).unwrap();
+    let cfg = EpisodeConfig::new(
+        world,
+        PlannerKind::NbvOpt,
+        "low",
+        Pose2::new(3.0, -6.0, UP),
+        18434816679151660392,
+    )
+    .unwrap();
+    let (r, _) = run(&cfg).unwrap();
+    let reasons: Vec<&str> = r.calls.iter().map(|c| c.reason.as_str()).collect();
+    assert_eq!(format!("{:?}", r.outcome), "S", "{reasons:#?}");
+    assert!(r.distance_m < 9.0, "{:.2} m: {reasons:#?}", r.distance_m);
+    assert!(
+        reasons.iter().any(|c| c.contains("keeping to the way")),
+        "{reasons:#?}"
+    );
+}
