@@ -588,12 +588,14 @@ impl NbvPlanner {
         report.timings.decision_ms = elapsed_ms(t);
         report.outcome = Outcome::Committed;
         report.trigger = Some(trigger);
-        let mut reason = format!(
+        let reason = format!(
             "Stage 2 ({}{}): {}",
             trigger.text(),
             approach.nearest_view_note(),
             decision.commitment.reason(decision.dropped)
         );
+        self.state = State::Replanning(Some(Box::new(approach.stage1)));
+        report.stage = Stage::Replanning;
         // nbv-opt: a hypothesis dropped on cells seen only from afar is
         // kept as Stage 3 keeps its way, until they are seen from near.
         let held = match &decision.commitment {
@@ -602,25 +604,15 @@ impl NbvPlanner {
                     .iter()
                     .filter_map(|r| {
                         let mut way = Way::new(r.clone());
-                        way.hold(snap, robot, route.length_m, &self.params)
-                            .map(|h| (way, h))
+                        let hold = way.hold(snap, robot, route.length_m, &self.params)?;
+                        Some((way, hold, route.length_m))
                     })
                     .min_by(|a, b| a.1.way_m.total_cmp(&b.1.way_m))
             }
             _ => None,
         };
-        if let Some((way, hold)) = held {
-            reason = format!(
-                "{reason}; {}",
-                hold.reason(match &decision.commitment {
-                    Commitment::Kept { route, .. } | Commitment::NewPath { route } =>
-                        route.length_m,
-                    _ => f64::NAN,
-                })
-            );
-            self.state = State::Replanning(Some(Box::new(approach.stage1)));
-            report.stage = Stage::Replanning;
-            report.reason = reason;
+        if let Some((way, hold, alternative_m)) = held {
+            report.reason = format!("{reason}; {}", hold.reason(alternative_m));
             report.hypotheses = vec![HypothesisReport::from(&Hypothesis::from_poses(
                 snap,
                 hold.plan.clone(),
@@ -628,8 +620,6 @@ impl NbvPlanner {
             self.way = Some(way);
             return Ok(Some(hold.plan));
         }
-        self.state = State::Replanning(Some(Box::new(approach.stage1)));
-        report.stage = Stage::Replanning;
         report.reason = reason.clone();
         let route = match decision.commitment {
             Commitment::Safe { route, .. }

@@ -82,12 +82,14 @@ impl Way {
     /// footprint ahead on it is no longer valid under A\*'s rule, A\*'s path
     /// is longer (by more than a cell: going round, not a shift within the
     /// way), the cells that close the footprint come into view from nearer
-    /// further along the way, and driving there and back costs less than
-    /// the switch: if the block is real, keeping loses that drive; if the
-    /// cells were misread from afar, switching loses the way round — the
-    /// rule with the smaller worst loss, which needs no guess at how often
-    /// a far look misreads. From the near pose on (within `tolerance_m`),
-    /// A\* decides as usual.
+    /// further along the way, and the drive to that pose is shorter than
+    /// what the switch adds. If the cells were misread from afar, switching
+    /// loses at least that difference (A\* counts unknown cells free); if
+    /// the block is real, keeping loses between nothing and twice the
+    /// drive (as much of it as the way round does not reuse): the rule
+    /// sets the first against the middle of the second, with no guess at
+    /// how often a far view misreads (docs/DESIGN.md §26). From the near
+    /// pose on (within `nbv_position_tolerance_m`), A\* decides as usual.
     pub fn hold(
         &mut self,
         snap: &Snapshot,
