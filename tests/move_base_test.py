@@ -189,7 +189,7 @@ def box_distance(box, x, y):
 STEP = {
     "certain": 1, "single_hypothesis": 1, "no_relink": 1, "not_worth": 1, "nbv": 1,
     "to_nbv": 2, "at_nbv": 2, "committed": 2,
-    "replanned": 3,
+    "replanned": 3, "kept_way": 3,
 }
 
 

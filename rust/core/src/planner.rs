@@ -673,6 +673,7 @@ impl NbvPlanner {
             .as_mut()
             .and_then(|w| w.hold(snap, req.start, path.length_m, &self.params))
         {
+            report.outcome = Outcome::KeptWay;
             report.reason = format!("Stage 3: {}", hold.reason(path.length_m));
             report.hypotheses = vec![HypothesisReport::from(&Hypothesis::from_poses(
                 snap,

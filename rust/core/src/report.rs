@@ -170,6 +170,9 @@ pub enum Outcome {
     Committed = 9,
     /// Stage 3, or the baseline: A\* replanned.
     Replanned = 10,
+    /// Stage 3, nbv-opt: the way kept, A\*'s way round not taken, until
+    /// the cells that close the way are seen from near.
+    KeptWay = 11,
 }
 
 impl Outcome {
@@ -188,6 +191,7 @@ impl Outcome {
             Outcome::AtNbv => "at_nbv",
             Outcome::Committed => "committed",
             Outcome::Replanned => "replanned",
+            Outcome::KeptWay => "kept_way",
         }
     }
 }

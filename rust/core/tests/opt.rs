@@ -448,6 +448,7 @@ fn stage_3_of_nbv_opt_keeps_its_way_until_it_sees_the_block_from_near() {
     let kept = opt.plan(&shut.grid, &later(&shut, 1, s)).unwrap().plan;
     let reason = &opt.last_report().unwrap().reason;
     assert!(reason.contains("keeping to the way"), "{reason}");
+    assert_eq!(opt.last_report().unwrap().outcome, Outcome::KeptWay);
     assert!((path_length(&kept) - through).abs() < 0.3, "{reason}");
     // At the pose from which it sees those cells from as near as it will,
     // A* decides, and goes round.

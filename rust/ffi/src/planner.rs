@@ -780,6 +780,8 @@ pub enum NbvOutcome {
     Committed = 9,
     /// Stage 3 or the baseline: A* replanned.
     Replanned = 10,
+    /// Stage 3, nbv-opt: the way kept until its block is seen from near.
+    KeptWay = 11,
 }
 
 /// What made Stage 2 decide (with NBV_OUTCOME_COMMITTED).
@@ -815,6 +817,7 @@ impl From<Outcome> for NbvOutcome {
             Outcome::AtNbv => NbvOutcome::AtNbv,
             Outcome::Committed => NbvOutcome::Committed,
             Outcome::Replanned => NbvOutcome::Replanned,
+            Outcome::KeptWay => NbvOutcome::KeptWay,
         }
     }
 }
