@@ -163,7 +163,12 @@ fn in_sight(snap: &Snapshot, x0: f64, y0: f64, cell: usize) -> bool {
 /// Whether a look from `pose` settles `b`: in the image, within the
 /// resolve range, and in sight.
 fn settles(snap: &Snapshot, cam: &Camera, pose: &Pose2, b: &Blocker) -> bool {
-    cam.sees_ground(b.x, b.y) && in_sight(snap, pose.x, pose.y, b.cell)
+    settles_cell(snap, cam, pose, b.x, b.y, b.cell)
+}
+
+/// The same for any cell, its centre at (x, y).
+fn settles_cell(snap: &Snapshot, cam: &Camera, pose: &Pose2, x: f64, y: f64, cell: usize) -> bool {
+    cam.sees_ground(x, y) && in_sight(snap, pose.x, pose.y, cell)
 }
 
 /// The camera model with its range cut to the resolve range.
@@ -358,7 +363,7 @@ pub fn nearest_view(
         let cam = Camera::at(p, &model);
         cells.iter().all(|&c| {
             let (x, y) = g.center_of_index(c);
-            cam.sees_ground(x, y) && in_sight(snap, p.x, p.y, c)
+            settles_cell(snap, &cam, p, x, y, c)
         })
     })
 }
