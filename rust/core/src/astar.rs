@@ -195,6 +195,43 @@ pub struct AStar {
     expansions: usize,
     /// Searches give up at this instant (the planning call's budget).
     until: Until,
+    /// The last question [`AStar::search_carried`] answered, and its answer.
+    carried: Option<Carried>,
+}
+
+/// One search's question and answer, kept for the next planning call: a
+/// search is a pure function of the grid's geometry, the passable grid, the
+/// start cell, the goal region and the method (the scratch state is
+/// stamped afresh by every search), so the same question has the same
+/// answer, and asking it again costs a comparison of the passable grid —
+/// 15 625 words on a 1000 × 1000 grid — instead of a search.
+#[derive(Debug)]
+struct Carried {
+    geometry: GridGeometry,
+    passable: BitGrid,
+    start: usize,
+    /// The goal region's centre and radius, bit for bit.
+    goal: [u64; 3],
+    method: Method,
+    answer: Result<GridPath, SearchFailure>,
+    expansions: usize,
+}
+
+impl Carried {
+    fn asks(
+        &self,
+        g: &GridGeometry,
+        passable: &Passable,
+        start: usize,
+        goal: [u64; 3],
+        method: Method,
+    ) -> bool {
+        self.start == start
+            && self.goal == goal
+            && self.method == method
+            && self.geometry == *g
+            && self.passable == passable.rows
+    }
 }
 
 impl AStar {
@@ -220,6 +257,60 @@ impl AStar {
     /// Cells expanded by the last search.
     pub fn expansions(&self) -> usize {
         self.expansions
+    }
+
+    /// [`AStar::search`], answered from the last call of this method when
+    /// that asked the same question — the same geometry, passable grid
+    /// (compared word for word), start cell, goal region and method — as a
+    /// planner that plans again on an unchanged window, with the robot on
+    /// the same cell, does (docs/DESIGN.md §23). The answer is the one the
+    /// search would give. A search cut short by the time budget is not
+    /// kept: its question is asked again in full.
+    pub fn search_carried(
+        &mut self,
+        g: &GridGeometry,
+        passable: &Passable,
+        start: usize,
+        goal: &GoalRegion,
+    ) -> Result<GridPath, SearchFailure> {
+        let key = [goal.x.to_bits(), goal.y.to_bits(), goal.radius_m.to_bits()];
+        if let Some(c) = &self.carried {
+            if c.asks(g, passable, start, key, self.method) {
+                self.expansions = c.expansions;
+                return c.answer.clone();
+            }
+        }
+        let answer = self.search(g, passable, start, goal);
+        if answer != Err(SearchFailure::OutOfTime) {
+            let kept = match self.carried.take() {
+                Some(mut c)
+                    if (c.passable.width(), c.passable.height())
+                        == (passable.width(), passable.height()) =>
+                {
+                    c.passable.copy_from(&passable.rows);
+                    c
+                }
+                _ => Carried {
+                    geometry: *g,
+                    passable: passable.rows.clone(),
+                    start,
+                    goal: key,
+                    method: self.method,
+                    answer: Err(SearchFailure::NoPath),
+                    expansions: 0,
+                },
+            };
+            self.carried = Some(Carried {
+                geometry: *g,
+                start,
+                goal: key,
+                method: self.method,
+                answer: answer.clone(),
+                expansions: self.expansions,
+                ..kept
+            });
+        }
+        answer
     }
 
     /// Sizes the scratch buffers for `passable` (once per map size) and

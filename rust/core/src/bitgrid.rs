@@ -190,54 +190,78 @@ impl BitGrid {
     /// about a third of what a byte-equality test per mask took. The row's
     /// cells must be clear.
     pub fn fill_row_eq<const K: usize, T: Copy + Into<u8>>(
-        mut grids: [&mut BitGrid; K],
+        grids: [&mut BitGrid; K],
         iy: usize,
         codes: &[T],
         wanted: [u8; K],
     ) {
-        const ONES: u64 = 0x0101_0101_0101_0101;
-        // Bit k of the result: bit 0 of byte k of `x`.
-        let gather = |x: u64| (x & ONES).wrapping_mul(0x0102_0408_1020_4080) >> 56;
         debug_assert!(wanted.iter().all(|&c| c < 4));
         for g in grids.iter() {
             debug_assert_eq!(codes.len(), g.width);
         }
-        let mut put = |x0: usize, cells: [u8; 64], n: usize| {
-            debug_assert!(cells.iter().all(|&c| c < 4));
-            // The cells' low and high code bits, one bit per cell.
-            let (mut lo, mut hi) = (0u64, 0u64);
-            for j in 0..8 {
-                let x = u64::from_le_bytes(std::array::from_fn(|i| cells[8 * j + i]));
-                lo |= gather(x) << (8 * j);
-                hi |= gather(x >> 1) << (8 * j);
-            }
-            // Past the row's end the zero bytes may match code 0.
-            let keep = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
-            for (grid, &c) in grids.iter_mut().zip(&wanted) {
-                let lo = if c & 1 == 1 { lo } else { !lo };
-                let hi = if c & 2 == 2 { hi } else { !hi };
-                let b = lo & hi & keep;
-                if b != 0 {
-                    let p = (iy + 1) * grid.stride + 1 + x0;
-                    let (w, s) = (p / 64, p % 64);
-                    grid.words[w] |= b << s;
-                    if s > 0 {
-                        grid.words[w + 1] |= b >> (64 - s);
-                    }
-                }
-            }
-        };
+        // The row's words in each grid. A row's first cell is bit 1 of its
+        // first word (the padding column before it), so the 64 cells from
+        // cell 64k on are the top 63 bits of word k and bit 0 of word k + 1.
+        let mut rows = grids.map(|g| {
+            let words = g.stride / 64;
+            &mut g.words[(iy + 1) * words..(iy + 2) * words]
+        });
         let chunks = codes.chunks_exact(64);
         let rest = chunks.remainder();
+        let full = codes.len() / 64;
         for (k, c) in chunks.enumerate() {
-            put(k * 64, std::array::from_fn(|i| c[i].into()), 64);
+            let cells: &[T; 64] = c.try_into().expect("a chunk of 64");
+            Self::put_codes(
+                &mut rows,
+                &wanted,
+                k,
+                std::array::from_fn(|i| cells[i].into()),
+                64,
+            );
         }
         if !rest.is_empty() {
             let mut cells = [0u8; 64];
             for (b, &c) in cells.iter_mut().zip(rest) {
                 *b = c.into();
             }
-            put(codes.len() - rest.len(), cells, rest.len());
+            Self::put_codes(&mut rows, &wanted, full, cells, rest.len());
+        }
+    }
+
+    /// [`Self::fill_row_eq`]'s step: the first `n` of 64 cells from cell 64k
+    /// on into each row. Inlined, so that the cells stay in registers (as a
+    /// closure it was called with them on the stack, at 2.5 times the cost).
+    #[inline(always)]
+    fn put_codes<const K: usize>(
+        rows: &mut [&mut [u64]; K],
+        wanted: &[u8; K],
+        k: usize,
+        cells: [u8; 64],
+        n: usize,
+    ) {
+        const ONES: u64 = 0x0101_0101_0101_0101;
+        // Bit k of the result: bit 0 of byte k of `x`.
+        let gather = |x: u64| (x & ONES).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+        debug_assert!(cells.iter().all(|&c| c < 4));
+        // The cells' low and high code bits, one bit per cell.
+        let (mut lo, mut hi) = (0u64, 0u64);
+        for j in 0..8 {
+            let x = u64::from_le_bytes(std::array::from_fn(|i| cells[8 * j + i]));
+            lo |= gather(x) << (8 * j);
+            hi |= gather(x >> 1) << (8 * j);
+        }
+        // Past the row's end the zero bytes may match code 0.
+        let keep = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        for (row, &c) in rows.iter_mut().zip(wanted) {
+            let lo = if c & 1 == 1 { lo } else { !lo };
+            let hi = if c & 2 == 2 { hi } else { !hi };
+            let b = lo & hi & keep;
+            row[k] |= b << 1;
+            // (Only a full chunk has a 64th cell; the stride leaves its
+            // word in the row.)
+            if let Some(next) = row.get_mut(k + 1) {
+                *next |= b >> 63;
+            }
         }
     }
 

@@ -112,6 +112,12 @@ pub struct ClassGrid {
     geometry: GridGeometry,
     classes: Arc<Vec<CellClass>>,
     probs: Vec<f32>,
+    /// Whether `probs` holds every cell's p(c): only under the two
+    /// thresholds. The entropy and visibility formulas that read it are the
+    /// NBV planner's; the baseline reads classes only, and writing 4 bytes
+    /// a cell it never reads was about a third of its classification (the
+    /// rest: reading the map and writing the class bytes).
+    has_probs: bool,
 }
 
 /// Counts of each class over a set of cells.
@@ -202,6 +208,11 @@ impl ClassGrid {
             };
             let out = ps.iter_mut().zip(&mut classes[row]);
             match dense {
+                Some(src) if !two => {
+                    for ((_, class), &v) in out.zip(src) {
+                        *class = CellClass::from_code(class_code(v, low, high, two));
+                    }
+                }
                 Some(src) => {
                     for ((p, class), &v) in out.zip(src) {
                         (*class, *p) = cell(v);
@@ -218,6 +229,7 @@ impl ClassGrid {
             geometry,
             classes: Arc::new(classes),
             probs,
+            has_probs: two,
         })
     }
 
@@ -248,7 +260,16 @@ impl ClassGrid {
     }
 
     /// p(c), with 0.5 for unknown cells.
+    ///
+    /// # Panics
+    ///
+    /// On a grid classified by a single threshold, which keeps no
+    /// probabilities (nothing that plans with one reads them).
     pub fn prob(&self, index: usize) -> f32 {
+        assert!(
+            self.has_probs,
+            "a single threshold's class grid keeps no probabilities"
+        );
         self.probs[index]
     }
 

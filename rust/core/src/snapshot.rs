@@ -425,7 +425,9 @@ impl Snapshot {
         goal: &GoalRegion,
     ) -> Result<(GridPath, Cow<'_, Passable>), SearchFailure> {
         let g = self.geometry();
-        let failure = match astar.search(g, &self.passable, start, goal) {
+        // The usual rule's search is the one every call makes first; it is
+        // answered from the last call's when the question is the same.
+        let failure = match astar.search_carried(g, &self.passable, start, goal) {
             Ok(path) => return Ok((path, Cow::Borrowed(&self.passable))),
             Err(SearchFailure::GoalBlocked) => {
                 let relaxed = self.passable_with_uncertain_goal(goal);
