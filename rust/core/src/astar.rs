@@ -735,6 +735,92 @@ mod tests {
         (AStar::new().search(&g, &passable, start, &goal), g)
     }
 
+    /// The carried search answers every question as a fresh search does:
+    /// over a run of questions drawn from a few grids (one differing from
+    /// another in a single cell), starts, goal regions and methods, asked in
+    /// random order so that many repeat the last one and many change one
+    /// part of it; and a search cut short by the budget is asked again in
+    /// full, not answered from the cut.
+    #[test]
+    fn a_carried_search_answers_as_a_fresh_search_would() {
+        let (w, h) = (48usize, 36usize);
+        let g = GridGeometry {
+            origin_x: -1.0,
+            origin_y: 0.5,
+            resolution: 0.25,
+            width: w,
+            height: h,
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        };
+        let blocked: Vec<bool> = (0..w * h).map(|_| next(5) == 0).collect();
+        let a = Passable::from_fn(&g, |i| !blocked[i]);
+        let mut b = a.clone();
+        b.block(20, 18);
+        let mut c = a.clone();
+        c.unblock(20, 18);
+        let grids = [a, b, c];
+        let starts = [g.index(1, 1), g.index(2, 1), g.index(30, 5)];
+        let goals = [
+            GoalRegion {
+                x: 10.0,
+                y: 8.5,
+                radius_m: 0.0,
+            },
+            GoalRegion {
+                x: 10.0,
+                y: 8.5,
+                radius_m: 0.6,
+            },
+            GoalRegion {
+                x: 10.0 + 1e-9,
+                y: 8.5,
+                radius_m: 0.6,
+            },
+        ];
+        let mut carried = [AStar::new(), AStar::with_method(Method::Plain)];
+        let mut question = (0, 0, 0, 0);
+        let (mut repeats, mut found) = (0, 0);
+        for _ in 0..400 {
+            // Most often the same question, else one part of it changed.
+            match next(6) {
+                0 => question.0 = next(3) as usize,
+                1 => question.1 = next(3) as usize,
+                2 => question.2 = next(3) as usize,
+                3 => question.3 = next(2) as usize,
+                _ => repeats += 1,
+            }
+            let (p, s, q, m) = question;
+            let astar = &mut carried[m];
+            let got = astar.search_carried(&g, &grids[p], starts[s], &goals[q]);
+            let expansions = astar.expansions();
+            let mut fresh = AStar::with_method(astar.method);
+            let want = fresh.search(&g, &grids[p], starts[s], &goals[q]);
+            assert_eq!(got, want, "question {question:?}");
+            assert_eq!(expansions, fresh.expansions(), "question {question:?}");
+            found += usize::from(got.is_ok());
+        }
+        assert!(repeats > 100, "{repeats} repeated questions");
+        assert!(found > 100, "{found} questions with a path");
+
+        let mut astar = AStar::new();
+        astar.limit(Until::at(Some(std::time::Instant::now())));
+        assert_eq!(
+            astar.search_carried(&g, &grids[0], starts[0], &goals[0]),
+            Err(SearchFailure::OutOfTime)
+        );
+        astar.limit(Until::never());
+        assert_eq!(
+            astar.search_carried(&g, &grids[0], starts[0], &goals[0]),
+            AStar::new().search(&g, &grids[0], starts[0], &goals[0])
+        );
+    }
+
     #[test]
     fn straight_and_diagonal_costs() {
         let (p, _) = plan("S...G");

@@ -324,6 +324,21 @@ mod tests {
         assert_eq!(nbv.prob(3), 0.5);
     }
 
+    /// The baseline's classes are the same whether the map lends its rows
+    /// or is read into the probability buffer; neither grid hands out a
+    /// probability it did not keep.
+    #[test]
+    #[should_panic(expected = "keeps no probabilities")]
+    fn a_single_thresholds_grid_keeps_classes_only() {
+        let m = DenseGrid::from_ascii("#.~?o\n.?o#~\n", 0.5).unwrap().grid;
+        let t = Thresholds::Single { threshold: 0.3 };
+        let dense = ClassGrid::classify(&m, t).unwrap();
+        let cells = ClassGrid::classify(&CellByCell(m.clone()), t).unwrap();
+        assert_eq!(dense.classes(), cells.classes());
+        assert_eq!(dense.to_ascii(), "OFOFO\nFFOOO\n");
+        dense.prob(0);
+    }
+
     /// A map that answers cell by cell only (no stored rows).
     struct CellByCell(DenseGrid);
 

@@ -121,6 +121,64 @@ fn over_random_map_updates_a_planner_plans_as_a_fresh_one_would() {
     println!("{with_plan} of {compared} calls planned, the same plan each time");
 }
 
+/// The same question again, or one with a single part changed: the usual
+/// rule's search is answered from the last call's when the passable grid,
+/// the start cell and the goal are the same, so a planner must still plan
+/// as a fresh one when only the robot moves (within its cell, or to the
+/// next), only the goal moves, only probabilities change within their
+/// class, or the map changes.
+#[test]
+fn asked_again_a_planner_plans_as_a_fresh_one_would() {
+    let g = geometry();
+    let mut compared = 0;
+    let mut repeated = 0;
+    for seed in 0..10u64 {
+        let mut rng = rng_for(seed, 0x7E1);
+        let mut cells = random_map(&mut rng, [0.004, 0.012][seed as usize % 2]);
+        let mut carried = ThresholdPlanner::new(Params::default()).unwrap();
+        let (mut sx, mut sy) = g.center(8, 8);
+        let (mut gx, gy) = g.center(SIDE - 9, SIDE - 9);
+        for step in 0..16u64 {
+            match rng.random_range(0..6) {
+                0 => sx += 0.01,
+                1 => sy += 0.05,
+                2 => gx -= 0.05,
+                3 => {
+                    // Every probability nudged within its class.
+                    for p in cells.iter_mut() {
+                        *p = if *p < 0.3 { 0.25 - *p / 2.0 } else { *p };
+                    }
+                }
+                4 => update(&mut rng, &mut cells),
+                _ => repeated += 1,
+            }
+            let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
+            let req = PlanRequest {
+                start: Pose2::new(sx, sy, 0.3),
+                goal: Goal {
+                    x: gx,
+                    y: gy,
+                    yaw: None,
+                },
+                map_stamp: step,
+                tolerance_m: 0.0,
+            };
+            let ours = carried.plan(&map, &req);
+            let fresh = ThresholdPlanner::new(Params::default())
+                .unwrap()
+                .plan(&map, &req);
+            match (&ours, &fresh) {
+                (Ok(a), Ok(b)) => assert_eq!(a.plan, b.plan, "seed {seed}, step {step}"),
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                _ => panic!("seed {seed}, step {step}: {ours:?} against a fresh {fresh:?}"),
+            }
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 160);
+    assert!(repeated > 15, "{repeated} questions asked again");
+}
+
 /// The configuration space itself, bit for bit: with two thresholds (so
 /// that N cells and C_N count), the robot somewhere new on every map (its
 /// own disc changes the masks too), and now and then a second footprint
