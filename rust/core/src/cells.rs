@@ -183,43 +183,52 @@ impl ClassGrid {
             if dense.is_none() {
                 map.read_row(iy, ps);
             }
-            let src = dense.unwrap_or(ps);
             // Two comparisons, both false for NaN (unknown is valid), and no
-            // early exit, so that the scan vectorises.
+            // early exit, so that the loops vectorise.
             #[allow(clippy::manual_range_contains)]
-            let bad = src
-                .iter()
-                .fold(false, |bad, &v| bad | (v < 0.0) | (v > 1.0));
-            if bad {
-                let ix = src
-                    .iter()
-                    .position(|&v| !(v.is_nan() || (0.0..=1.0).contains(&v)));
-                let ix = ix.unwrap_or_default();
-                return Err(format!(
+            let outside = |v: f32| (v < 0.0) | (v > 1.0);
+            let refuse = |src: &[f32]| {
+                let ix = src.iter().position(|&v| outside(v)).unwrap_or_default();
+                Err(format!(
                     "cell ({ix}, {iy}) has occupancy {}, outside [0, 1]",
                     src[ix]
-                ));
-            }
+                ))
+            };
             let cell = |v: f32| {
                 (
                     CellClass::from_code(class_code(v, low, high, two)),
                     if v.is_nan() { 0.5 } else { v },
                 )
             };
-            let out = ps.iter_mut().zip(&mut classes[row]);
+            let class_row = &mut classes[row];
             match dense {
-                Some(src) if !two => {
-                    for ((_, class), &v) in out.zip(src) {
-                        *class = CellClass::from_code(class_code(v, low, high, two));
-                    }
-                }
+                // The range check rides along in the one pass over the row
+                // (a second pass for it was nearly half of classifying); a
+                // refused map leaves only this call's scratch written.
                 Some(src) => {
-                    for ((p, class), &v) in out.zip(src) {
-                        (*class, *p) = cell(v);
+                    let mut bad = false;
+                    let out = ps.iter_mut().zip(class_row);
+                    if two {
+                        for ((p, class), &v) in out.zip(src) {
+                            bad |= outside(v);
+                            (*class, *p) = cell(v);
+                        }
+                    } else {
+                        for ((_, class), &v) in out.zip(src) {
+                            bad |= outside(v);
+                            *class = CellClass::from_code(class_code(v, low, high, two));
+                        }
+                    }
+                    if bad {
+                        return refuse(src);
                     }
                 }
+                // Checked before the probabilities are rewritten in place.
                 None => {
-                    for (p, class) in out {
+                    if ps.iter().fold(false, |bad, &v| bad | outside(v)) {
+                        return refuse(ps);
+                    }
+                    for (p, class) in ps.iter_mut().zip(class_row) {
                         (*class, *p) = cell(*p);
                     }
                 }
