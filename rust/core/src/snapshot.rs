@@ -52,6 +52,9 @@ pub struct Buffers {
     /// The last call's configuration space, for the next call to redo only
     /// the rows a change of the map reaches.
     carried: Option<Carried>,
+    /// The last snapshot's A\* grid with its transpose: a call whose grid
+    /// is the same, row for row, takes the transpose instead of redoing it.
+    last_passable: Option<Passable>,
 }
 
 /// The configuration space of the last call (docs/DESIGN.md §23): the O
@@ -147,8 +150,11 @@ impl Buffers {
             self.classes.remove(0);
         }
         self.probs = probs;
-        let (rows, cols) = snap.passable.into_parts();
-        self.keep([snap.clear, rows, cols]);
+        self.keep([snap.clear]);
+        if let Some(old) = self.last_passable.replace(snap.passable) {
+            let (rows, cols) = old.into_parts();
+            self.keep([rows, cols]);
+        }
     }
 
     fn keep(&mut self, grids: impl IntoIterator<Item = BitGrid>) {
@@ -245,8 +251,20 @@ impl Snapshot {
                 }
             }
         }
-        let cols = buffers.bit_grid(g.height, g.width);
-        let passable = Passable::from_rows_into(passable, cols);
+        let passable = match buffers.last_passable.take() {
+            Some(last) if *last.rows() == passable => {
+                buffers.keep([passable]);
+                last
+            }
+            last => {
+                if let Some(last) = last {
+                    let (rows, cols) = last.into_parts();
+                    buffers.keep([rows, cols]);
+                }
+                let cols = buffers.bit_grid(g.height, g.width);
+                Passable::from_rows_into(passable, cols)
+            }
+        };
         Ok(Self {
             classes,
             footprint,
@@ -294,6 +312,8 @@ impl Snapshot {
         let bands = carried
             .as_ref()
             .and_then(|c| c.changed_bands(&obstacle, &uncertain, reach));
+        // Nothing changed: the carried space is already the result.
+        let unchanged = bands.as_ref().is_some_and(|b| b.is_empty());
         let result = match (&carried, bands) {
             (Some(c), Some(bands)) => (|| {
                 let mut clear = buffers.bit_grid(w, h);
@@ -337,8 +357,10 @@ impl Snapshot {
                         passable: BitGrid::new(w, h),
                     },
                 };
-                next.clear.copy_from(clear);
-                next.passable.copy_from(passable);
+                if !unchanged {
+                    next.clear.copy_from(clear);
+                    next.passable.copy_from(passable);
+                }
                 buffers.carried = Some(next);
             }
             Err(_) => {
