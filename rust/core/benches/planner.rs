@@ -20,8 +20,10 @@
 //!   cells, corner to corner: `first_call` with a new planner each time
 //!   (every buffer allocated inside), `repeated` with one planner. (The
 //!   10 % map of `astar1000` has no path for a robot of that size: its
-//!   start is walled in.) `point_robot` is the whole call with a 0 m
-//!   footprint on the 10 % map, beside `astar1000/ours`.
+//!   start is walled in.) A repeated call gets the last search's kept
+//!   answer; `point_robot` is the whole call with a 0 m footprint on the
+//!   10 % map, the start a cell over on every other call so that each
+//!   call searches, beside `astar1000/ours`.
 //! * `budget1000/*`: whole planning calls with `time_budget_ms` = 100 on a
 //!   1000 × 1000 map at 0.05 m (blocks on 1 % of the cells, the far half unknown) with
 //!   the largest valid sizes — 10^5 candidates and relinking nodes, 1000
@@ -523,8 +525,18 @@ fn bench_baseline1000(c: &mut Criterion) {
     point
         .plan(&dense, &req)
         .expect("corner to corner is connected");
+    // The robot a cell over on every other call: each call asks a new
+    // question and searches (a repeated one would get the kept answer).
+    let moved = PlanRequest {
+        start: Pose2::new(req.start.x + g.resolution, req.start.y, req.start.yaw),
+        ..req
+    };
+    let mut turn = false;
     group.bench_function("point_robot", |b| {
-        b.iter(|| black_box(point.plan(&dense, &req).is_ok()))
+        b.iter(|| {
+            turn = !turn;
+            black_box(point.plan(&dense, if turn { &moved } else { &req }).is_ok())
+        })
     });
     group.finish();
 }
