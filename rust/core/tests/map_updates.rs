@@ -75,6 +75,45 @@ fn update(rng: &mut impl rand::Rng, cells: &mut [f32]) {
     keep_corners(cells);
 }
 
+/// From `start` (heading 0.3) to `goal`.
+fn request(start: (f64, f64), goal: (f64, f64), stamp: u64) -> PlanRequest {
+    PlanRequest {
+        start: Pose2::new(start.0, start.1, 0.3),
+        goal: Goal {
+            x: goal.0,
+            y: goal.1,
+            yaw: None,
+        },
+        map_stamp: stamp,
+        tolerance_m: 0.0,
+    }
+}
+
+/// Asserts that `carried` plans on `map` exactly as a fresh planner does
+/// (the same plan, or the same error); whether there was a plan.
+fn plans_as_a_fresh_planner(
+    carried: &mut ThresholdPlanner,
+    map: &DenseGrid,
+    req: &PlanRequest,
+    at: &str,
+) -> bool {
+    let ours = carried.plan(map, req);
+    let fresh = ThresholdPlanner::new(Params::default())
+        .unwrap()
+        .plan(map, req);
+    match (&ours, &fresh) {
+        (Ok(a), Ok(b)) => {
+            assert_eq!(a.plan, b.plan, "{at}");
+            true
+        }
+        (Err(a), Err(b)) => {
+            assert_eq!(a.to_string(), b.to_string(), "{at}");
+            false
+        }
+        _ => panic!("{at}: {ours:?} against a fresh {fresh:?}"),
+    }
+}
+
 #[test]
 fn over_random_map_updates_a_planner_plans_as_a_fresh_one_would() {
     let g = geometry();
@@ -89,27 +128,14 @@ fn over_random_map_updates_a_planner_plans_as_a_fresh_one_would() {
         for step in 0..10u64 {
             let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
             // The robot moves on between maps, as in move_base.
-            let req = PlanRequest {
-                start: Pose2::new(sx + 0.01 * step as f64, sy, 0.3),
-                goal: Goal {
-                    x: gx,
-                    y: gy,
-                    yaw: None,
-                },
-                map_stamp: step,
-                tolerance_m: 0.0,
-            };
-            let ours = carried.plan(&map, &req);
-            let fresh = ThresholdPlanner::new(Params::default())
-                .unwrap()
-                .plan(&map, &req);
-            match (&ours, &fresh) {
-                (Ok(a), Ok(b)) => {
-                    assert_eq!(a.plan, b.plan, "seed {seed}, map {step}");
-                    with_plan += 1;
-                }
-                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
-                _ => panic!("seed {seed}, map {step}: {ours:?} against a fresh {fresh:?}"),
+            let req = request((sx + 0.01 * step as f64, sy), (gx, gy), step);
+            if plans_as_a_fresh_planner(
+                &mut carried,
+                &map,
+                &req,
+                &format!("seed {seed}, map {step}"),
+            ) {
+                with_plan += 1;
             }
             compared += 1;
             update(&mut rng, &mut cells);
@@ -153,25 +179,13 @@ fn asked_again_a_planner_plans_as_a_fresh_one_would() {
                 _ => repeated += 1,
             }
             let map = DenseGrid::from_cells(g, cells.clone()).unwrap();
-            let req = PlanRequest {
-                start: Pose2::new(sx, sy, 0.3),
-                goal: Goal {
-                    x: gx,
-                    y: gy,
-                    yaw: None,
-                },
-                map_stamp: step,
-                tolerance_m: 0.0,
-            };
-            let ours = carried.plan(&map, &req);
-            let fresh = ThresholdPlanner::new(Params::default())
-                .unwrap()
-                .plan(&map, &req);
-            match (&ours, &fresh) {
-                (Ok(a), Ok(b)) => assert_eq!(a.plan, b.plan, "seed {seed}, step {step}"),
-                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
-                _ => panic!("seed {seed}, step {step}: {ours:?} against a fresh {fresh:?}"),
-            }
+            let req = request((sx, sy), (gx, gy), step);
+            plans_as_a_fresh_planner(
+                &mut carried,
+                &map,
+                &req,
+                &format!("seed {seed}, step {step}"),
+            );
             compared += 1;
         }
     }
