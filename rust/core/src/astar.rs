@@ -282,32 +282,26 @@ impl AStar {
         }
         let answer = self.search(g, passable, start, goal);
         if answer != Err(SearchFailure::OutOfTime) {
-            let kept = match self.carried.take() {
-                Some(mut c)
+            // The last copy's allocation, when the grid keeps its size.
+            let grid = match self.carried.take() {
+                Some(c)
                     if (c.passable.width(), c.passable.height())
                         == (passable.width(), passable.height()) =>
                 {
-                    c.passable.copy_from(&passable.rows);
-                    c
+                    let mut grid = c.passable;
+                    grid.copy_from(&passable.rows);
+                    grid
                 }
-                _ => Carried {
-                    geometry: *g,
-                    passable: passable.rows.clone(),
-                    start,
-                    goal: key,
-                    method: self.method,
-                    answer: Err(SearchFailure::NoPath),
-                    expansions: 0,
-                },
+                _ => passable.rows.clone(),
             };
             self.carried = Some(Carried {
                 geometry: *g,
+                passable: grid,
                 start,
                 goal: key,
                 method: self.method,
                 answer: answer.clone(),
                 expansions: self.expansions,
-                ..kept
             });
         }
         answer

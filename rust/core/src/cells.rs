@@ -207,14 +207,13 @@ impl ClassGrid {
                 // refused map leaves only this call's scratch written.
                 Some(src) => {
                     let mut bad = false;
-                    let out = ps.iter_mut().zip(class_row);
                     if two {
-                        for ((p, class), &v) in out.zip(src) {
+                        for ((p, class), &v) in ps.iter_mut().zip(class_row).zip(src) {
                             bad |= outside(v);
                             (*class, *p) = cell(v);
                         }
                     } else {
-                        for ((_, class), &v) in out.zip(src) {
+                        for (class, &v) in class_row.iter_mut().zip(src) {
                             bad |= outside(v);
                             *class = CellClass::from_code(class_code(v, low, high, two));
                         }
