@@ -454,6 +454,10 @@ const WARM_CALLS: usize = 2;
 struct Ours {
     first: f64,
     repeated: f64,
+    /// A call with the robot a cell over from the last call's start, on
+    /// the same map: a new question, so it searches (a repeated call gets
+    /// the last search's kept answer).
+    moved: f64,
     after: f64,
     /// The call after the update: snapshot and A\* (its report's timings).
     parts: (f64, f64),
@@ -461,8 +465,9 @@ struct Ours {
 }
 
 /// A fresh planner's first call on `map`, the first call on `updated` of
-/// a planner that planned on `map` (three times), and a repeated call on
-/// `map`.
+/// a planner that planned on `map` (three times), a repeated call on
+/// `map`, and calls on `map` with the robot a cell over from one call to
+/// the next.
 fn time_ours(
     params: &Params,
     map: &DenseGrid,
@@ -511,9 +516,22 @@ fn time_ours(
             elapsed_ms(t)
         })
         .collect();
+    let over = PlanRequest {
+        start: Pose2::new(req.start.x + RESOLUTION, req.start.y, req.start.yaw),
+        ..req
+    };
+    let moved: Vec<f64> = (0..calls)
+        .map(|k| {
+            let r = if k % 2 == 0 { &over } else { &req };
+            let t = Instant::now();
+            found &= p.plan(map, r).is_ok();
+            elapsed_ms(t)
+        })
+        .collect();
     Ok(Ours {
         first: median(first),
         repeated: median(repeated),
+        moved: median(moved),
         after: median(after),
         parts: (
             median(parts.iter().map(|p| p.0).collect()),
@@ -537,8 +555,9 @@ fn navfn_lines(text: &str) -> anyhow::Result<BTreeMap<(String, String), f64>> {
 }
 
 /// `nbv bench-families`: the baseline planner's whole call on every family
-/// — a fresh planner's first call, a repeated call on the same map, and
-/// the first call on the updated map of a planner that planned on the
+/// — a fresh planner's first call, a repeated call on the same map, a
+/// call with the robot a cell over (which searches), and the first call
+/// on the updated map of a planner that planned on the
 /// map before (three calls: in the steady state of move_base) — beside navfn's times, with the ratios; then
 /// [`change_costs`].
 pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
@@ -570,9 +589,9 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
         );
     }
     println!(
-        "| family | ours: first call | repeated | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
+        "| family | ours: first call | repeated | the robot a cell over | first after an update (snapshot + A*) | navfn A* | navfn Dijkstra | navfn A* / ours after update | navfn A* / ours repeated |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for line in tsv.lines().skip(1) {
         let (name, start, goal) = tsv_line(line)?;
         let req = request(start, goal);
@@ -637,10 +656,11 @@ pub fn bench(a: &BenchFamiliesArgs) -> anyhow::Result<()> {
             }
         };
         println!(
-            "| {name}{} | {:.1} ms | {:.1} ms | {:.1} ms ({:.1} + {:.1}) | {} | {} | {} | {} |",
+            "| {name}{} | {:.1} ms | {:.1} ms | {:.1} ms | {:.1} ms ({:.1} + {:.1}) | {} | {} | {} | {} |",
             if found { "" } else { " (no path!)" },
             mid(&|o| o.first),
             mid(&|o| o.repeated),
+            mid(&|o| o.moved),
             mid(&|o| o.after),
             mid(&|o| o.parts.0),
             mid(&|o| o.parts.1),

@@ -75,7 +75,7 @@ enum Command {
     /// cells, as map_server maps (PGM and YAML) and `families.tsv`.
     Families(families::FamiliesArgs),
     /// Time the baseline planner's whole call on the map families (first
-    /// call, repeated, first after an update) and, given navfn's times on
+    /// call, repeated, the robot a cell over, first after an update) and, given navfn's times on
     /// the same maps, print the ratios (`make bench-navfn`); then what
     /// finding an update's changed rows costs beside classifying the map,
     /// and the snapshot with the last configuration space carried beside
