@@ -204,7 +204,8 @@ pub struct AStar {
 /// start cell, the goal region and the method (the scratch state is
 /// stamped afresh by every search), so the same question has the same
 /// answer, and asking it again costs a comparison of the passable grid —
-/// 15 625 words on a 1000 × 1000 grid — instead of a search.
+/// 16 032 words, padding included, on a 1000 × 1000 grid — instead of a
+/// search.
 #[derive(Debug)]
 struct Carried {
     geometry: GridGeometry,
